@@ -1,0 +1,65 @@
+"""The package's exception family.
+
+Every refusal the package makes is a :class:`RedundantTocError`. Subclasses say what kind of
+problem it is; each carries an ``exit_code`` that the CLI uses, and a message that says what is
+wrong, where (file, key, s, t, q as applies) and what to change.
+
+Exit codes:
+    2: bad input (problem file, URDF, path geometry, start point).
+    3: infeasible problem (singularity, joint range, reach, torque limits, solver cannot proceed).
+    4: internal error (a bug: anything that is not a RedundantTocError; printed by the CLI).
+"""
+
+from __future__ import annotations
+
+EXIT_BAD_INPUT = 2
+EXIT_INFEASIBLE = 3
+EXIT_INTERNAL = 4
+
+
+class RedundantTocError(Exception):
+    """Root of every error the package raises on purpose."""
+
+    exit_code = EXIT_BAD_INPUT
+
+
+class ProblemFileError(RedundantTocError):
+    """A problem file (TOML) is missing, malformed, or has a wrong key or value."""
+
+
+class UrdfError(RedundantTocError):
+    """A URDF cannot be found, parsed or validated, or lacks what the package needs."""
+
+
+class PathGeometryError(RedundantTocError):
+    """A task path is ill-defined (zero length, non-unit direction, bad arc) or starts wrong."""
+
+
+class InfeasibleError(RedundantTocError):
+    """The problem is well formed but cannot be solved as posed."""
+
+    exit_code = EXIT_INFEASIBLE
+
+
+class WorkspaceError(InfeasibleError):
+    """The task path leaves the arm's reach."""
+
+
+class SingularConfigurationError(InfeasibleError):
+    """The joint path comes too near a kinematic singularity."""
+
+
+class JointLimitError(InfeasibleError):
+    """The joint path drives a joint past its range."""
+
+
+class TorqueInfeasibleError(InfeasibleError):
+    """The torque limits cannot move (or hold) the arm along the path."""
+
+
+class SolverError(InfeasibleError):
+    """The time-optimal solver cannot produce a parameterization for this path."""
+
+
+class NeedsMultipleSwitchingError(SolverError):
+    """A phase-plane curve meets the maximum velocity curve before the curves cross."""

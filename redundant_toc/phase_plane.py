@@ -1,0 +1,194 @@
+r"""The phase plane (s, sd) of a path: admissible accelerations and the maximum velocity curve.
+
+This module knows nothing of robots. A path constraint is a set of m rows, each
+
+.. math::
+    lo_j \le a_j(s)\,\ddot s + b_j(s)\,\dot s^2 + e_j(s)\,\dot s + c_j(s) \le hi_j(s),
+
+given on a grid of s and interpolated between grid points by not-a-knot cubic splines. Torque
+limits give such rows (SPEC section 5): constant limits have e = 0; the source's velocity-dependent
+limits tau_max = k qd + T, tau_min = k qd - T become e = -k q' with lo = -T, hi = T. A general
+callable bound instead supplies ``bounds_fn(s, sd) -> (lo, hi)``.
+
+For a row with a_j != 0 the row gives an interval of sdd [4.9, 4.10]; f(s, sd) is the largest of
+the lower ends, g(s, sd) the smallest of the upper ends. A row with a_j = 0 (a zero-inertia point)
+constrains sd only. The maximum velocity curve (MVC) is the smallest sd > 0 at which f <= g stops
+holding (the feasible region that the motion, starting at rest, can reach).
+
+Units: s in m, sd in m/s, sdd in m/s^2; rows in whatever unit the constraint has (N*m for torque).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+BoundsFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+#: a row with |a_j| below this fraction of max |a| over the grid counts as zero-inertia.
+ZERO_INERTIA_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ConstraintRows:
+    r"""Rows lo <= a sdd + b sd^2 + e sd + c <= hi on a grid.
+
+    Attributes:
+        s: (N,) increasing grid, m.
+        a, b, e, c: (N, m) coefficients.
+        lo, hi: (N, m) bounds (ignored where ``bounds_fn`` is given).
+        bounds_fn: optional ``(s (K,), sd (K,)) -> (lo (K, m), hi (K, m))`` for bounds that are not
+            affine in sd (a user's torque-speed callable).
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    e: np.ndarray
+    c: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    bounds_fn: Optional[BoundsFn] = None
+
+
+class PhasePlane:
+    """Continuous view of :class:`ConstraintRows`: f, g, feasibility margin and MVC at any (s, sd)."""
+
+    def __init__(self, rows: ConstraintRows) -> None:
+        self.rows = rows
+        self.s_grid = np.asarray(rows.s, dtype=float)
+        self.length = float(self.s_grid[-1])
+        self.m = rows.a.shape[1]
+        self.affine = rows.bounds_fn is None
+        packed = [rows.a, rows.b, rows.e, rows.c]
+        if self.affine:
+            packed += [rows.lo, rows.hi]
+        self._spline = CubicSpline(self.s_grid, np.hstack(packed), axis=0)
+        self._a_eps = ZERO_INERTIA_RTOL * max(float(np.abs(rows.a).max()), 1e-300)
+
+    # ------------------------------------------------------------------ coefficients
+    def coefficients(self, s):
+        """Rows at s (K,): a, b, e, c, lo, hi each (K, m) (lo, hi None for callable bounds)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        vals = self._spline(s)
+        m = self.m
+        a, b, e, c = (vals[:, k * m : (k + 1) * m] for k in range(4))
+        if self.affine:
+            return a, b, e, c, vals[:, 4 * m : 5 * m], vals[:, 5 * m : 6 * m]
+        return a, b, e, c, None, None
+
+    def _bounds(self, s, sd, lo, hi):
+        if self.affine:
+            return lo, hi
+        return self.rows.bounds_fn(s, sd)
+
+    def limits(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""Admissible sdd interval [f, g] and the zero-inertia residual at (s, sd).
+
+        Args:
+            s, sd: arrays (K,) (or floats) of path position (m) and speed (m/s).
+
+        Returns:
+            f (K,), g (K,) in m/s^2, and z (K,) >= 0 where every zero-inertia row holds
+            (z is the smallest slack of those rows; +inf where there are none).
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        sd = np.atleast_1d(np.asarray(sd, dtype=float))
+        a, b, e, c, lo, hi = self.coefficients(s)
+        lo, hi = self._bounds(s, sd, lo, hi)
+        r = (b * sd[:, None] + e) * sd[:, None] + c
+        small = np.abs(a) <= self._a_eps
+        a_safe = np.where(small, 1.0, a)
+        x1 = (lo - r) / a_safe
+        x2 = (hi - r) / a_safe
+        low = np.where(small, -np.inf, np.minimum(x1, x2))
+        up = np.where(small, np.inf, np.maximum(x1, x2))
+        slack = np.where(small, np.minimum(hi - r, r - lo), np.inf)
+        return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
+
+    def margin(self, s, sd) -> np.ndarray:
+        """g - f where the zero-inertia rows hold, else their (negative) slack; (K,)."""
+        f, g, z = self.limits(s, sd)
+        return np.where(z < 0.0, z, g - f)
+
+    # ------------------------------------------------------------------ MVC
+    def mvc(self, s, sd_cap: float = 1e3) -> np.ndarray:
+        r"""Maximum velocity curve sd_max(s), (K,) in m/s, at s (K,).
+
+        Affine rows: closed form, the first positive root of the pairwise quadratics
+        U_k(sd) - L_j(sd) (and of the zero-inertia rows' slacks). Callable bounds: scan and
+        bisection on the margin. Values are capped at ``sd_cap`` (no constraint binds there).
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if not self.affine:
+            return self._mvc_numeric(s, sd_cap)
+        a, b, e, c, lo, hi = self.coefficients(s)
+        small = np.abs(a) <= self._a_eps
+        a_safe = np.where(small, 1.0, a)
+        pos = a_safe > 0
+        # lower end L_j = (beta_j - r_j)/a_j, upper end U_k = (gamma_k - r_k)/a_k
+        beta = np.where(pos, lo, hi)
+        gamma = np.where(pos, hi, lo)
+        inv = 1.0 / a_safe
+        # phi_jk(sd) = U_k - L_j = P2 sd^2 + P1 sd + P0
+        P2 = (-b * inv)[:, None, :] + (b * inv)[:, :, None]
+        P1 = (-e * inv)[:, None, :] + (e * inv)[:, :, None]
+        P0 = ((gamma - c) * inv)[:, None, :] - ((beta - c) * inv)[:, :, None]
+        active = ~(small[:, None, :] | small[:, :, None])
+        roots = np.where(active, _first_positive_root(P2, P1, P0), np.inf)
+        sd_max = roots.reshape(s.shape[0], -1).min(axis=1)
+        # zero-inertia rows: lo <= b sd^2 + e sd + c <= hi
+        if small.any():
+            r_hi = np.where(small, _first_positive_root(-b, -e, hi - c), np.inf)
+            r_lo = np.where(small, _first_positive_root(b, e, c - lo), np.inf)
+            sd_max = np.minimum(sd_max, np.minimum(r_hi, r_lo).min(axis=1))
+        return np.minimum(sd_max, sd_cap)
+
+    def _mvc_numeric(self, s: np.ndarray, sd_cap: float) -> np.ndarray:
+        out = np.empty(s.shape[0])
+        trial = np.concatenate(([0.0], np.geomspace(1e-4, sd_cap, 60)))
+        for k, sk in enumerate(s):
+            ok = self.margin(np.full(trial.shape, sk), trial) >= 0.0
+            if not ok[0]:
+                out[k] = 0.0
+                continue
+            bad = np.nonzero(~ok)[0]
+            if bad.size == 0:
+                out[k] = sd_cap
+                continue
+            lo_v, hi_v = trial[bad[0] - 1], trial[bad[0]]
+            for _ in range(50):
+                mid = 0.5 * (lo_v + hi_v)
+                if self.margin(np.array([sk]), np.array([mid]))[0] >= 0.0:
+                    lo_v = mid
+                else:
+                    hi_v = mid
+            out[k] = lo_v
+        return out
+
+
+def _first_positive_root(P2, P1, P0) -> np.ndarray:
+    r"""Smallest x > 0 where P2 x^2 + P1 x + P0 turns negative (inf if never; 0 if P0 < 0)."""
+    P2, P1, P0 = np.broadcast_arrays(P2, P1, P0)
+    out = np.full(P0.shape, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.maximum(np.abs(P2) + np.abs(P1) + np.abs(P0), 1e-300)
+        quad = np.abs(P2) > 1e-14 * scale
+        disc = P1 * P1 - 4.0 * P2 * P0
+        sq = np.sqrt(np.where(disc >= 0.0, disc, 0.0))
+        # numerically stable roots: q = -(P1 + sign(P1) sq)/2, x1 = q/P2, x2 = P0/q
+        qv = -0.5 * (P1 + np.where(P1 >= 0.0, sq, -sq))
+        x1 = np.where(quad, qv / np.where(quad, P2, 1.0), np.inf)
+        x2 = np.where(qv != 0.0, P0 / np.where(qv != 0.0, qv, 1.0), np.inf)
+        x1 = np.where((disc >= 0.0) & (x1 > 0.0), x1, np.inf)
+        x2 = np.where((disc >= 0.0) & (x2 > 0.0), x2, np.inf)
+        # a root of multiplicity two with P2 > 0 only touches zero: not a crossing
+        touch = quad & (disc <= 0.0) & (P2 > 0.0)
+        roots_q = np.where(touch, np.inf, np.minimum(x1, x2))
+        lin = np.where(P1 < 0.0, -P0 / np.where(P1 < 0.0, P1, -1.0), np.inf)
+        out = np.where(quad, roots_q, lin)
+    out = np.where(P0 < 0.0, 0.0, out)
+    return out

@@ -1,0 +1,263 @@
+r"""The whole pipeline for one problem: robot -> task path -> joint path -> dynamics -> solver ->
+trajectory, and the report of what came out.
+
+``build(problem)`` makes the robot, the task path (starting at fk(q0)), the limits and the joint
+path; ``solve(problem)`` adds the time-optimal profile and the trajectory and measures it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Optional
+
+import numpy as np
+
+from .bobrow import BobrowOptions, PhasePlaneSolution, solve_bobrow
+from .errors import PathGeometryError, ProblemFileError
+from .joint_path import JointPath
+from .path_dynamics import PathDynamics, compute_path_dynamics
+from .phase_plane import PhasePlane
+from .problem import SOLVERS, Problem
+from .redundancy import ResolutionOptions, resolve_pseudoinverse
+from .resources import resolve_urdf
+from .robot_model import RobotModel
+from .task_path import ArcPath, LinePath, TaskPath
+from .torque_limits import ConstantTorqueLimits, TorqueLimits, VelocityDependentTorqueLimits
+from .trajectory import Trajectory
+
+#: an explicit path start farther than this from fk(q0) is refused, in m
+START_TOLERANCE_M = 5e-3
+
+#: rate at which the trajectory is resampled to measure torques and path error, in Hz
+CHECK_RATE_HZ = 1000.0
+
+
+@dataclass(frozen=True)
+class Parts:
+    """What a problem builds before any timing is computed.
+
+    Attributes:
+        problem: the problem.
+        robot: the arm.
+        task_path: r(s), starting at fk(q0).
+        limits: the torque limits.
+        joint_path: q(s) of the redundancy resolution.
+        start_offset_m: |stated start - fk(q0)| in m, or None when no start was stated.
+        resolve_time_s: wall time of the redundancy resolution, s.
+    """
+
+    problem: Problem
+    robot: RobotModel
+    task_path: TaskPath
+    limits: TorqueLimits
+    joint_path: JointPath
+    start_offset_m: Optional[float]
+    resolve_time_s: float
+
+
+def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
+    """Torque limits of the problem (the URDF's effort limits when none are given)."""
+    n = robot.nq
+    where = problem.source or "problem"
+    T = np.asarray(problem.limits if problem.limits is not None else robot.joints.effort_nm)
+    if T.shape != (n,):
+        raise ProblemFileError(
+            f"{where}: torque_limits.limits has {T.shape[0]} values but {robot.name} has {n} joints"
+        )
+    if np.any(T <= 0.0):
+        raise ProblemFileError(
+            f"{where}: torque limits must be positive; the URDF gives {T.tolist()} N*m, "
+            f"set torque_limits.limits"
+        )
+    if problem.limits_kind == "constant":
+        return ConstantTorqueLimits(T)
+    k = np.broadcast_to(np.asarray(problem.coefficient, dtype=float), (n,)) if np.ndim(
+        problem.coefficient
+    ) == 0 else np.asarray(problem.coefficient, dtype=float)
+    if k.shape != (n,):
+        raise ProblemFileError(
+            f"{where}: torque_limits.coefficient has {k.shape[0]} values but {robot.name} has "
+            f"{n} joints"
+        )
+    return VelocityDependentTorqueLimits(T, k)
+
+
+def make_task_path(problem: Problem, start: np.ndarray) -> TaskPath:
+    """The problem's task path, starting at ``start`` (m)."""
+    spec = problem.path
+    if spec.kind == "line":
+        return LinePath(start, spec.direction, spec.length)
+    return ArcPath(start, spec.center, spec.angle)
+
+
+def build(problem: Problem) -> Parts:
+    """Robot, task path, limits and joint path of a problem.
+
+    Raises:
+        RedundantTocError: the URDF, joint angles, start point or path are refused.
+    """
+    where = problem.source or "problem"
+    robot = RobotModel(
+        resolve_urdf(problem.urdf, problem.folder), problem.tip_frame, problem.task_axes
+    )
+    q0 = np.asarray(problem.joint_angles, dtype=float)
+    if q0.shape != (robot.nq,):
+        raise ProblemFileError(
+            f"{where}: initial.joint_angles has {q0.shape[0]} values but {robot.name} has "
+            f"{robot.nq} joints ({', '.join(robot.joints.names)})"
+        )
+    limits = make_limits(problem, robot)
+    start = robot.fk(q0)
+    offset = None
+    if problem.path.start is not None:
+        offset = float(np.linalg.norm(np.asarray(problem.path.start) - start))
+        if offset > START_TOLERANCE_M:
+            raise PathGeometryError(
+                f"{where}: path.start {list(problem.path.start)} m is {offset * 1e3:.2f} mm from "
+                f"fk(initial.joint_angles) = {np.round(start, 6).tolist()} m (tolerance "
+                f"{START_TOLERANCE_M * 1e3:g} mm); fix the start or the joint angles, or drop "
+                f"path.start"
+            )
+    task_path = make_task_path(problem, start)
+    options = replace(ResolutionOptions(), **problem.resolution)
+    t0 = time.perf_counter()
+    joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    return Parts(problem, robot, task_path, limits, joint_path, offset, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solved problem.
+
+    Attributes:
+        parts: what :func:`build` made.
+        solver: "bobrow" or "toppra".
+        grid_points: grid size used.
+        dynamics: path coefficients on the grid (None for toppra, which evaluates its own).
+        profile: the phase-plane solution (bobrow) or toppra's result.
+        trajectory: the trajectory.
+        solve_time_s: wall time of path dynamics plus the time-optimal solve, s.
+        report: the measured summary.
+    """
+
+    parts: Parts
+    solver: str
+    grid_points: int
+    dynamics: Optional[PathDynamics]
+    profile: object
+    trajectory: Trajectory
+    solve_time_s: float
+    report: "Report"
+
+
+@dataclass(frozen=True)
+class Report:
+    """What the CLI prints and ``--json`` writes (SI units in the names)."""
+
+    name: str
+    solver: str
+    grid_points: int
+    torque_limits: str
+    duration_s: float
+    switches: list
+    start_point_m: list
+    stated_start_m: Optional[list]
+    start_offset_m: Optional[float]
+    end_point_m: list
+    initial_joint_angles_rad: list
+    final_joint_angles_rad: list
+    max_path_error_m: float
+    joint_path_max_task_error_m: float
+    max_torque_ratio: float
+    min_bang_bang_ratio: float
+    solve_time_s: float
+    resolve_time_s: float
+    path: str
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "extra"}
+        d.update(self.extra)
+        return d
+
+
+def measure(parts: Parts, trajectory: Trajectory, rate_hz: float = CHECK_RATE_HZ):
+    """Path error and torque ratios of a trajectory resampled at ``rate_hz``.
+
+    Returns:
+        max |fk(q(t)) - r(s(t))| in m, the largest torque ratio, and the smallest over samples of
+        the largest ratio over joints (>= 0.999 means bang-bang: some joint at a bound always).
+    """
+    sample = trajectory.resample(rate_hz)
+    err = np.linalg.norm(
+        parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
+    )
+    ratio = sample.torque_ratio
+    return float(err.max()), float(ratio.max()), float(ratio.max(axis=1).min())
+
+
+def solve(
+    problem: Problem,
+    solver: Optional[str] = None,
+    grid_points: Optional[int] = None,
+    parts: Optional[Parts] = None,
+    options: BobrowOptions = BobrowOptions(),
+) -> Solution:
+    """Solve a problem end to end and measure the result.
+
+    Args:
+        problem: the problem.
+        solver: "bobrow" or "toppra" (default: the problem's).
+        grid_points: grid size (default: the problem's).
+        parts: reuse what :func:`build` already made for this problem.
+        options: integration tolerances of the phase-plane solver.
+
+    Raises:
+        RedundantTocError: the problem is refused or cannot be solved.
+    """
+    solver = solver or problem.solver
+    if solver not in SOLVERS:
+        raise ProblemFileError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
+    grid_points = int(grid_points or problem.grid_points)
+    parts = parts or build(problem)
+    robot, path, limits = parts.robot, parts.joint_path, parts.limits
+    dynamics = None
+    t0 = time.perf_counter()
+    if solver == "bobrow":
+        dynamics = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, grid_points))
+        profile = solve_bobrow(PhasePlane(limits.rows(dynamics)), options)
+        solve_time = time.perf_counter() - t0
+    else:
+        from .toppra_adapter import solve_toppra
+
+        profile = solve_toppra(robot, path, limits, grid_points)
+        solve_time = profile.solve_time_s
+    trajectory = Trajectory(robot, path, limits, profile)
+    path_err, ratio, bang = measure(parts, trajectory)
+    q_end = path.q_end
+    report = Report(
+        name=problem.name,
+        solver=solver,
+        grid_points=grid_points,
+        torque_limits=limits.describe(),
+        duration_s=trajectory.duration_s,
+        switches=[
+            {"s_m": sw.s_m, "t_s": sw.t_s, "sd_m_per_s": sw.sd_m_per_s, "kind": sw.kind.value}
+            for sw in profile.switches
+        ],
+        start_point_m=parts.task_path.start.tolist(),
+        stated_start_m=None if problem.path.start is None else list(problem.path.start),
+        start_offset_m=parts.start_offset_m,
+        end_point_m=robot.fk(q_end).tolist(),
+        initial_joint_angles_rad=path.q_start.tolist(),
+        final_joint_angles_rad=q_end.tolist(),
+        max_path_error_m=path_err,
+        joint_path_max_task_error_m=float(getattr(path, "max_task_error_m", float("nan"))),
+        max_torque_ratio=ratio,
+        min_bang_bang_ratio=bang,
+        solve_time_s=solve_time,
+        resolve_time_s=parts.resolve_time_s,
+        path=parts.task_path.describe(),
+    )
+    return Solution(parts, solver, grid_points, dynamics, profile, trajectory, solve_time, report)
