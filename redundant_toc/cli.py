@@ -96,6 +96,29 @@ def _constant_limits(parts):
     return ConstantTorqueLimits(getattr(limits, "T", getattr(limits, "tau_max", None)))
 
 
+def _cmd_compare(args) -> int:
+    from .compare import compare
+
+    problem = load_problem(args.problem)
+    result = compare(problem, args.bobrow_grid, args.toppra_grid, args.repeats)
+    b, t = result["bobrow"], result["toppra"]
+    print(f"{result['name']}: {result['limits']} (same joint path, same RNEA)")
+    print(f"  {'solver':8s} {'grid':>7s} {'duration (s)':>14s} {'median time (ms)':>17s}")
+    for label, r in (("bobrow", b), ("toppra", t)):
+        print(
+            f"  {label:8s} {r['grid_points']:7d} {r['duration_s']:14.8f} "
+            f"{r['solve_time_s'] * 1e3:17.2f}"
+        )
+    print(
+        f"  durations differ by {result['duration_rel_diff'] * 100:.4f} %; "
+        f"bobrow takes {result['time_ratio']:.3f} of toppra's time ({b['repeats']} repeats)"
+    )
+    if args.json:
+        write_json(args.json, result)
+        print(f"  wrote {args.json}")
+    return 0
+
+
 def _cmd_examples(args) -> int:
     for path in sorted(examples_dir().glob("*.toml")):
         print(f"{path.stem:20s} {path}")
@@ -116,6 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--solver", choices=SOLVERS, help="override [solver] method")
     solve.add_argument("--grid-points", type=int, help="override [solver] grid_points")
     solve.set_defaults(run=_cmd_solve)
+    comp = sub.add_parser("compare", help="time ours against toppra on the same joint path")
+    comp.add_argument("problem", help="problem file (TOML) or a shipped example name")
+    comp.add_argument("--json", metavar="OUT.json", help="write the comparison as JSON")
+    comp.add_argument("--bobrow-grid", type=int, default=200, help="our grid size (default 200)")
+    comp.add_argument("--toppra-grid", type=int, default=2000, help="toppra's grid (default 2000)")
+    comp.add_argument("--repeats", type=int, default=5, help="repeats per solver (default 5)")
+    comp.set_defaults(run=_cmd_compare)
     examples = sub.add_parser("examples", help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
     return parser

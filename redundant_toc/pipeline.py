@@ -16,6 +16,7 @@ import numpy as np
 from .bobrow import BobrowOptions, PhasePlaneSolution, solve_bobrow
 from .errors import PathGeometryError, ProblemFileError
 from .joint_path import JointPath
+from .obstacles import Obstacle
 from .path_dynamics import PathDynamics, compute_path_dynamics
 from .phase_plane import PhasePlane
 from .problem import SOLVERS, Problem
@@ -45,6 +46,7 @@ class Parts:
         joint_path: q(s) of the redundancy resolution.
         start_offset_m: |stated start - fk(q0)| in m, or None when no start was stated.
         resolve_time_s: wall time of the redundancy resolution, s.
+        obstacles: obstacles in the task plane (empty without any).
     """
 
     problem: Problem
@@ -54,6 +56,7 @@ class Parts:
     joint_path: JointPath
     start_offset_m: Optional[float]
     resolve_time_s: float
+    obstacles: tuple[Obstacle, ...] = ()
 
 
 def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
