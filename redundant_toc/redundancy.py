@@ -191,7 +191,7 @@ def resolve_pseudoinverse(
     def refuse_singular(s, q, sig):
         raise SingularConfigurationError(
             f"the joint path comes near a kinematic singularity at s = {s:.4f} m, "
-            f"q = {_fmt_q(q)}: sigma_min(J) = {sig:.3g} m/rad < {threshold:g} "
+            f"q = {_fmt_q(q)}: sigma_min(J) = {sig:.3g} m/rad reaches the threshold {threshold:g} m/rad "
             f"(arm stretched out or folded back); change the path or the initial joint angles"
         )
 

@@ -48,8 +48,16 @@ def validate_urdf(path: Path) -> None:
     Raises:
         UrdfError: the file does not parse as URDF or fails yourdfpy's validation.
     """
+    import xml.etree.ElementTree as ElementTree
+
     import yourdfpy  # imported here: only loading needs it
 
+    try:  # strict XML first: yourdfpy's parser silently recovers from broken markup
+        ElementTree.parse(str(path))
+    except ElementTree.ParseError as exc:
+        raise UrdfError(f"URDF {path} does not parse as XML: {exc}; fix the markup") from None
+    except OSError as exc:
+        raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False

@@ -1,0 +1,43 @@
+"""Shared fixtures: the reference arm, its example joint paths, the shipped examples."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from redundant_toc.problem import load_problem
+from redundant_toc.redundancy import resolve_pseudoinverse
+from redundant_toc.robot_model import RobotModel
+from redundant_toc.task_path import LinePath
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "examples"
+
+#: SPEC section 9: (theta0 in rad, line direction), both lines 0.5 m long
+REFERENCE_LINES = {
+    "example1": ((0.12, 0.406, 0.659), (0.0, -1.0)),
+    "example2": ((-0.1, 1.079, 1.89), (-1.0, 0.0)),
+}
+
+
+@pytest.fixture(scope="session")
+def robot() -> RobotModel:
+    return RobotModel("three_link_planar")
+
+
+@pytest.fixture(scope="session")
+def reference_paths(robot):
+    """Pseudoinverse joint paths of examples 1 and 2, keyed by example name."""
+    out = {}
+    for name, (q0, direction) in REFERENCE_LINES.items():
+        q0 = np.array(q0)
+        line = LinePath(robot.fk(q0), direction, 0.5)
+        out[name] = resolve_pseudoinverse(robot, line, q0)
+    return out
+
+
+@pytest.fixture(scope="session")
+def example_problems():
+    return {name: load_problem(EXAMPLES / f"{name}.toml") for name in ("example1", "example2")}

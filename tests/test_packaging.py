@@ -1,0 +1,52 @@
+"""A non-editable install finds the URDF and the example problem files (they ship in the wheel)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+         "-w", str(out), str(REPO)],
+        check=True, capture_output=True, text=True, timeout=300,
+    )
+    (found,) = out.glob("redundant_toc-*.whl")
+    return found
+
+
+def test_wheel_carries_models_and_examples(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "redundant_toc/_data/models/three_link_planar.urdf" in names
+    for example in sorted((REPO / "examples").glob("*.toml")):
+        assert f"redundant_toc/_data/examples/{example.name}" in names
+    assert any(n.endswith("entry_points.txt") for n in names)
+
+
+def test_unpacked_wheel_resolves_its_own_data(wheel, tmp_path):
+    """Imported from the unpacked wheel (not the checkout), the package finds its data."""
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    code = (
+        "import redundant_toc.resources as r, redundant_toc.problem as p;"
+        "from redundant_toc.robot_model import RobotModel;"
+        "assert r.__file__.startswith(%r), r.__file__;"
+        "assert '_data' in str(r.models_dir()), r.models_dir();"
+        "RobotModel('three_link_planar');"
+        "print(p.load_problem('example1').name)" % str(site)
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+        cwd=tmp_path, env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"},
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "example 1"
