@@ -2,14 +2,20 @@ r"""Bobrow's phase-plane time-optimal parameterization (SPEC section 6; Bobrow e
 
 Single switching [Section 4.4]: integrate sdd = g(s, sd) (full acceleration) forward in time
 from (0, 0), and sdd = f(s, sd) (full deceleration) backward in time from (s_f, 0); where the two
-curves cross is the switch. Both integrations are in the time domain with state (s, sd), so the
+curves cross is the switch. All integrations are in the time domain with state (s, sd), so the
 duration t_f = int ds / sd [4.12.1] is the integration time itself and does not lose accuracy at
-the zero-speed ends. The crossing is an integration event of the backward curve (the forward
-curve is inverted from s to its time by safeguarded Newton iterations on its dense output), and
-reaching the maximum velocity curve (MVC) is an event of either curve.
+the zero-speed ends. A crossing is an integration event of the backward curve (the curves it may
+cross are inverted from s to their time by safeguarded Newton iterations on their dense output),
+and reaching the maximum velocity curve (MVC) is an event of every curve.
 
-If the backward curve reaches the MVC before it crosses the forward curve, the path needs multiple
-switching; this solver then raises :class:`NeedsMultipleSwitchingError`.
+Multiple switching [Section 4.7]: when the acceleration curve reaches the MVC at s_hit, the
+profile must decelerate before it and touch the MVC at a switch point beyond s_hit
+(:mod:`.switch_points`: tangent, discontinuity and singular points). From the first switch point
+whose deceleration curve, integrated backward, crosses the profile built so far, the profile
+continues by deceleration up to that point and by acceleration after it; the process repeats
+until an acceleration curve reaches s_f, and the deceleration curve from (s_f, 0) closes it.
+Every curve integrated from an MVC point (or from rest at the ends) bounds the feasible speed
+from above, and the assembled profile is feasible, so it is the time-optimal one.
 
 Units: s in m, sd in m/s, sdd in m/s^2, t in s.
 """
@@ -24,6 +30,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import NeedsMultipleSwitchingError, SolverError, TorqueInfeasibleError
 from .phase_plane import PhasePlane
+from .switch_points import SwitchPoint, find_switch_points
 
 
 class SwitchKind(str, enum.Enum):
@@ -177,9 +184,82 @@ class PhasePlaneSolution:
             y = seg.curve.state(seg.tau(t[mask]))
             s[mask] = np.clip(y[0], 0.0, self.plane.length)
             sd[mask] = np.maximum(y[1], 0.0)
+            if seg.curve.accel == "bridge":
+                sdd[mask] = seg.curve.sdd
+                continue
             f, g, _ = self.plane.limits(s[mask], sd[mask])
             sdd[mask] = g if seg.curve.accel == "max" else f
         return s, sd, sdd
+
+
+
+class BridgeCurve:
+    """Constant-acceleration link across the tiny gap left around a singular switch point."""
+
+    sign = +1
+    accel = "bridge"
+
+    def __init__(self, s0: float, sd0: float, s1: float, sd1: float) -> None:
+        self.s0, self.sd0, self.s1, self.sd1 = s0, sd0, s1, sd1
+        self.sdd = (sd1 * sd1 - sd0 * sd0) / (2.0 * (s1 - s0))
+        self.tau_end = 2.0 * (s1 - s0) / (sd0 + sd1)
+
+    def state(self, tau) -> np.ndarray:
+        tau = np.clip(np.asarray(tau, dtype=float), 0.0, self.tau_end)
+        return np.vstack((self.s0 + self.sd0 * tau + 0.5 * self.sdd * tau * tau,
+                          self.sd0 + self.sdd * tau))
+
+    def sd_at(self, s) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        return np.sqrt(np.maximum(self.sd0**2 + 2.0 * self.sdd * (s - self.s0), 0.0))
+
+    def tau_at(self, s) -> np.ndarray:
+        return 2.0 * (np.atleast_1d(s) - self.s0) / (self.sd0 + self.sd_at(s))
+
+    def points(self) -> np.ndarray:
+        return np.array([[self.s0, self.sd0], [self.s1, self.sd1]])
+
+
+@dataclass
+class _Piece:
+    curve: object
+    s_lo: float
+    s_hi: float
+    kind: object = None  # switch kind at the piece's start (None: not a switch)
+
+
+class _Profile:
+    """Pieces of curves covering [0, reach] contiguously, in increasing s."""
+
+    def __init__(self) -> None:
+        self.pieces: list[_Piece] = []
+
+    @property
+    def reach(self) -> float:
+        return self.pieces[-1].s_hi if self.pieces else 0.0
+
+    def sd_at(self, s: float) -> float:
+        for piece in reversed(self.pieces):
+            if s >= piece.s_lo:
+                return float(piece.curve.sd_at(min(s, piece.s_hi))[0])
+        return float(self.pieces[0].curve.sd_at(s)[0])
+
+    def cut(self, s: float) -> None:
+        """Keep the profile on [0, s] only."""
+        self.pieces = [p for p in self.pieces if p.s_lo < s]
+        self.pieces[-1].s_hi = s
+
+    def crossing_event(self):
+        reach, sd_reach = self.reach, self.sd_at(self.reach)
+
+        def event(tau, y):
+            if y[0] > reach:  # beyond the profile: keep the function negative and continuous
+                return min(y[1] - sd_reach, 0.0) - (y[0] - reach)
+            return y[1] - self.sd_at(max(y[0], 0.0))
+
+        event.terminal = True
+        event.direction = 1
+        return event
 
 
 def _integrate(plane: PhasePlane, y0, sign: int, accel: str, events, options: BobrowOptions):
@@ -200,8 +280,13 @@ def _integrate(plane: PhasePlane, y0, sign: int, accel: str, events, options: Bo
     )
 
 
-def _mvc_event(plane: PhasePlane):
+def _mvc_event(plane: PhasePlane, s_start: float):
+    """The curve leaves the feasible set (reaches the MVC), ignoring its first 1e-9 of the path."""
+    skip = 1e-9 * plane.length
+
     def event(tau, y):
+        if abs(y[0] - s_start) < skip:
+            return 1.0
         return float(plane.margin(y[0], max(y[1], 0.0))[0])
 
     event.terminal = True
@@ -209,23 +294,7 @@ def _mvc_event(plane: PhasePlane):
     return event
 
 
-def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) -> PhasePlaneSolution:
-    """Time-optimal profile of a single-switching path.
-
-    Args:
-        plane: phase plane of the path (grid from 0 to s_f).
-        options: integration tolerances.
-
-    Returns:
-        The profile, its duration and its switch.
-
-    Raises:
-        TorqueInfeasibleError: the limits cannot start the motion from rest at s = 0 or stop it
-            at s_f, or hold the path at rest.
-        NeedsMultipleSwitchingError: the deceleration curve meets the MVC before crossing the
-            acceleration curve.
-        SolverError: a curve stalls (speed returns to zero) inside the path.
-    """
+def _check_rest_ends(plane: PhasePlane) -> None:
     s_f = plane.length
     for s_check, what in ((0.0, "start"), (s_f, "end")):
         f, g, z = plane.limits(s_check, 0.0)
@@ -234,18 +303,20 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
                 f"the torque limits cannot hold the arm at rest at the path {what} "
                 f"(s = {s_check:.4f} m); raise the limits"
             )
-    f0, g0, _ = plane.limits(0.0, 0.0)
-    if g0[0] <= 0.0:
+    if plane.limits(0.0, 0.0)[1][0] <= 0.0:
         raise TorqueInfeasibleError(
             "the torque limits allow no forward acceleration from rest at s = 0 m; raise the limits"
         )
-    ff, gf, _ = plane.limits(s_f, 0.0)
-    if ff[0] >= 0.0:
+    if plane.limits(s_f, 0.0)[0][0] >= 0.0:
         raise TorqueInfeasibleError(
             f"the torque limits allow no deceleration into rest at s = {s_f:.4f} m; raise the limits"
         )
 
-    # --- forward: full acceleration from (0, 0)
+
+def _accelerate(plane, s0: float, sd0: float, options):
+    """Acceleration curve from (s0, sd0) to s_f, the MVC or a stall."""
+    s_f = plane.length
+
     def reach_end(tau, y):
         return y[0] - s_f
 
@@ -257,63 +328,125 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
 
     stall.terminal = True
     stall.direction = -1
-    fwd_sol = _integrate(plane, [0.0, 0.0], +1, "max", (reach_end, _mvc_event(plane), stall), options)
-    if fwd_sol.t_events[2].size:
-        s_stop = fwd_sol.y_events[2][0][0]
+    sol = _integrate(plane, [s0, sd0], +1, "max", (reach_end, _mvc_event(plane, s0), stall), options)
+    if sol.t_events[2].size:
         raise SolverError(
-            f"the acceleration curve from rest stalls at s = {s_stop:.4f} m (speed back to zero); "
-            f"the torque limits cannot move the arm along the path"
+            f"the acceleration curve from s = {s0:.4f} m stalls at s = {sol.y_events[2][0][0]:.4f} m "
+            f"(speed back to zero); the torque limits cannot move the arm along the path"
         )
-    if fwd_sol.status != 1:
-        raise SolverError(f"the acceleration curve did not finish: {fwd_sol.message}")
-    forward = PhaseCurve(fwd_sol, +1, "max")
-    s_fwd_end = float(fwd_sol.y[0, -1])
+    if sol.status != 1:
+        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: {sol.message}")
+    return PhaseCurve(sol, +1, "max"), bool(sol.t_events[0].size)
 
-    # --- backward: full deceleration from (s_f, 0), stopped where it crosses the forward curve
+
+def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
+    """Deceleration curve integrated backward from (s0, sd0) until it crosses ``profile``.
+
+    Returns:
+        (curve, s_cross) or (curve, None) when it met the MVC or s = 0 first.
+    """
+
     def reach_start(tau, y):
         return y[0]
 
     reach_start.terminal = True
     reach_start.direction = -1
-
-    def crossing(tau, y):
-        s = min(max(y[0], 0.0), s_fwd_end)
-        if y[0] > s_fwd_end:
-            return y[1] - forward.sd_at(s_fwd_end)[0] - (y[0] - s_fwd_end)
-        return y[1] - forward.sd_at(s)[0]
-
-    crossing.terminal = True
-    crossing.direction = 1
-    bwd_sol = _integrate(
-        plane, [s_f, 0.0], -1, "min", (reach_start, _mvc_event(plane), crossing), options
+    sol = _integrate(
+        plane, [s0, sd0], -1, "min",
+        (reach_start, _mvc_event(plane, s0), profile.crossing_event()), options,
     )
-    if bwd_sol.t_events[2].size == 0:
-        if bwd_sol.t_events[1].size:
-            s_hit, sd_hit = bwd_sol.y_events[1][0]
-            raise NeedsMultipleSwitchingError(
-                f"the deceleration curve from s_f = {s_f:.4f} m meets the maximum velocity curve "
-                f"at s = {s_hit:.4f} m, sd = {sd_hit:.4f} m/s before it crosses the acceleration "
-                f"curve; this path needs multiple switching"
+    curve = PhaseCurve(sol, -1, "min")
+    if sol.t_events[2].size:
+        return curve, float(sol.y_events[2][0][0])
+    return curve, None
+
+
+def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) -> PhasePlaneSolution:
+    """Time-optimal profile along a path, with as many switches as it needs.
+
+    Args:
+        plane: phase plane of the path (grid from 0 to s_f).
+        options: integration tolerances.
+
+    Returns:
+        The profile, its duration and its switches.
+
+    Raises:
+        TorqueInfeasibleError: the limits cannot start the motion from rest at s = 0, stop it at
+            s_f, or hold the arm at rest there.
+        SolverError: a curve stalls inside the path, or no switch point lets the profile continue
+            past a point where it meets the MVC.
+    """
+    _check_rest_ends(plane)
+    s_f = plane.length
+    tried: list[tuple[str, object]] = []
+    profile = _Profile()
+    forward, done = _accelerate(plane, 0.0, 0.0, options)
+    tried.append(("acceleration from rest", forward))
+    profile.pieces.append(_Piece(forward, 0.0, forward.s_range[1]))
+    candidates: list[SwitchPoint] | None = None
+    while True:
+        # can the deceleration curve from rest at s_f close the profile built so far?
+        backward, s_cross = _decelerate(plane, s_f, 0.0, profile, options)
+        if s_cross is not None:
+            tried.append(("deceleration to rest", backward))
+            break
+        if done:
+            raise SolverError(
+                f"the deceleration curve from rest at s_f = {s_f:.4f} m never crossed the "
+                f"acceleration profile (it stopped at s = {backward.s_range[0]:.4f} m)"
             )
-        raise SolverError(
-            f"the deceleration curve from s_f = {s_f:.4f} m never crossed the acceleration "
-            f"curve: {bwd_sol.message}"
-        )
-    backward = PhaseCurve(bwd_sol, -1, "min")
-    s_sw, sd_sw = bwd_sol.y_events[2][0]
-    tau_b = float(bwd_sol.t_events[2][0])
-    t_sw = float(forward.tau_at(s_sw)[0])
-    duration = t_sw + tau_b
-    switch = Switch(float(s_sw), float(sd_sw), t_sw, SwitchKind.CROSSING)
-    segments = (
-        Segment(0.0, t_sw, forward, 0.0),
-        Segment(t_sw, duration, backward, tau_b),
-    )
+        s_hit = profile.reach
+        if candidates is None:
+            candidates = find_switch_points(plane)
+        for point in (p for p in candidates if p.s_left_m > s_hit + 1e-9 * s_f):
+            dec, s_dec = _decelerate(plane, point.s_left_m, point.sd_start_m_per_s, profile, options)
+            if s_dec is not None:
+                break
+        else:
+            sd_hit = profile.sd_at(s_hit)
+            raise NeedsMultipleSwitchingError(
+                f"the profile meets the maximum velocity curve at s = {s_hit:.4f} m, "
+                f"sd = {sd_hit:.4f} m/s, and no switch point beyond it lets it continue "
+                f"({len(candidates)} candidates on the MVC); the path may be infeasible or need a "
+                f"finer grid (solver.grid_points)"
+            )
+        tried.append((f"deceleration to {point.kind} switch s = {point.s_m:.4f} m", dec))
+        profile.cut(s_dec)
+        profile.pieces.append(_Piece(dec, s_dec, point.s_left_m, SwitchKind.CROSSING))
+        kind = SwitchKind(point.kind)
+        if point.s_right_m > point.s_left_m:
+            bridge = BridgeCurve(point.s_left_m, point.sd_start_m_per_s,
+                                 point.s_right_m, point.sd_start_m_per_s)
+            profile.pieces.append(_Piece(bridge, point.s_left_m, point.s_right_m, kind))
+            kind = None
+        forward, done = _accelerate(plane, point.s_right_m, point.sd_start_m_per_s, options)
+        tried.append((f"acceleration from {point.kind} switch s = {point.s_m:.4f} m", forward))
+        profile.pieces.append(_Piece(forward, point.s_right_m, forward.s_range[1], kind))
+
+    profile.cut(s_cross)
+    profile.pieces.append(_Piece(backward, s_cross, s_f, SwitchKind.CROSSING))
+    return _assemble(plane, profile, tried)
+
+
+def _assemble(plane: PhasePlane, profile: _Profile, tried) -> PhasePlaneSolution:
+    segments, switches = [], []
+    t = 0.0
+    for piece in profile.pieces:
+        curve = piece.curve
+        tau_lo = float(curve.tau_at(piece.s_lo)[0])
+        tau_hi = float(curve.tau_at(piece.s_hi)[0])
+        duration = abs(tau_hi - tau_lo)
+        if piece.kind is not None:
+            sd = float(curve.sd_at(piece.s_lo)[0])
+            switches.append(Switch(float(piece.s_lo), sd, t, piece.kind))
+        segments.append(Segment(t, t + duration, curve, tau_lo))
+        t += duration
     return PhasePlaneSolution(
-        duration_s=duration,
-        switches=(switch,),
-        segments=segments,
+        duration_s=t,
+        switches=tuple(switches),
+        segments=tuple(segments),
         plane=plane,
-        curves=(("acceleration (forward)", forward), ("deceleration (backward)", backward)),
+        curves=tuple(tried),
         grid_points=plane.s_grid.shape[0],
     )

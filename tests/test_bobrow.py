@@ -149,8 +149,13 @@ def test_phase_plane_mvc_closed_form_matches_numeric(robot, reference_paths):
     assert np.all(plane.margin(s, closed * (1 + 1e-6)) < 0.0)
 
 
-def test_multiple_switching_is_reported_clearly(robot):
+def test_a_curve_meeting_the_mvc_is_solved_by_multiple_switching(robot):
+    """An arc whose acceleration curve meets the MVC: switches at a zero-inertia point."""
     q0 = np.array([0.12, 0.406, 0.659])
     path = resolve_pseudoinverse(robot, ArcPath(robot.fk(q0), [0.8, 0.45], 2.0), q0)
-    with pytest.raises(NeedsMultipleSwitchingError, match=r"meets the maximum velocity curve at s = 0\.3"):
-        solve_on(robot, path, LIMITS["constant"])
+    profile, traj = solve_on(robot, path, LIMITS["constant"])
+    kinds = [sw.kind for sw in profile.switches]
+    assert kinds == [SwitchKind.CROSSING, SwitchKind.SINGULAR, SwitchKind.CROSSING]
+    theirs = solve_toppra(robot, path, LIMITS["constant"], 4000)
+    assert abs(profile.duration_s - theirs.duration_s) / theirs.duration_s < 3e-3
+    assert traj.resample(1000.0).torque_ratio.max() <= 1.001

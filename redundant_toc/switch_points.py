@@ -1,0 +1,135 @@
+r"""Switch points on the maximum velocity curve, for multiple switching (SPEC section 6, [Section 4.7]).
+
+On the MVC the admissible interval shrinks to one value, f = g = alpha(s), so an integral curve
+through an MVC point has slope alpha / sd. With m(s) the MVC's slope, let
+
+.. math::
+    \Delta(s) = \frac{\alpha(s)}{\dot s_{\max}(s)} - m(s).
+
+Where Delta > 0 a deceleration curve integrated backward (to smaller s) from the MVC stays below
+it; where Delta < 0 an acceleration curve integrated forward does. A switch point, where the
+optimal profile touches the MVC and the control switches from deceleration to acceleration, is
+therefore where Delta changes sign from + to - as s grows (Pfeiffer & Johanni 1987; Slotine & Yang
+1989; Shiller & Lu 1992; Pham 2014). Its kind:
+
+- ``tangent``: Delta is continuous there (the profile touches the MVC tangentially);
+- ``discontinuity``: the MVC has a kink (its slope jumps, the active constraint pair changes);
+- ``singular``: a zero-inertia point, some a_j(s) = 0, where alpha is 0/0 and the MVC dips to the
+  speed that row j alone allows. The curves are started just beside it, at the dip's speed.
+
+Units: s in m, sd in m/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .phase_plane import PhasePlane
+
+
+@dataclass(frozen=True)
+class SwitchPoint:
+    """A candidate switch point on the MVC.
+
+    Attributes:
+        s_m: position of the point, m.
+        sd_m_per_s: MVC speed there, m/s.
+        kind: "tangent", "discontinuity" or "singular".
+        s_left_m, s_right_m: where the backward (deceleration) and forward (acceleration) curves
+            start; equal to s_m except beside a singular point.
+        sd_start_m_per_s: speed at which both curves start (just below the MVC).
+    """
+
+    s_m: float
+    sd_m_per_s: float
+    kind: str
+    s_left_m: float
+    s_right_m: float
+    sd_start_m_per_s: float
+
+
+#: curves start this fraction below the MVC, so that they do not begin outside the feasible set
+START_BELOW_MVC = 1e-7
+#: half-width of the gap left around a singular point, as a fraction of the path length
+SINGULAR_GAP = 1e-6
+
+
+def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float):
+    """MVC speed v, its slope m (central differences of width 2h) and alpha at s (K,)."""
+    v = plane.mvc(s)
+    vp = plane.mvc(np.minimum(s + h, plane.length))
+    vm = plane.mvc(np.maximum(s - h, 0.0))
+    width = np.minimum(s + h, plane.length) - np.maximum(s - h, 0.0)
+    slope = (vp - vm) / width
+    f, g, _ = plane.limits(s, v * (1.0 - 1e-9))
+    alpha = 0.5 * (f + g)
+    return v, slope, alpha
+
+
+def find_switch_points(
+    plane: PhasePlane, samples: int = 0, sd_cap: float = 1e3
+) -> list[SwitchPoint]:
+    """All candidate switch points, in increasing s.
+
+    Args:
+        plane: the phase plane.
+        samples: points on which Delta is scanned (default: 4x the grid, at least 2000).
+        sd_cap: MVC values at this cap (no constraint binds) are ignored.
+    """
+    length = plane.length
+    n = samples or max(2000, 4 * plane.s_grid.shape[0])
+    s = np.linspace(0.0, length, n)
+    h = 1e-7 * length
+    v, slope, alpha = mvc_slope_terms(plane, s, h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = alpha / v - slope
+    valid = np.isfinite(delta) & (v < 0.999 * sd_cap) & (v > 0.0)
+    a_grid = plane.coefficients(s)[0]
+    points: list[SwitchPoint] = []
+    for k in np.nonzero(valid[:-1] & valid[1:] & (delta[:-1] > 0.0) & (delta[1:] <= 0.0))[0]:
+        s_lo, s_hi = s[k], s[k + 1]
+        if k == 0 or k + 1 == n - 1:
+            continue  # the path ends are handled by the curves from rest
+        flips = np.nonzero(np.sign(a_grid[k]) != np.sign(a_grid[k + 1]))[0]
+        if flips.size:
+            j = int(flips[0])
+            s_star = brentq(lambda x: plane.coefficients(x)[0][0, j], s_lo, s_hi, xtol=1e-14)
+            points.append(_singular_point(plane, s_star, length))
+            continue
+
+        def delta_at(x):
+            vv, mm, aa = mvc_slope_terms(plane, np.array([x]), h)
+            return float(aa[0] / vv[0] - mm[0])
+
+        try:
+            s_star = brentq(delta_at, s_lo, s_hi, xtol=1e-13)
+        except ValueError:
+            s_star = 0.5 * (s_lo + s_hi)
+        v_star = float(plane.mvc(np.array([s_star]))[0])
+        left = plane.mvc(np.array([s_star - 1e3 * h, s_star]))
+        right = plane.mvc(np.array([s_star, s_star + 1e3 * h]))
+        slope_l = (left[1] - left[0]) / (1e3 * h)
+        slope_r = (right[1] - right[0]) / (1e3 * h)
+        kink = abs(slope_r - slope_l) > 1e-3 * (1.0 + abs(slope_l) + abs(slope_r))
+        points.append(
+            SwitchPoint(
+                s_m=float(s_star),
+                sd_m_per_s=v_star,
+                kind="discontinuity" if kink else "tangent",
+                s_left_m=float(s_star),
+                s_right_m=float(s_star),
+                sd_start_m_per_s=v_star * (1.0 - START_BELOW_MVC),
+            )
+        )
+    return points
+
+
+def _singular_point(plane: PhasePlane, s_star: float, length: float) -> SwitchPoint:
+    gap = SINGULAR_GAP * length
+    s_l, s_r = max(s_star - gap, 0.0), min(s_star + gap, length)
+    v = plane.mvc(np.array([s_l, s_star, s_r]))
+    sd0 = float(v.min()) * (1.0 - START_BELOW_MVC)
+    return SwitchPoint(float(s_star), float(v[1]), "singular", s_l, s_r, sd0)
