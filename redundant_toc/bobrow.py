@@ -71,11 +71,15 @@ class BobrowOptions:
         rtol: relative tolerance of the time-domain integration.
         atol: absolute tolerance, in m and m/s.
         max_duration_s: a curve still running after this time is reported as stalled.
+        integrator: ``"dop853"`` (adaptive 8th-order Runge-Kutta in time, the default) or
+            ``"bulirsch_stoer"`` (the source's rational extrapolation of the inverse-Euler step
+            [4.13], for comparison).
     """
 
     rtol: float = 1e-10
     atol: float = 1e-12
     max_duration_s: float = 1e4
+    integrator: str = "dop853"
 
 
 class PhaseCurve:
@@ -262,13 +266,45 @@ class _Profile:
         return event
 
 
-def _integrate(plane: PhasePlane, y0, sign: int, accel: str, events, options: BobrowOptions):
+@dataclass(frozen=True)
+class CurveRun:
+    """What integrating one phase-plane curve gives.
+
+    Attributes:
+        curve: the integrated curve (a :class:`PhaseCurve` or an object with its interface:
+            ``sign``, ``accel``, ``tau_end``, ``s_range``, ``state(tau)``, ``tau_at(s)``,
+            ``sd_at(s)``, ``points()``).
+        hits: for each event, ``(tau, (s, sd))`` where it first fired, or None.
+        finished: True when a terminal event stopped the curve (False: time limit or failure).
+        message: the integrator's message.
+    """
+
+    curve: object
+    hits: tuple
+    finished: bool
+    message: str
+
+
+def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, options: BobrowOptions) -> CurveRun:
+    r"""Integrate sdd = g (``accel="max"``) or f (``"min"``) from y0 = (s0, sd0).
+
+    ``sign = +1`` integrates forward in time, ``-1`` backward (s decreasing). Each event is a
+    function ``event(tau, y)`` with solve_ivp's ``terminal`` and ``direction`` attributes.
+    ``options.integrator`` picks DOP853 (default) or the source's Bulirsch-Stoer scheme.
+    """
+    if options.integrator == "bulirsch_stoer":
+        from .bulirsch_stoer import integrate_curve_bs
+
+        return integrate_curve_bs(plane, y0, sign, accel, events, options)
+    if options.integrator != "dop853":
+        raise ValueError(f"unknown integrator {options.integrator!r}")
+
     def rhs(tau, y):
         f, g, _ = plane.limits(y[0], max(y[1], 0.0))
         sdd = g[0] if accel == "max" else f[0]
         return (sign * y[1], sign * sdd)
 
-    return solve_ivp(
+    sol = solve_ivp(
         rhs,
         (0.0, options.max_duration_s),
         y0,
@@ -278,6 +314,11 @@ def _integrate(plane: PhasePlane, y0, sign: int, accel: str, events, options: Bo
         dense_output=True,
         events=events,
     )
+    hits = tuple(
+        (float(t[0]), tuple(float(v) for v in y[0])) if t.size else None
+        for t, y in zip(sol.t_events, sol.y_events)
+    )
+    return CurveRun(PhaseCurve(sol, sign, accel), hits, sol.status == 1, sol.message)
 
 
 def _mvc_event(plane: PhasePlane, s_start: float):
@@ -328,15 +369,17 @@ def _accelerate(plane, s0: float, sd0: float, options):
 
     stall.terminal = True
     stall.direction = -1
-    sol = _integrate(plane, [s0, sd0], +1, "max", (reach_end, _mvc_event(plane, s0), stall), options)
-    if sol.t_events[2].size:
+    run = integrate_curve(
+        plane, [s0, sd0], +1, "max", (reach_end, _mvc_event(plane, s0), stall), options
+    )
+    if run.hits[2] is not None:
         raise SolverError(
-            f"the acceleration curve from s = {s0:.4f} m stalls at s = {sol.y_events[2][0][0]:.4f} m "
+            f"the acceleration curve from s = {s0:.4f} m stalls at s = {run.hits[2][1][0]:.4f} m "
             f"(speed back to zero); the torque limits cannot move the arm along the path"
         )
-    if sol.status != 1:
-        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: {sol.message}")
-    return PhaseCurve(sol, +1, "max"), bool(sol.t_events[0].size)
+    if not run.finished:
+        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: {run.message}")
+    return run.curve, run.hits[0] is not None
 
 
 def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
@@ -351,14 +394,13 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
 
     reach_start.terminal = True
     reach_start.direction = -1
-    sol = _integrate(
+    run = integrate_curve(
         plane, [s0, sd0], -1, "min",
         (reach_start, _mvc_event(plane, s0), profile.crossing_event()), options,
     )
-    curve = PhaseCurve(sol, -1, "min")
-    if sol.t_events[2].size:
-        return curve, float(sol.y_events[2][0][0])
-    return curve, None
+    if run.hits[2] is not None:
+        return run.curve, run.hits[2][1][0]
+    return run.curve, None
 
 
 def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) -> PhasePlaneSolution:
