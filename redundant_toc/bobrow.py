@@ -300,9 +300,8 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
     def rhs(tau, y):
-        f, g, _ = plane.limits(y[0], max(y[1], 0.0))
-        sdd = g[0] if accel == "max" else f[0]
-        return (sign * y[1], sign * sdd)
+        f, g, _ = plane.limits_at(y[0], max(y[1], 0.0))
+        return (sign * y[1], sign * (g if accel == "max" else f))
 
     sol = solve_ivp(
         rhs,
@@ -328,7 +327,7 @@ def _mvc_event(plane: PhasePlane, s_start: float):
     def event(tau, y):
         if abs(y[0] - s_start) < skip:
             return 1.0
-        return float(plane.margin(y[0], max(y[1], 0.0))[0])
+        return plane.margin_at(y[0], max(y[1], 0.0))
 
     event.terminal = True
     event.direction = -1

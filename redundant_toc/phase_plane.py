@@ -20,6 +20,7 @@ Units: s in m, sd in m/s, sdd in m/s^2; rows in whatever unit the constraint has
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -67,6 +68,9 @@ class PhasePlane:
         if self.affine:
             packed += [rows.lo, rows.hi]
         self._spline = CubicSpline(self.s_grid, np.hstack(packed), axis=0)
+        # for the scalar fast path: breakpoints as a list (bisect) and the cubic coefficients
+        self._knots = self.s_grid.tolist()
+        self._coef = np.ascontiguousarray(self._spline.c.transpose(1, 0, 2))  # (N-1, 4, P)
         self._a_eps = ZERO_INERTIA_RTOL * max(float(np.abs(rows.a).max()), 1e-300)
 
     # ------------------------------------------------------------------ coefficients
@@ -109,6 +113,33 @@ class PhasePlane:
         slack = np.where(small, np.minimum(hi - r, r - lo), np.inf)
         return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
 
+    def limits_at(self, s: float, sd: float) -> tuple[float, float, float]:
+        """Scalar fast path of :meth:`limits` (the integrators call it at every stage)."""
+        k = min(max(bisect_right(self._knots, s) - 1, 0), len(self._knots) - 2)
+        d = s - self._knots[k]
+        c = self._coef[k]
+        vals = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+        m = self.m
+        a, b, e, cc = vals[:m], vals[m : 2 * m], vals[2 * m : 3 * m], vals[3 * m : 4 * m]
+        if self.affine:
+            lo, hi = vals[4 * m : 5 * m], vals[5 * m :]
+        else:
+            lo, hi = self.rows.bounds_fn(np.array([s]), np.array([sd]))
+            lo, hi = lo[0], hi[0]
+        r = (b * sd + e) * sd + cc
+        small = np.abs(a) <= self._a_eps
+        if small.any():
+            f, g, z = self.limits(s, sd)
+            return float(f[0]), float(g[0]), float(z[0])
+        x1 = (lo - r) / a
+        x2 = (hi - r) / a
+        return float(np.minimum(x1, x2).max()), float(np.maximum(x1, x2).min()), float("inf")
+
+    def margin_at(self, s: float, sd: float) -> float:
+        """Scalar fast path of :meth:`margin`."""
+        f, g, z = self.limits_at(s, sd)
+        return z if z < 0.0 else g - f
+
     def margin(self, s, sd) -> np.ndarray:
         """g - f where the zero-inertia rows hold, else their (negative) slack; (K,)."""
         f, g, z = self.limits(s, sd)
@@ -148,25 +179,25 @@ class PhasePlane:
         return np.minimum(sd_max, sd_cap)
 
     def _mvc_numeric(self, s: np.ndarray, sd_cap: float) -> np.ndarray:
-        out = np.empty(s.shape[0])
-        trial = np.concatenate(([0.0], np.geomspace(1e-4, sd_cap, 60)))
-        for k, sk in enumerate(s):
-            ok = self.margin(np.full(trial.shape, sk), trial) >= 0.0
-            if not ok[0]:
-                out[k] = 0.0
-                continue
-            bad = np.nonzero(~ok)[0]
-            if bad.size == 0:
-                out[k] = sd_cap
-                continue
-            lo_v, hi_v = trial[bad[0] - 1], trial[bad[0]]
-            for _ in range(50):
-                mid = 0.5 * (lo_v + hi_v)
-                if self.margin(np.array([sk]), np.array([mid]))[0] >= 0.0:
-                    lo_v = mid
-                else:
-                    hi_v = mid
-            out[k] = lo_v
+        """First sd where the margin turns negative, for every s at once: scan, then bisect."""
+        trial = np.concatenate(([0.0], np.geomspace(1e-4, sd_cap, 48)))
+        K = s.shape[0]
+        ok = np.empty((trial.shape[0], K), dtype=bool)
+        for i, sd in enumerate(trial):
+            ok[i] = self.margin(s, np.full(K, sd)) >= 0.0
+        bad = ~ok
+        first_bad = np.where(bad.any(axis=0), bad.argmax(axis=0), trial.shape[0])
+        out = np.where(first_bad >= trial.shape[0], sd_cap, 0.0)
+        todo = (first_bad > 0) & (first_bad < trial.shape[0])
+        lo_v = np.where(todo, trial[np.maximum(first_bad - 1, 0)], 0.0)
+        hi_v = np.where(todo, trial[np.minimum(first_bad, trial.shape[0] - 1)], 0.0)
+        idx = np.nonzero(todo)[0]
+        for _ in range(48):
+            mid = 0.5 * (lo_v[idx] + hi_v[idx])
+            good = self.margin(s[idx], mid) >= 0.0
+            lo_v[idx] = np.where(good, mid, lo_v[idx])
+            hi_v[idx] = np.where(good, hi_v[idx], mid)
+        out[idx] = lo_v[idx]
         return out
 
 
