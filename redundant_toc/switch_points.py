@@ -109,11 +109,7 @@ def find_switch_points(
         except ValueError:
             s_star = 0.5 * (s_lo + s_hi)
         v_star = float(plane.mvc(np.array([s_star]))[0])
-        left = plane.mvc(np.array([s_star - 1e3 * h, s_star]))
-        right = plane.mvc(np.array([s_star, s_star + 1e3 * h]))
-        slope_l = (left[1] - left[0]) / (1e3 * h)
-        slope_r = (right[1] - right[0]) / (1e3 * h)
-        kink = abs(slope_r - slope_l) > 1e-3 * (1.0 + abs(slope_l) + abs(slope_r))
+        kink = _has_kink(plane, s_star, 1e3 * h)
         points.append(
             SwitchPoint(
                 s_m=float(s_star),
@@ -133,3 +129,17 @@ def _singular_point(plane: PhasePlane, s_star: float, length: float) -> SwitchPo
     v = plane.mvc(np.array([s_l, s_star, s_r]))
     sd0 = float(v.min()) * (1.0 - START_BELOW_MVC)
     return SwitchPoint(float(s_star), float(v[1]), "singular", s_l, s_r, sd0)
+
+
+def _has_kink(plane: PhasePlane, s_star: float, width: float) -> bool:
+    """True where the MVC's one-sided slopes differ by an amount that does not shrink with the
+    window (a kink); on a smooth MVC the difference falls in proportion to the window."""
+
+    def jump(w):
+        v = plane.mvc(np.array([s_star - w, s_star, s_star + w]))
+        left, right = (v[1] - v[0]) / w, (v[2] - v[1]) / w
+        return abs(right - left), abs(left) + abs(right)
+
+    wide, scale = jump(width)
+    narrow, _ = jump(0.1 * width)
+    return narrow > 0.5 * wide and narrow > 1e-6 * (1.0 + scale)
