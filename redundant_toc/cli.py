@@ -1,4 +1,4 @@
-"""Command line: ``redundant-toc demo | solve | examples``.
+"""Command line: ``redundant-toc demo | solve | compare | simulate | plot | replay | examples``.
 
 Bad input never shows a traceback: a :class:`RedundantTocError` is printed as one line
 (``error: ...``) and the process exits with the error's code (2 bad input, 3 infeasible); any
@@ -12,7 +12,7 @@ import sys
 from dataclasses import replace
 from typing import Optional, Sequence
 
-from .errors import EXIT_INTERNAL, RedundantTocError
+from .errors import EXIT_INTERNAL, ProblemFileError, RedundantTocError
 from .output import write_json
 from .problem import SOLVERS, load_problem
 from .resources import examples_dir
@@ -86,6 +86,135 @@ def _cmd_demo(args) -> int:
         f"  check (constant limits +/-T): bobrow {ours.report.duration_s:.6f} s, "
         f"toppra (2000 points) {theirs.report.duration_s:.6f} s, difference {rel * 100:.3f} %"
     )
+    _write_outputs(solution, args.out)
+    return 0
+
+
+#: where ``demo`` writes its figures and replay unless told otherwise
+DEMO_OUTPUT_DIR = "redundant_toc_output"
+
+
+def _write_outputs(solution, out_dir) -> None:
+    """Simulate, plot and export the HTML replay of a solution into ``out_dir`` (demo)."""
+    from pathlib import Path
+
+    from .plots import file_prefix, plot_solution
+    from .replay import export_html
+    from .simulation import simulate_solution
+
+    simulation = simulate_solution(solution)
+    print(format_simulation(simulation))
+    out = Path(out_dir)
+    files = plot_solution(solution, out, simulation)
+    html = export_html(solution, out / f"{file_prefix(solution.parts.problem)}_replay.html")
+    print(f"  wrote             {len(files) // 2} figures (PNG and SVG) and the replay into "
+          f"{out.resolve()}/")
+    print(f"  replay            open {html.resolve().as_uri()} in a browser (plays offline)")
+
+
+def format_simulation(report) -> str:
+    """The human summary of an open-loop and a feedback simulation."""
+    gains = report.feedback.gains
+    lines = [
+        f"  simulation        ABA, {report.method}, from q0 at rest, piecewise at "
+        f"{len(report.switch_times_s)} switch time(s)"
+        + (f", q0 perturbed by {list(report.initial_offset_rad)} rad"
+           if report.initial_offset_rad else ""),
+        f"  {'':16s}  {'max joint error':>16s} {'max path deviation':>19s} "
+        f"{'final position error':>21s}",
+    ]
+    for label, run in (("open loop", report.open_loop), ("feedback", report.feedback)):
+        lines.append(
+            f"    {label:14s}  {run.max_joint_error_rad:12.3e} rad "
+            f"{run.max_path_deviation_m:17.3e} m {run.final_position_error_m:19.3e} m"
+        )
+    lines.append(
+        f"  feedback law      tau = tau_plan + M(q)(Kp e + Kd de), omega_n = "
+        f"{gains.natural_frequency_rad_s:g} rad/s, zeta = {gains.damping_ratio:g} "
+        f"(Kp = {gains.kp:g} 1/s^2, Kd = {gains.kd:g} 1/s); largest correction "
+        f"{report.feedback.max_feedback_torque_nm:.2e} N*m"
+    )
+    return "\n".join(lines)
+
+
+def _solve_for(args):
+    from .pipeline import solve
+
+    problem = load_problem(args.problem)
+    return solve(problem, grid_points=args.grid_points)
+
+
+def _simulation_options(args):
+    from .simulation import FeedbackGains, SimulationOptions
+
+    if args.natural_frequency <= 0.0 or args.damping <= 0.0:
+        raise ProblemFileError(
+            f"--natural-frequency and --damping must be positive; got "
+            f"{args.natural_frequency} rad/s and {args.damping}"
+        )
+    offset = (args.perturb,) if args.perturb else ()
+    return SimulationOptions(
+        gains=FeedbackGains(args.natural_frequency, args.damping), initial_offset_rad=offset
+    )
+
+
+def _cmd_simulate(args) -> int:
+    from .simulation import simulate_solution
+
+    solution = _solve_for(args)
+    report = simulate_solution(solution, _simulation_options(args))
+    print(f"{report.name}: {solution.report.path}, t_f = {report.duration_s:.6f} s")
+    print(format_simulation(report))
+    if args.json:
+        write_json(args.json, report.to_dict())
+        print(f"  wrote             {args.json}")
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from .plots import plot_solution
+    from .simulation import simulate_solution
+
+    solution = _solve_for(args)
+    simulation = None if args.no_simulation else simulate_solution(solution)
+    files = plot_solution(solution, args.out, simulation)
+    print(f"{solution.parts.problem.name}: wrote {len(files)} files into {args.out}")
+    for path in files:
+        print(f"  {path}")
+    return 0
+
+
+def _cmd_replay(args) -> int:
+    import time
+
+    from .replay import ReplayOptions, ReplayServer, export_html
+
+    if not (args.serve or args.html):
+        raise ProblemFileError("replay needs --serve (live viewer) or --html FILE (or both)")
+    if not args.fps > 0.0:
+        raise ProblemFileError(f"--fps must be positive; got {args.fps}")
+    solution = _solve_for(args)
+    options = ReplayOptions(fps=args.fps)
+    name = solution.parts.problem.name
+    if args.html:
+        path = export_html(solution, args.html, options)
+        print(f"{name}: wrote {path} (standalone, plays offline: open {path.resolve().as_uri()})")
+    if args.serve:
+        with ReplayServer(port=args.port) as server:
+            info = server.show(solution, options)
+            print(f"{name}: meshcat viewer at {server.web_url} (127.0.0.1 only; "
+                  f"{info['frames']} frames at {options.fps:g} fps, looping)")
+            print("  press Ctrl-C to stop" if args.stop_after is None
+                  else f"  stopping after {args.stop_after:g} s", flush=True)
+            try:
+                deadline = None if args.stop_after is None else time.monotonic() + args.stop_after
+                while deadline is None or time.monotonic() < deadline:
+                    if server.process.poll() is not None:
+                        raise RedundantTocError("the meshcat server exited unexpectedly")
+                    time.sleep(0.2)
+            except KeyboardInterrupt:
+                pass
+        print("  viewer stopped")
     return 0
 
 
@@ -131,7 +260,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Time-optimal motion of a redundant arm along a Cartesian path.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="solve the reference example 1 and check it against toppra")
+    demo = sub.add_parser(
+        "demo",
+        help="solve the reference example 1, check it against toppra, simulate it, write the "
+        "figures and the HTML replay",
+    )
+    demo.add_argument("--out", metavar="DIR", default=DEMO_OUTPUT_DIR,
+                      help="output folder for the figures and the replay "
+                      f"(default ./{DEMO_OUTPUT_DIR})")
     demo.set_defaults(run=_cmd_demo)
     solve = sub.add_parser("solve", help="solve a problem file")
     solve.add_argument("problem", help="problem file (TOML) or a shipped example name")
@@ -146,6 +282,37 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--toppra-grid", type=int, default=2000, help="toppra's grid (default 2000)")
     comp.add_argument("--repeats", type=int, default=5, help="repeats per solver (default 5)")
     comp.set_defaults(run=_cmd_compare)
+    sim = sub.add_parser("simulate", help="drive a simulated arm with the planned torques "
+                         "(open loop and with feedback) and measure how it follows the plan")
+    sim.add_argument("problem", help="problem file (TOML) or a shipped example name")
+    sim.add_argument("--json", metavar="OUT.json", help="write the figures as JSON")
+    sim.add_argument("--grid-points", type=int, help="override [solver] grid_points")
+    sim.add_argument("--natural-frequency", type=float, default=30.0, metavar="RAD_S",
+                     help="omega_n of the feedback, rad/s (default 30)")
+    sim.add_argument("--damping", type=float, default=1.0, metavar="ZETA",
+                     help="damping ratio of the feedback (default 1, critical)")
+    sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
+                     help="start every joint this far from q0, rad (default 0)")
+    sim.set_defaults(run=_cmd_simulate)
+    plot = sub.add_parser("plot", help="write the strobe, phase plane, joint and torque figures "
+                          "(PNG and SVG)")
+    plot.add_argument("problem", help="problem file (TOML) or a shipped example name")
+    plot.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    plot.add_argument("--grid-points", type=int, help="override [solver] grid_points")
+    plot.add_argument("--no-simulation", action="store_true",
+                      help="skip the simulation and its tracking figure")
+    plot.set_defaults(run=_cmd_plot)
+    rep = sub.add_parser("replay", help="replay the motion in meshcat: a live viewer on "
+                         "127.0.0.1 or a standalone HTML file")
+    rep.add_argument("problem", help="problem file (TOML) or a shipped example name")
+    rep.add_argument("--serve", action="store_true", help="start a live viewer on 127.0.0.1")
+    rep.add_argument("--html", metavar="FILE.html", help="write a standalone HTML replay")
+    rep.add_argument("--port", type=int, help="HTTP port of the live viewer (default: from 7000)")
+    rep.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    rep.add_argument("--stop-after", type=float, metavar="SECONDS",
+                     help="stop the live viewer after this long (default: at Ctrl-C)")
+    rep.add_argument("--grid-points", type=int, help="override [solver] grid_points")
+    rep.set_defaults(run=_cmd_replay)
     examples = sub.add_parser("examples", help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
     return parser
