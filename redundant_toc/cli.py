@@ -330,6 +330,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into a reader that closed early (| head)
+        sys.stderr.close()
+        return 0
     except Exception as exc:  # a bug: still one line, never a traceback
         print(
             f"internal error: {type(exc).__name__}: {exc} (please report it with the problem file)",
