@@ -63,3 +63,15 @@ class SolverError(InfeasibleError):
 
 class NeedsMultipleSwitchingError(SolverError):
     """A phase-plane curve meets the maximum velocity curve before the curves cross."""
+
+
+class ObstacleSpecError(RedundantTocError):
+    """An obstacle is ill-defined (bad centre, radius, weights, powers or beta)."""
+
+
+class ObstacleError(InfeasibleError):
+    """An obstacle makes the problem unsolvable as posed (on the path, on a joint, unclearable)."""
+
+
+class CollisionError(ObstacleError):
+    """A motion brings a link onto an obstacle (negative clearance)."""

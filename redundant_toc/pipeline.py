@@ -13,6 +13,7 @@ from typing import Optional
 
 import numpy as np
 
+from .avoidance import AvoidanceResult, resolve_with_obstacles
 from .bobrow import BobrowOptions, PhasePlaneSolution, solve_bobrow
 from .errors import PathGeometryError, ProblemFileError
 from .joint_path import JointPath
@@ -46,7 +47,10 @@ class Parts:
         joint_path: q(s) of the redundancy resolution.
         start_offset_m: |stated start - fk(q0)| in m, or None when no start was stated.
         resolve_time_s: wall time of the redundancy resolution, s.
-        obstacles: obstacles in the task plane (empty without any).
+        obstacles: obstacles in the task plane (empty without any), with the constants of the
+            inverse-kinematic function that were used (found ones included).
+        resolution_method: "pseudoinverse", "inverse_function" or "null_space".
+        avoidance: clearance and chosen constants (None without obstacles).
     """
 
     problem: Problem
@@ -57,6 +61,8 @@ class Parts:
     start_offset_m: Optional[float]
     resolve_time_s: float
     obstacles: tuple[Obstacle, ...] = ()
+    resolution_method: str = "pseudoinverse"
+    avoidance: Optional[AvoidanceResult] = None
 
 
 def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
@@ -125,8 +131,21 @@ def build(problem: Problem) -> Parts:
     task_path = make_task_path(problem, start)
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
-    joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
-    return Parts(problem, robot, task_path, limits, joint_path, offset, time.perf_counter() - t0)
+    avoidance = None
+    if problem.obstacles or problem.resolution_method != "pseudoinverse":
+        avoidance = resolve_with_obstacles(
+            robot, task_path, q0, problem.obstacles, problem.resolution_method, options,
+            **problem.avoidance,
+        )
+        joint_path = avoidance.joint_path
+    else:
+        joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    return Parts(
+        problem, robot, task_path, limits, joint_path, offset, time.perf_counter() - t0,
+        obstacles=() if avoidance is None else avoidance.obstacles,
+        resolution_method=problem.resolution_method,
+        avoidance=avoidance,
+    )
 
 
 @dataclass(frozen=True)
@@ -156,7 +175,14 @@ class Solution:
 
 @dataclass(frozen=True)
 class Report:
-    """What the CLI prints and ``--json`` writes (SI units in the names)."""
+    """What the CLI prints and ``--json`` writes (SI units in the names).
+
+    The obstacle fields (None without obstacles): ``min_clearance_m``, the smallest distance from
+    any link segment to any obstacle circle along the motion; ``clearance_by_link_m``, each link's
+    smallest; ``clearance_where``, per link the obstacle (1-based), s_m, t_s and q_rad where it
+    occurs; ``obstacles``, centre, radius and the constants of F used; ``obstacle_search``, what
+    the search for omitted constants did.
+    """
 
     name: str
     solver: str
@@ -178,6 +204,12 @@ class Report:
     resolve_time_s: float
     path: str
     extra: dict = field(default_factory=dict)
+    resolution_method: str = "pseudoinverse"
+    min_clearance_m: Optional[float] = None
+    clearance_by_link_m: Optional[list] = None
+    clearance_where: Optional[list] = None
+    obstacles: Optional[list] = None
+    obstacle_search: Optional[dict] = None
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "extra"}
@@ -239,6 +271,9 @@ def solve(
     trajectory = Trajectory(robot, path, limits, profile)
     path_err, ratio, bang = measure(parts, trajectory)
     q_end = path.q_end
+    clearance = {}
+    if parts.avoidance is not None:
+        clearance = parts.avoidance.report_fields(trajectory.profile)
     report = Report(
         name=problem.name,
         solver=solver,
@@ -262,5 +297,7 @@ def solve(
         solve_time_s=solve_time,
         resolve_time_s=parts.resolve_time_s,
         path=parts.task_path.describe(),
+        resolution_method=parts.resolution_method,
+        **clearance,
     )
     return Solution(parts, solver, grid_points, dynamics, profile, trajectory, solve_time, report)

@@ -21,13 +21,14 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from .errors import ProblemFileError
+from .errors import ObstacleSpecError, ProblemFileError
+from .obstacles import Obstacle
 from .resources import examples_dir
 
 PATH_KINDS = ("line", "arc")
 LIMIT_KINDS = ("constant", "velocity_dependent")
 SOLVERS = ("bobrow", "toppra")
-RESOLUTIONS = ("pseudoinverse",)
+RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space")
 ACCELERATION_FORMS = ("consistent", "minimum_norm")
 GRID_POINTS_RANGE = (10, 200_000)
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -52,8 +53,15 @@ _SCHEMA: dict[str, Any] = {
         "singularity_threshold": float,
         "correction_gain": float,
         "acceleration": str,
+        "null_space_gain": float,
+        "conditioning_threshold": float,
+        "search_budget": int,
     },
+    "obstacles": list,
 }
+
+#: keys of one [[obstacles]] table
+_OBSTACLE_KEYS = ("center", "radius", "weights", "powers", "beta")
 
 
 @dataclass(frozen=True)
@@ -85,7 +93,11 @@ class Problem:
         coefficient: k of the velocity-dependent limits, N*m*s/rad (scalar or per joint).
         solver: "bobrow" or "toppra".
         grid_points: number of grid points of the path discretization.
-        resolution: redundancy-resolution settings.
+        resolution: options of the pseudoinverse resolution (``ResolutionOptions`` fields).
+        resolution_method: "pseudoinverse", "inverse_function" or "null_space".
+        avoidance: options of the obstacle-avoiding resolutions (null_space_gain,
+            conditioning_threshold, search_budget) that the file sets.
+        obstacles: the [[obstacles]] tables.
     """
 
     name: str
@@ -101,6 +113,9 @@ class Problem:
     solver: str = "bobrow"
     grid_points: int = 1000
     resolution: dict = field(default_factory=dict)
+    resolution_method: str = "pseudoinverse"
+    avoidance: dict = field(default_factory=dict)
+    obstacles: tuple[Obstacle, ...] = ()
 
     @property
     def folder(self) -> Optional[Path]:
@@ -267,14 +282,41 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
 
     rtab = _table(data, "redundancy", where, required=False)
     resolution: dict = {}
-    if "method" in rtab:
-        _choice(rtab["method"], where, "redundancy.method", RESOLUTIONS)
+    method = _choice(rtab.get("method", "pseudoinverse"), where, "redundancy.method", RESOLUTIONS)
     for key in ("singularity_threshold", "correction_gain"):
         if key in rtab:
             resolution[key] = _number(rtab[key], where, f"redundancy.{key}", positive=True)
     if "acceleration" in rtab:
         resolution["acceleration"] = _choice(
             rtab["acceleration"], where, "redundancy.acceleration", ACCELERATION_FORMS
+        )
+        if method != "pseudoinverse" and resolution["acceleration"] != "consistent":
+            raise ProblemFileError(
+                f"{where}: redundancy.acceleration = \"minimum_norm\" applies to the "
+                f"pseudoinverse only; the {method} resolution always uses the consistent q''"
+            )
+    avoidance: dict = {}
+    for key in ("null_space_gain", "conditioning_threshold"):
+        if key in rtab:
+            avoidance[key] = _number(rtab[key], where, f"redundancy.{key}", positive=True)
+    if avoidance.get("conditioning_threshold", 0.0) >= 1.0:
+        raise ProblemFileError(
+            f"{where}: redundancy.conditioning_threshold must be below 1 (it is the sine of an "
+            f"angle); got {avoidance['conditioning_threshold']!r}"
+        )
+    if "search_budget" in rtab:
+        budget = rtab["search_budget"]
+        if isinstance(budget, bool) or not isinstance(budget, int) or not 8 <= budget <= 10_000:
+            raise ProblemFileError(
+                f"{where}: redundancy.search_budget must be an integer in [8, 10000] (joint paths "
+                f"tried by the search for obstacle constants); got {budget!r}"
+            )
+        avoidance["search_budget"] = budget
+    obstacles = _obstacles(data.get("obstacles", []), where, dim)
+    if method != "pseudoinverse" and not obstacles:
+        raise ProblemFileError(
+            f"{where}: redundancy.method = {method!r} avoids obstacles but the file has no "
+            f"[[obstacles]] table; add one or use method = \"pseudoinverse\""
         )
 
     return Problem(
@@ -291,7 +333,39 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         solver=solver,
         grid_points=grid,
         resolution=resolution,
+        resolution_method=method,
+        avoidance=avoidance,
+        obstacles=obstacles,
     )
+
+
+def _obstacles(raw, where: str, dim: int) -> tuple[Obstacle, ...]:
+    """Check the [[obstacles]] tables (centre, radius, weights, powers, beta)."""
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise ProblemFileError(
+            f"{where}: obstacles must be an array of tables, written [[obstacles]] (one per "
+            f"obstacle); got {raw!r}"
+        )
+    out = []
+    for k, table in enumerate(raw, 1):
+        at = f"{where}: [[obstacles]] {k}"
+        for key in table:
+            if key not in _OBSTACLE_KEYS:
+                raise ProblemFileError(f"{at}: unknown key {key!r}{_suggest(key, _OBSTACLE_KEYS)}")
+        if "center" not in table:
+            raise ProblemFileError(f"{at}: missing key center ({dim} numbers, m)")
+        center = _vector(table["center"], at, "center", dim)
+        radius = _number(table.get("radius", 0.0), at, "radius")
+        if radius < 0.0:
+            raise ProblemFileError(f"{at}: radius must be >= 0 m; got {radius!r}")
+        weights = _vector(table["weights"], at, "weights") if "weights" in table else None
+        powers = _vector(table["powers"], at, "powers") if "powers" in table else None
+        beta = _vector(table["beta"], at, "beta", 2) if "beta" in table else None
+        try:
+            out.append(Obstacle(center, radius, weights, powers, beta))
+        except ObstacleSpecError as exc:
+            raise ProblemFileError(f"{at}: {exc}") from None
+    return tuple(out)
 
 
 def resolve_problem_path(name_or_path: str | Path) -> Path:

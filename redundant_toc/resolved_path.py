@@ -1,0 +1,189 @@
+r"""What the obstacle-avoiding resolutions share: integrating q'(s) and answering the contract.
+
+The inverse-function (:mod:`.inverse_function`) and null-space (:mod:`.null_space`) resolutions
+follow :mod:`.redundancy`'s pattern: q'(s) = rate(s, q) with a closed-loop correction on the task
+error, integrated from q0 with DOP853 and dense output; terminal events refuse a singular
+configuration, a joint leaving its range and whatever the method adds (an ill-conditioned
+[J; grad F], a link reaching an obstacle); q'' is computed by the method as the derivative of the
+same q' along the path.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import JointLimitError, RedundantTocError, SingularConfigurationError
+from .joint_path import JointPath
+from .obstacles import fmt_q
+from .redundancy import ResolutionOptions, check_reach
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A terminal event of the integration: ``margin(s, q) > 0`` must hold along the path.
+
+    Attributes:
+        margin: (s, q) -> float, positive while the path is admissible.
+        refuse: (s, q) -> None, raises the package error naming s and q.
+    """
+
+    margin: Callable[[float, np.ndarray], float]
+    refuse: Callable[[float, np.ndarray], None]
+
+
+def standard_guards(robot, options: ResolutionOptions) -> list[Guard]:
+    """The singularity (sigma_min(J)) and joint-range guards of the pseudoinverse resolution."""
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    names = robot.joints.names
+    threshold = options.singularity_threshold
+
+    def sigma_min(q):
+        return float(np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1])
+
+    def refuse_singular(s, q):
+        raise SingularConfigurationError(
+            f"the joint path comes near a kinematic singularity at s = {s:.4f} m, "
+            f"q = {fmt_q(q)}: sigma_min(J) = {sigma_min(q):.3g} m/rad reaches the threshold "
+            f"{threshold:g} m/rad (arm stretched out or folded back); change the path, the "
+            f"initial joint angles or the obstacle constants"
+        )
+
+    def refuse_limit(s, q):
+        margins = np.minimum(q - lower, upper - q)
+        j = int(np.argmin(margins))
+        raise JointLimitError(
+            f"{names[j]} leaves its range [{np.degrees(lower[j]):.1f}, "
+            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; "
+            f"change the path, the initial joint angles or the obstacle constants"
+        )
+
+    return [
+        Guard(lambda s, q: sigma_min(q) - threshold, refuse_singular),
+        Guard(lambda s, q: float(np.min(np.minimum(q - lower, upper - q))), refuse_limit),
+    ]
+
+
+def _refuse(guard: Guard, s: float, q: np.ndarray) -> None:
+    """Raise the guard's error with the failing s (m) and q (rad) attached as attributes."""
+    try:
+        guard.refuse(s, q)
+    except RedundantTocError as exc:
+        exc.s_m, exc.q_rad = s, tuple(np.asarray(q, dtype=float).tolist())
+        raise
+
+
+def integrate_rates(
+    robot,
+    task_path,
+    q0: np.ndarray,
+    rate: Callable[[float, np.ndarray], np.ndarray],
+    guards: Sequence[Guard],
+    options: ResolutionOptions,
+    explain_failure: Optional[Callable[[float, np.ndarray], None]] = None,
+):
+    """Integrate q' = rate(s, q) from q0 over [0, length] with DOP853 and dense output.
+
+    ``explain_failure(s, q)``, when given, may raise a more precise error where the integrator
+    gives up (a step size collapse) before the generic one is raised.
+
+    Returns:
+        scipy's dense ``OdeSolution`` of q(s).
+
+    Raises:
+        WorkspaceError: the path leaves the arm's reach.
+        RedundantTocError: a guard fails at q0 or along the path (its own error), or the
+            integration fails (SingularConfigurationError).
+    """
+    check_reach(robot, task_path)
+    q0 = np.asarray(q0, dtype=float)
+    for guard in guards:
+        if guard.margin(0.0, q0) <= 0.0:
+            _refuse(guard, 0.0, q0)
+    events = []
+    for guard in guards:
+        def event(s, q, guard=guard):
+            return guard.margin(s, q)
+
+        event.terminal = True
+        events.append(event)
+    sol = solve_ivp(
+        rate,
+        (0.0, task_path.length),
+        q0,
+        method="DOP853",
+        rtol=options.rtol,
+        atol=options.atol,
+        dense_output=True,
+        events=events,
+    )
+    for guard, s_hit, q_hit in zip(guards, sol.t_events, sol.y_events):
+        if s_hit.size:
+            _refuse(guard, float(s_hit[0]), q_hit[0])
+    if sol.status != 0:
+        if explain_failure is not None:
+            explain_failure(float(sol.t[-1]), sol.y[:, -1])
+        raise SingularConfigurationError(
+            f"the joint path integration failed at s = {sol.t[-1]:.4f} m, "
+            f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
+        )
+    return sol.sol
+
+
+class ResolvedJointPath(JointPath):
+    """A joint path integrated from q0; subclasses give ``_rates(s, q) -> (q', q'')``.
+
+    Attributes:
+        robot: the arm.   task_path: r(s).   options: the resolution options used.
+        max_task_error_m: largest |fk(q(s)) - r(s)| on the check grid, m.
+        min_singular_value: smallest sigma_min(J) on the check grid, m/rad.
+    """
+
+    def __init__(self, robot, task_path, solution, options, check_points: int = 2001) -> None:
+        self.robot = robot
+        self.task_path = task_path
+        self.options = options
+        self._sol = solution
+        self._length = float(task_path.length)
+        grid = np.linspace(0.0, self._length, check_points)
+        q = self._sol(grid).T
+        err = np.linalg.norm(robot.fk_many(q) - task_path.position(grid), axis=1)
+        self.max_task_error_m = float(err.max())
+        self.min_singular_value = float(
+            min(np.linalg.svd(robot.jacobian(qi), compute_uv=False)[-1] for qi in q)
+        )
+
+    @property
+    def length(self) -> float:
+        return self._length
+
+    @property
+    def dof(self) -> int:
+        return self.robot.nq
+
+    def q(self, s) -> np.ndarray:
+        """Joint angles in rad (dense output only, no rates)."""
+        s_arr = np.asarray(s, dtype=float)
+        q = self._sol(np.clip(s_arr, 0.0, self._length))
+        return q.T if s_arr.ndim else q
+
+    def derivatives(self, s):
+        s_arr = np.asarray(s, dtype=float)
+        scalar = s_arr.ndim == 0
+        s_arr = np.clip(np.atleast_1d(s_arr), 0.0, self._length)
+        q = np.atleast_2d(self._sol(s_arr).T)
+        dq = np.empty_like(q)
+        ddq = np.empty_like(q)
+        for k in range(s_arr.shape[0]):
+            dq[k], ddq[k] = self._rates(float(s_arr[k]), q[k])
+        if scalar:
+            return q[0], dq[0], ddq[0]
+        return q, dq, ddq
+
+    @abstractmethod
+    def _rates(self, s: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q'(s) (rad/m) and the consistent q''(s) (rad/m^2) at (s, q)."""
