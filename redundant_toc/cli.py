@@ -26,7 +26,12 @@ def format_report(report) -> str:
     """The human summary of a solved problem."""
     lines = [
         f"{report.name}: {report.path}",
-        f"  solver            {report.solver} on {report.grid_points} grid points",
+        f"  solver            {report.solver} on {report.grid_points} grid points"
+        + (
+            f" (refined from {report.grid_points_requested} to keep the torques within bounds)"
+            if report.grid_points_requested not in (None, report.grid_points)
+            else ""
+        ),
         f"  torque limits     {report.torque_limits}",
         f"  duration          {report.duration_s:.6f} s",
     ]
@@ -54,6 +59,11 @@ def format_report(report) -> str:
         f"  solve time        {report.solve_time_s * 1e3:.1f} ms (dynamics + time-optimal solve; "
         f"joint path {report.resolve_time_s * 1e3:.1f} ms)",
     ]
+    from .clearance import format_clearance
+
+    clearance = format_clearance(report)
+    if clearance:
+        lines.append(clearance)
     return "\n".join(lines)
 
 

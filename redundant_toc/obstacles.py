@@ -82,8 +82,8 @@ class Obstacle:
             w = _finite_tuple(self.weights, "obstacle weights")
             if not any(w):
                 raise ObstacleSpecError(
-                    f"obstacle weights are all 0: F(q) is constant and [J; grad F] singular; "
-                    f"give at least one non-zero weight (or omit weights to have them found)"
+                    "obstacle weights are all 0: F(q) is constant and [J; grad F] singular; "
+                    "give at least one non-zero weight (or omit weights to have them found)"
                 )
             set_(self, "weights", w)
         if self.powers is not None:

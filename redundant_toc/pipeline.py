@@ -14,18 +14,18 @@ from typing import Optional
 import numpy as np
 
 from .avoidance import AvoidanceResult, resolve_with_obstacles
-from .bobrow import BobrowOptions, PhasePlaneSolution, solve_bobrow
+from .bobrow import BobrowOptions
 from .errors import PathGeometryError, ProblemFileError
 from .joint_path import JointPath
 from .obstacles import Obstacle
-from .path_dynamics import PathDynamics, compute_path_dynamics
-from .phase_plane import PhasePlane
+from .path_dynamics import PathDynamics
 from .problem import SOLVERS, Problem
 from .redundancy import ResolutionOptions, resolve_pseudoinverse
 from .resources import resolve_urdf
 from .robot_model import RobotModel
 from .task_path import ArcPath, LinePath, TaskPath
 from .torque_limits import ConstantTorqueLimits, TorqueLimits, VelocityDependentTorqueLimits
+from .time_optimal import solve_time_optimal
 from .trajectory import Trajectory
 
 #: an explicit path start farther than this from fk(q0) is refused, in m
@@ -177,6 +177,10 @@ class Solution:
 class Report:
     """What the CLI prints and ``--json`` writes (SI units in the names).
 
+    ``grid_points`` is the grid finally used; ``grid_points_requested`` the one asked for (the
+    solver refines the grid when the output, resampled at 1 kHz, would overshoot a torque bound by
+    more than 0.1 %, see :mod:`.time_optimal`).
+
     The obstacle fields (None without obstacles): ``min_clearance_m``, the smallest distance from
     any link segment to any obstacle circle along the motion; ``clearance_by_link_m``, each link's
     smallest; ``clearance_where``, per link the obstacle (1-based), s_m, t_s and q_rad where it
@@ -210,6 +214,7 @@ class Report:
     clearance_where: Optional[list] = None
     obstacles: Optional[list] = None
     obstacle_search: Optional[dict] = None
+    grid_points_requested: Optional[int] = None
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "extra"}
@@ -259,10 +264,11 @@ def solve(
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
     t0 = time.perf_counter()
+    grid_used = grid_points
     if solver == "bobrow":
-        dynamics = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, grid_points))
-        profile = solve_bobrow(PhasePlane(limits.rows(dynamics)), options)
+        result = solve_time_optimal(robot, path, limits, grid_points, options, CHECK_RATE_HZ)
         solve_time = time.perf_counter() - t0
+        dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
     else:
         from .toppra_adapter import solve_toppra
 
@@ -277,7 +283,7 @@ def solve(
     report = Report(
         name=problem.name,
         solver=solver,
-        grid_points=grid_points,
+        grid_points=grid_used,
         torque_limits=limits.describe(),
         duration_s=trajectory.duration_s,
         switches=[
@@ -298,6 +304,7 @@ def solve(
         resolve_time_s=parts.resolve_time_s,
         path=parts.task_path.describe(),
         resolution_method=parts.resolution_method,
+        grid_points_requested=grid_points,
         **clearance,
     )
-    return Solution(parts, solver, grid_points, dynamics, profile, trajectory, solve_time, report)
+    return Solution(parts, solver, grid_used, dynamics, profile, trajectory, solve_time, report)

@@ -178,7 +178,7 @@ def resolve_pseudoinverse(
     """
     q0 = np.asarray(q0, dtype=float)
     if options.acceleration not in ("consistent", "minimum_norm"):
-        raise ValueError(f"acceleration must be 'consistent' or 'minimum_norm'")
+        raise ValueError("acceleration must be 'consistent' or 'minimum_norm'")
     check_reach(robot, task_path)
     lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
     names = robot.joints.names

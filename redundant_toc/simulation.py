@@ -283,7 +283,7 @@ def simulate(
         offset = np.broadcast_to(np.asarray(options.initial_offset_rad, dtype=float), (n,))
         q0 = q0 + offset
     y = np.concatenate((q0, np.zeros(n)))  # at rest
-    t_parts, y_parts, plan_parts = [], [], []
+    t_parts, y_parts = [], []
     evaluations = 0
     pieces = len(bounds) - 1
     for k in range(pieces):

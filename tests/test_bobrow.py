@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from redundant_toc.bobrow import SwitchKind, solve_bobrow
-from redundant_toc.errors import NeedsMultipleSwitchingError
 from redundant_toc.path_dynamics import compute_path_dynamics
 from redundant_toc.phase_plane import PhasePlane
 from redundant_toc.redundancy import resolve_pseudoinverse

@@ -1,0 +1,34 @@
+"""Every script in scripts/ runs (small arguments), so that none of them rots."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+
+RUNS = {
+    "reference_results.py": ["--examples", "example1", "--grid-points", "200", "--toppra-grids", "300"],
+    "robustness.py": ["--cases", "3", "--ours-grid", "300", "--toppra-grid", "500"],
+    "convergence.py": ["--examples", "example1", "--grids", "50", "--reference-grid", "400"],
+    "compare_toppra.py": ["--examples", "example1", "--repeats", "1"],
+    "phase_plane_figures.py": ["--examples", "multi_arc", "--out", "{tmp}"],
+    "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
+                            "--grid-points", "200"],
+}
+
+
+def test_every_script_has_a_smoke_run():
+    assert sorted(p.name for p in SCRIPTS.glob("*.py")) == sorted(RUNS)
+
+
+@pytest.mark.parametrize("script", sorted(RUNS))
+def test_script_runs(script, tmp_path):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in RUNS[script]]
+    run = subprocess.run([sys.executable, str(SCRIPTS / script), *args], capture_output=True,
+                         text=True, timeout=600, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip()
