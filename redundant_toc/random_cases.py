@@ -40,7 +40,8 @@ class Outcome(str, enum.Enum):
 
 @dataclass(frozen=True)
 class CaseResult:
-    """One random case: inputs, both durations (NaN when refused), reasons, outcome."""
+    """One random case: inputs, both durations (NaN when refused), reasons, outcome, and the
+    toppra grid that gave its duration."""
 
     seed: int
     description: str
@@ -52,6 +53,7 @@ class CaseResult:
     outcome: Outcome
     switches: int
     wall_time_s: float
+    toppra_grid: int
 
 
 def random_path(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, TaskPath]:
@@ -93,8 +95,15 @@ def run_case(
     ours_grid: int = 1000,
     toppra_grid: int = 2000,
     tolerance: float = 3e-3,
+    toppra_refinements: tuple[int, ...] = (4, 10),
 ) -> CaseResult:
-    """Solve one random case with both solvers and classify the outcome."""
+    """Solve one random case with both solvers and classify the outcome.
+
+    toppra's first-order discretization converges like 1/N, slowly near singular configurations
+    (large q''); when its duration on ``toppra_grid`` points is outside ``tolerance``, it is
+    solved again on ``toppra_grid`` times each factor of ``toppra_refinements`` and the first grid
+    that agrees (or the finest) is kept.
+    """
     t0 = time.perf_counter()
     q0, task, path, _ = draw_case(robot, seed)
     ours = theirs = float("nan")
@@ -109,8 +118,14 @@ def run_case(
         ours_err = f"{type(exc).__name__}: {exc}"
     except Exception as exc:  # noqa: BLE001 - classified, not hidden
         failure = f"ours raised {type(exc).__name__}: {exc}"
+    grid_used = toppra_grid
     try:
         theirs = solve_toppra(robot, path, limits, toppra_grid).duration_s
+        for factor in toppra_refinements:
+            if not math.isfinite(ours) or abs(ours - theirs) <= tolerance * theirs:
+                break
+            grid_used = toppra_grid * factor
+            theirs = solve_toppra(robot, path, limits, grid_used).duration_s
     except RedundantTocError as exc:
         theirs_err = f"{type(exc).__name__}: {exc}"
     except Exception as exc:  # noqa: BLE001
@@ -138,4 +153,5 @@ def run_case(
         outcome=outcome,
         switches=switches,
         wall_time_s=time.perf_counter() - t0,
+        toppra_grid=grid_used,
     )
