@@ -1,26 +1,78 @@
-r"""What the obstacle-avoiding resolutions share: integrating q'(s) and answering the contract.
+r"""What every redundancy resolution shares: integrating q'(s) and answering the contract.
 
-The inverse-function (:mod:`.inverse_function`) and null-space (:mod:`.null_space`) resolutions
-follow :mod:`.redundancy`'s pattern: q'(s) = rate(s, q) with a closed-loop correction on the task
-error, integrated from q0 with DOP853 and dense output; terminal events refuse a singular
-configuration, a joint leaving its range and whatever the method adds (an ill-conditioned
-[J; grad F], a link reaching an obstacle); q'' is computed by the method as the derivative of the
-same q' along the path.
+The pseudoinverse (:mod:`.redundancy`), inverse-function (:mod:`.inverse_function`) and
+null-space (:mod:`.null_space`) resolutions all integrate q'(s) = rate(s, q), with a closed-loop
+correction on the task error, from q0 with DOP853 and dense output; terminal events (guards)
+refuse a singular configuration, a joint leaving its range and whatever the method adds (an
+ill-conditioned [J; grad F], a link reaching an obstacle); q'' is computed by the method as the
+derivative of the same q' along the path.
 """
 
 from __future__ import annotations
 
 from abc import abstractmethod
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .errors import JointLimitError, RedundantTocError, SingularConfigurationError
+from .errors import JointLimitError, RedundantTocError, SingularConfigurationError, WorkspaceError
 from .joint_path import JointPath
 from .obstacles import fmt_q
-from .redundancy import ResolutionOptions, check_reach
+
+if TYPE_CHECKING:
+    from .robot_model import RobotModel
+    from .task_path import TaskPath
+
+#: Smallest admissible singular value of the task Jacobian, in m/rad. On the reference arm
+#: (reach 1.28 m) the examples keep sigma_min above 0.1; 0.01 m/rad is about 0.8 % of the
+#: reach, where the joint rates for a unit tip speed exceed 100 rad/m.
+DEFAULT_SINGULARITY_THRESHOLD = 0.01
+
+#: Gain K of the closed-loop correction, in 1/m: a task error decays like exp(-K s).
+DEFAULT_CORRECTION_GAIN = 20.0
+
+
+@dataclass(frozen=True)
+class ResolutionOptions:
+    """Options of the pseudoinverse resolution.
+
+    Attributes:
+        singularity_threshold: smallest admissible sigma_min(J), m/rad.
+        correction_gain: K of the task-error feedback, 1/m.
+        rtol: relative tolerance of the ODE integration.
+        atol: absolute tolerance of the ODE integration, rad.
+        acceleration: ``"consistent"`` (derivative of q') or ``"minimum_norm"`` (the source's
+            [4.7.3], for comparison).
+    """
+
+    singularity_threshold: float = DEFAULT_SINGULARITY_THRESHOLD
+    correction_gain: float = DEFAULT_CORRECTION_GAIN
+    rtol: float = 1e-11
+    atol: float = 1e-12
+    acceleration: str = "consistent"
+
+
+def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> None:
+    """Refuse a task path that leaves the ball the arm can reach.
+
+    Raises:
+        WorkspaceError: naming the first s where |r(s) - base| exceeds the reach radius.
+    """
+    s = np.linspace(0.0, task_path.length, samples)
+    dist = np.linalg.norm(task_path.position(s) - robot.base_position(), axis=1)
+    reach = robot.reach_radius()
+    outside = np.nonzero(dist > reach)[0]
+    if outside.size:
+        k = outside[0]
+        raise WorkspaceError(
+            f"the path leaves the arm's reach at s = {s[k]:.4f} m: the point "
+            f"{np.round(task_path.position(s[k]), 4).tolist()} m is {dist[k]:.4f} m from the base, "
+            f"beyond the reach of {reach:.4f} m; shorten the path or move it inward"
+        )
+
+
 
 
 @dataclass(frozen=True)
@@ -36,8 +88,14 @@ class Guard:
     refuse: Callable[[float, np.ndarray], None]
 
 
-def standard_guards(robot, options: ResolutionOptions) -> list[Guard]:
-    """The singularity (sigma_min(J)) and joint-range guards of the pseudoinverse resolution."""
+def standard_guards(
+    robot, options: ResolutionOptions,
+    hint: str = "change the path, the initial joint angles or the obstacle constants",
+) -> list[Guard]:
+    """The singularity (sigma_min(J)) and joint-range guards every resolution has.
+
+    ``hint`` ends each message: what the user can change.
+    """
     lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
     names = robot.joints.names
     threshold = options.singularity_threshold
@@ -49,8 +107,7 @@ def standard_guards(robot, options: ResolutionOptions) -> list[Guard]:
         raise SingularConfigurationError(
             f"the joint path comes near a kinematic singularity at s = {s:.4f} m, "
             f"q = {fmt_q(q)}: sigma_min(J) = {sigma_min(q):.3g} m/rad reaches the threshold "
-            f"{threshold:g} m/rad (arm stretched out or folded back); change the path, the "
-            f"initial joint angles or the obstacle constants"
+            f"{threshold:g} m/rad (arm stretched out or folded back); {hint}"
         )
 
     def refuse_limit(s, q):
@@ -58,8 +115,7 @@ def standard_guards(robot, options: ResolutionOptions) -> list[Guard]:
         j = int(np.argmin(margins))
         raise JointLimitError(
             f"{names[j]} leaves its range [{np.degrees(lower[j]):.1f}, "
-            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; "
-            f"change the path, the initial joint angles or the obstacle constants"
+            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; {hint}"
         )
 
     return [
