@@ -16,6 +16,7 @@ RUNS = {
     "convergence.py": ["--examples", "example1", "--grids", "50", "--reference-grid", "400"],
     "compare_toppra.py": ["--examples", "example1", "--repeats", "1"],
     "phase_plane_figures.py": ["--examples", "multi_arc", "--out", "{tmp}"],
+    "integrator_comparison.py": ["--examples", "example1", "--grid-points", "100", "--repeats", "1"],
     "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
                             "--grid-points", "200"],
 }
