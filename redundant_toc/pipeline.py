@@ -263,11 +263,10 @@ def solve(
     parts = parts or build(problem)
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
-    t0 = time.perf_counter()
     grid_used = grid_points
     if solver == "bobrow":
         result = solve_time_optimal(robot, path, limits, grid_points, options, CHECK_RATE_HZ)
-        solve_time = time.perf_counter() - t0
+        solve_time = result.solve_time_s
         dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
     else:
         from .toppra_adapter import solve_toppra

@@ -10,6 +10,7 @@ is reported.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,9 @@ class TimeOptimalResult:
         check: the trajectory resampled at the check rate.
         grid_points_requested: grid asked for.
         grid_points: grid finally used (larger when refinement was needed).
+        solve_time_s: wall time of path dynamics plus phase-plane solve, summed over the
+            refinement passes, s.
+        check_time_s: wall time of the 1 kHz torque checks, s.
     """
 
     profile: PhasePlaneSolution
@@ -46,6 +50,8 @@ class TimeOptimalResult:
     check: TrajectorySample
     grid_points_requested: int
     grid_points: int
+    solve_time_s: float
+    check_time_s: float
 
 
 def solve_time_optimal(
@@ -64,14 +70,21 @@ def solve_time_optimal(
         RedundantTocError: from the solver; SolverError when refinement does not help.
     """
     n = int(grid_points)
+    solve_time = check_time = 0.0
     for _ in range(max_refinements + 1):
+        t0 = time.perf_counter()
         dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, n))
         profile = solve_bobrow(PhasePlane(limits.rows(dyn)), options)
+        t1 = time.perf_counter()
         trajectory = Trajectory(robot, path, limits, profile)
         check = trajectory.resample(check_rate_hz)
         ratio = float(check.torque_ratio.max())
+        solve_time += t1 - t0
+        check_time += time.perf_counter() - t1
         if ratio <= max_torque_ratio:
-            return TimeOptimalResult(profile, dyn, trajectory, check, int(grid_points), n)
+            return TimeOptimalResult(
+                profile, dyn, trajectory, check, int(grid_points), n, solve_time, check_time
+            )
         n *= 2
     raise SolverError(
         f"the torques exceed their bounds by {100 * (ratio - 1):.2f} % even on {n // 2} grid "
