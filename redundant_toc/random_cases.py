@@ -54,6 +54,7 @@ class CaseResult:
     switches: int
     wall_time_s: float
     toppra_grid: int
+    path_refusals: tuple[str, ...] = ()
 
 
 def random_path(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, TaskPath]:
@@ -77,14 +78,17 @@ def random_path(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray
 
 
 def draw_case(robot: RobotModel, seed: int, max_draws: int = 200):
-    """(q0, task path, joint path, draws) for ``seed``: redrawn until the joint path is accepted."""
+    """(q0, task path, joint path, refusals) for ``seed``: redrawn until the joint path is
+    accepted; ``refusals`` lists the error class of every rejected draw (before either solver
+    runs, so both would refuse it: reach, singularity, joint range)."""
     rng = np.random.default_rng(seed)
-    for draw in range(1, max_draws + 1):
+    refusals: list[str] = []
+    for _ in range(max_draws):
         q0, task = random_path(robot, rng)
         try:
-            return q0, task, resolve_pseudoinverse(robot, task, q0), draw
-        except RedundantTocError:
-            continue
+            return q0, task, resolve_pseudoinverse(robot, task, q0), tuple(refusals)
+        except RedundantTocError as exc:
+            refusals.append(type(exc).__name__)
     raise RuntimeError(f"seed {seed}: no acceptable path in {max_draws} draws")
 
 
@@ -105,7 +109,7 @@ def run_case(
     that agrees (or the finest) is kept.
     """
     t0 = time.perf_counter()
-    q0, task, path, _ = draw_case(robot, seed)
+    q0, task, path, refusals = draw_case(robot, seed)
     ours = theirs = float("nan")
     ours_err = theirs_err = None
     switches = 0
@@ -154,4 +158,5 @@ def run_case(
         switches=switches,
         wall_time_s=time.perf_counter() - t0,
         toppra_grid=grid_used,
+        path_refusals=refusals,
     )

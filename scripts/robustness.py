@@ -36,12 +36,14 @@ def main(argv=None) -> int:
     outcomes = collections.Counter()
     switch_counts = collections.Counter()
     toppra_grids = collections.Counter()
+    path_refusals = collections.Counter()
     diffs, bad = [], []
     start = time.perf_counter()
     for k, seed in enumerate(range(args.first_seed, args.first_seed + args.cases), 1):
         res = run_case(robot, seed, limits, args.ours_grid, args.toppra_grid, args.tolerance)
         outcomes[res.outcome.value] += 1
         toppra_grids[res.toppra_grid] += 1
+        path_refusals.update(res.path_refusals)
         if res.outcome is Outcome.AGREE:
             diffs.append(res.rel_diff)
             switch_counts[res.switches] += 1
@@ -60,6 +62,8 @@ def main(argv=None) -> int:
         print(f"  [{lo:.0e}, {hi:.0e})  {count:5d}  {'#' * int(60 * count / max(1, len(diffs)))}")
     if diffs:
         print(f"  median {np.median(diffs):.2e}, max {np.max(diffs):.2e}")
+    print(f"random paths refused before the solvers and redrawn ({sum(path_refusals.values())}): "
+          + (", ".join(f"{k}: {v}" for k, v in path_refusals.most_common()) or "none"))
     print("toppra grid that agreed (refined only when 2000 points did not): "
           + ", ".join(f"{n}: {c}" for n, c in sorted(toppra_grids.items())))
     print("switches per agreeing case: " + ", ".join(f"{n}: {c}" for n, c in sorted(switch_counts.items())))
