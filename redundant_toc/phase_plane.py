@@ -20,6 +20,7 @@ Units: s in m, sd in m/s, sdd in m/s^2; rows in whatever unit the constraint has
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -114,26 +115,38 @@ class PhasePlane:
         return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
 
     def limits_at(self, s: float, sd: float) -> tuple[float, float, float]:
-        """Scalar fast path of :meth:`limits` (the integrators call it at every stage)."""
+        """Scalar fast path of :meth:`limits` (the integrators call it at every stage).
+
+        Same arithmetic as :meth:`limits`, on Python floats: for m of a few rows that is several
+        times faster than numpy's per-call overhead.
+        """
         k = min(max(bisect_right(self._knots, s) - 1, 0), len(self._knots) - 2)
         d = s - self._knots[k]
         c = self._coef[k]
-        vals = ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+        v = (((c[0] * d + c[1]) * d + c[2]) * d + c[3]).tolist()
         m = self.m
-        a, b, e, cc = vals[:m], vals[m : 2 * m], vals[2 * m : 3 * m], vals[3 * m : 4 * m]
         if self.affine:
-            lo, hi = vals[4 * m : 5 * m], vals[5 * m :]
+            lo, hi = v[4 * m : 5 * m], v[5 * m : 6 * m]
         else:
-            lo, hi = self.rows.bounds_fn(np.array([s]), np.array([sd]))
-            lo, hi = lo[0], hi[0]
-        r = (b * sd + e) * sd + cc
-        small = np.abs(a) <= self._a_eps
-        if small.any():
-            f, g, z = self.limits(s, sd)
-            return float(f[0]), float(g[0]), float(z[0])
-        x1 = (lo - r) / a
-        x2 = (hi - r) / a
-        return float(np.minimum(x1, x2).max()), float(np.maximum(x1, x2).min()), float("inf")
+            lo_a, hi_a = self.rows.bounds_fn(np.array([s]), np.array([sd]))
+            lo, hi = lo_a[0].tolist(), hi_a[0].tolist()
+        eps = self._a_eps
+        f, g, z = -math.inf, math.inf, math.inf
+        for j in range(m):
+            a = v[j]
+            r = (v[m + j] * sd + v[2 * m + j]) * sd + v[3 * m + j]
+            if abs(a) <= eps:
+                z = min(z, hi[j] - r, r - lo[j])
+                continue
+            x1 = (lo[j] - r) / a
+            x2 = (hi[j] - r) / a
+            if a < 0.0:
+                x1, x2 = x2, x1
+            if x1 > f:
+                f = x1
+            if x2 < g:
+                g = x2
+        return f, g, z
 
     def margin_at(self, s: float, sd: float) -> float:
         """Scalar fast path of :meth:`margin`."""

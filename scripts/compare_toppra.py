@@ -36,6 +36,8 @@ def main(argv=None) -> None:
     parser.add_argument("--examples", nargs="+", default=EXAMPLES)
     parser.add_argument("--target", type=float, default=1e-4)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--same-grid", type=int, nargs="*", default=[1000],
+                        help="also time both solvers on these equal grids")
     args = parser.parse_args(argv)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}; target {args.target:g}, median of {args.repeats}")
@@ -54,6 +56,19 @@ def main(argv=None) -> None:
         b = run_toppra(parts, n_top, args.repeats)
         print(f"| {problem.name} | {n_ours} | {a.solve_time_s * 1e3:.1f} | {n_top} | "
               f"{b.solve_time_s * 1e3:.1f} | {a.solve_time_s / b.solve_time_s:.3f} |")
+    if not args.same_grid:
+        return
+    print("\nequal grids: | example | grid | ours error | ours time (ms) | toppra error | toppra time (ms) |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name in args.examples:
+        problem = load_problem(name)
+        parts = constant_parts(build(problem))
+        ref = run_bobrow(parts, 10000, 1).duration_s
+        for n in args.same_grid:
+            a, b = run_bobrow(parts, n, args.repeats), run_toppra(parts, n, args.repeats)
+            print(f"| {problem.name} | {n} | {abs(a.duration_s - ref) / ref:.1e} | "
+                  f"{a.solve_time_s * 1e3:.1f} | {abs(b.duration_s - ref) / ref:.1e} | "
+                  f"{b.solve_time_s * 1e3:.1f} |")
 
 
 if __name__ == "__main__":
