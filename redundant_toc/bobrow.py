@@ -71,6 +71,9 @@ class BobrowOptions:
         rtol: relative tolerance of the time-domain integration.
         atol: absolute tolerance, in m and m/s.
         max_duration_s: a curve still running after this time is reported as stalled.
+        max_evaluations: a curve whose integration needs more right-hand-side evaluations than
+            this is given up (SolverError) instead of crawling on (the shipped examples need a
+            few thousand in all; a stiff problem, e.g. a huge velocity coefficient, millions).
         integrator: ``"dop853"`` (adaptive 8th-order Runge-Kutta in time, the default) or
             ``"bulirsch_stoer"`` (the source's rational extrapolation of the inverse-Euler step
             [4.13], for comparison).
@@ -79,6 +82,7 @@ class BobrowOptions:
     rtol: float = 1e-10
     atol: float = 1e-12
     max_duration_s: float = 1e4
+    max_evaluations: int = 200_000
     integrator: str = "dop853"
 
 
@@ -299,20 +303,37 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
     if options.integrator != "dop853":
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
+    calls = [0]
+
     def rhs(tau, y):
+        calls[0] += 1
+        if calls[0] > options.max_evaluations:
+            raise _Crawling(y)
         f, g, _ = plane.limits_at(y[0], max(y[1], 0.0))
         return (sign * y[1], sign * (g if accel == "max" else f))
 
-    sol = solve_ivp(
-        rhs,
-        (0.0, options.max_duration_s),
-        y0,
-        method="DOP853",
-        rtol=options.rtol,
-        atol=options.atol,
-        dense_output=True,
-        events=events,
-    )
+    curve = "acceleration" if accel == "max" else "deceleration"
+    where = f"the {curve} curve from s = {y0[0]:.4f} m"
+    try:
+        sol = solve_ivp(
+            rhs,
+            (0.0, options.max_duration_s),
+            y0,
+            method="DOP853",
+            rtol=options.rtol,
+            atol=options.atol,
+            dense_output=True,
+            events=events,
+        )
+    except _Crawling as crawl:
+        raise SolverError(
+            f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
+            f"{crawl.args[0][0]:.4f} m at sd = {crawl.args[0][1]:.3g} m/s (the phase plane is "
+            f"stiff there: typically a huge torque_limits.coefficient or limits barely above "
+            f"what the path needs); change the limits"
+        ) from None
+    if sol.t.size < 2:  # failed on the first step: no dense output to build a curve from
+        raise SolverError(f"{where} cannot be integrated: {sol.message}; check the torque limits")
     hits = tuple(
         (float(t[0]), tuple(float(v) for v in y[0])) if t.size else None
         for t, y in zip(sol.t_events, sol.y_events)
@@ -334,23 +355,57 @@ def _mvc_event(plane: PhasePlane, s_start: float):
     return event
 
 
+class _Crawling(Exception):
+    """Raised inside a curve's integration past ``max_evaluations`` (args: the state y)."""
+
+
+#: what goes wrong at a path end, and what it means for the motion
+REST_FAILURES = {
+    "hold": ("cannot hold the arm at rest", "no motion along the path can {verb} there"),
+    "start": ("allow no forward acceleration from rest", "the motion cannot start"),
+    "stop": ("allow no deceleration into rest", "the motion cannot stop there"),
+}
+
+
+def _rest_error(plane: PhasePlane, s: float, what: str, failure: str) -> TorqueInfeasibleError:
+    """The error for a path end that the limits make impossible at rest, naming the worst row.
+
+    The error carries ``s_m``, ``failure`` (a key of :data:`REST_FAILURES`), ``row`` (0-based,
+    the row whose torque at rest is farthest outside its bounds), ``holding`` (that torque, the
+    row's c at rest) and ``bounds`` (its lo, hi there), so that a caller who knows the robot can
+    name the joint.
+    """
+    _, _, _, c, lo, hi = plane.coefficients(s)
+    if not plane.affine:
+        lo, hi = plane.rows.bounds_fn(np.array([s]), np.array([0.0]))
+    c, lo, hi = c[0], np.asarray(lo)[0], np.asarray(hi)[0]
+    excess = np.maximum(lo - c, c - hi)  # > 0: the holding term alone is outside the bounds
+    j = int(np.argmax(excess))
+    detail = (
+        f"row {j + 1} needs {c[j]:.4g} at rest, outside its bounds [{lo[j]:.4g}, {hi[j]:.4g}]"
+        if excess[j] > 0.0 else "no acceleration satisfies every row at once"
+    )
+    problem, consequence = REST_FAILURES[failure]
+    verb = "start" if what == "start" else "end"
+    err = TorqueInfeasibleError(
+        f"the torque limits {problem} at the path {what} (s = {s:.4f} m): {detail}, so "
+        f"{consequence.format(verb=verb)}; raise the limits"
+    )
+    err.s_m, err.failure, err.row = s, failure, j
+    err.holding, err.bounds = float(c[j]), (float(lo[j]), float(hi[j]))
+    return err
+
+
 def _check_rest_ends(plane: PhasePlane) -> None:
     s_f = plane.length
     for s_check, what in ((0.0, "start"), (s_f, "end")):
         f, g, z = plane.limits(s_check, 0.0)
         if z[0] < 0.0 or f[0] > g[0]:
-            raise TorqueInfeasibleError(
-                f"the torque limits cannot hold the arm at rest at the path {what} "
-                f"(s = {s_check:.4f} m); raise the limits"
-            )
+            raise _rest_error(plane, s_check, what, "hold")
     if plane.limits(0.0, 0.0)[1][0] <= 0.0:
-        raise TorqueInfeasibleError(
-            "the torque limits allow no forward acceleration from rest at s = 0 m; raise the limits"
-        )
+        raise _rest_error(plane, 0.0, "start", "start")
     if plane.limits(s_f, 0.0)[0][0] >= 0.0:
-        raise TorqueInfeasibleError(
-            f"the torque limits allow no deceleration into rest at s = {s_f:.4f} m; raise the limits"
-        )
+        raise _rest_error(plane, s_f, "end", "stop")
 
 
 def _accelerate(plane, s0: float, sd0: float, options):

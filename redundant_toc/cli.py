@@ -8,11 +8,12 @@ other exception is an internal error (one line, exit code 4).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import replace
 from typing import Optional, Sequence
 
-from .errors import EXIT_INTERNAL, ProblemFileError, RedundantTocError
+from .errors import EXIT_INTERNAL, OptionError, RedundantTocError
 from .output import write_json
 from .problem import SOLVERS, load_problem
 from .resources import examples_dir
@@ -20,6 +21,10 @@ from .resources import examples_dir
 
 def _fmt_vec(v, digits: int = 4) -> str:
     return "(" + ", ".join(f"{x:.{digits}f}" for x in v) + ")"
+
+
+def _fmt_rate(rate_hz: float) -> str:
+    return f"{rate_hz / 1e3:g} kHz" if rate_hz >= 1e3 else f"{rate_hz:.4g} Hz"
 
 
 def format_report(report) -> str:
@@ -53,7 +58,8 @@ def format_report(report) -> str:
         f"  end point         {_fmt_vec(report.end_point_m)} m",
         f"  initial angles    {_fmt_vec(report.initial_joint_angles_rad)} rad",
         f"  final angles      {_fmt_vec(report.final_joint_angles_rad)} rad",
-        f"  max path error    {report.max_path_error_m:.2e} m (1 kHz resampling)",
+        f"  max path error    {report.max_path_error_m:.2e} m "
+        f"({_fmt_rate(getattr(report, 'check_rate_hz', 1000.0))} resampling)",
         f"  max torque ratio  {report.max_torque_ratio:.6f} (1.0 = at the bound; "
         f"bang-bang: min over time of max over joints = {report.min_bang_bang_ratio:.6f})",
         f"  solve time        {report.solve_time_s * 1e3:.1f} ms (dynamics + time-optimal solve; "
@@ -70,6 +76,7 @@ def format_report(report) -> str:
 def _cmd_solve(args) -> int:
     from .pipeline import solve
 
+    _grid("--grid-points", args.grid_points)
     problem = load_problem(args.problem)
     solution = solve(problem, solver=args.solver, grid_points=args.grid_points)
     print(format_report(solution.report))
@@ -147,9 +154,25 @@ def format_simulation(report) -> str:
     return "\n".join(lines)
 
 
+def _positive(flag: str, value: float, unit: str = "", maximum: Optional[float] = None) -> None:
+    """Refuse a non-finite, non-positive or too large option value."""
+    if not (math.isfinite(value) and value > 0.0) or (maximum is not None and value > maximum):
+        most = f" and at most {maximum:g}{unit}" if maximum is not None else ""
+        raise OptionError(f"{flag} must be positive{most}; got {value}{unit}")
+
+
+def _grid(flag: str, value: Optional[int]) -> None:
+    from .problem import GRID_POINTS_RANGE
+
+    lo, hi = GRID_POINTS_RANGE
+    if value is not None and not lo <= value <= hi:
+        raise OptionError(f"{flag} must be in [{lo}, {hi}]; got {value}")
+
+
 def _solve_for(args):
     from .pipeline import solve
 
+    _grid("--grid-points", args.grid_points)
     problem = load_problem(args.problem)
     return solve(problem, grid_points=args.grid_points)
 
@@ -157,11 +180,14 @@ def _solve_for(args):
 def _simulation_options(args):
     from .simulation import FeedbackGains, SimulationOptions
 
-    if args.natural_frequency <= 0.0 or args.damping <= 0.0:
-        raise ProblemFileError(
-            f"--natural-frequency and --damping must be positive; got "
-            f"{args.natural_frequency} rad/s and {args.damping}"
-        )
+    for value in (args.natural_frequency, args.damping):
+        if not (math.isfinite(value) and value > 0.0):
+            raise OptionError(
+                f"--natural-frequency and --damping must be positive and finite; got "
+                f"{args.natural_frequency} rad/s and {args.damping}"
+            )
+    if not (math.isfinite(args.perturb) and abs(args.perturb) <= math.pi):
+        raise OptionError(f"--perturb must be within +/-pi rad; got {args.perturb}")
     offset = (args.perturb,) if args.perturb else ()
     return SimulationOptions(
         gains=FeedbackGains(args.natural_frequency, args.damping), initial_offset_rad=offset
@@ -200,9 +226,13 @@ def _cmd_replay(args) -> int:
     from .replay import ReplayOptions, ReplayServer, export_html
 
     if not (args.serve or args.html):
-        raise ProblemFileError("replay needs --serve (live viewer) or --html FILE (or both)")
-    if not args.fps > 0.0:
-        raise ProblemFileError(f"--fps must be positive; got {args.fps}")
+        raise OptionError("replay needs --serve (live viewer) or --html FILE (or both)")
+    _positive("--fps", args.fps, " fps", maximum=1000.0)
+    stop = args.stop_after
+    if stop is not None and not (math.isfinite(stop) and stop >= 0.0):
+        raise OptionError(f"--stop-after must be a finite number of seconds >= 0; got {stop}")
+    if args.port is not None and not 1 <= args.port <= 65535:
+        raise OptionError(f"--port must be in [1, 65535]; got {args.port}")
     solution = _solve_for(args)
     options = ReplayOptions(fps=args.fps)
     name = solution.parts.problem.name
@@ -238,6 +268,10 @@ def _constant_limits(parts):
 def _cmd_compare(args) -> int:
     from .compare import compare
 
+    _grid("--bobrow-grid", args.bobrow_grid)
+    _grid("--toppra-grid", args.toppra_grid)
+    if not 1 <= args.repeats <= 1000:
+        raise OptionError(f"--repeats must be in [1, 1000]; got {args.repeats}")
     problem = load_problem(args.problem)
     result = compare(problem, args.bobrow_grid, args.toppra_grid, args.repeats)
     b, t = result["bobrow"], result["toppra"]

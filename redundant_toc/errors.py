@@ -5,7 +5,8 @@ problem it is; each carries an ``exit_code`` that the CLI uses, and a message th
 wrong, where (file, key, s, t, q as applies) and what to change.
 
 Exit codes:
-    2: bad input (problem file, URDF, path geometry, start point).
+    2: bad input (problem file, URDF, path geometry, start point, command-line option, output
+       path).
     3: infeasible problem (singularity, joint range, reach, torque limits, solver cannot proceed).
     4: internal error (a bug: anything that is not a RedundantTocError; printed by the CLI).
 """
@@ -33,6 +34,14 @@ class UrdfError(RedundantTocError):
 
 class PathGeometryError(RedundantTocError):
     """A task path is ill-defined (zero length, non-unit direction, bad arc) or starts wrong."""
+
+
+class OptionError(RedundantTocError):
+    """A command-line option or API argument is out of range (grid size, frame rate, gains)."""
+
+
+class OutputError(RedundantTocError):
+    """An output file cannot be written (a folder in the way, no permission, disk full)."""
 
 
 class InfeasibleError(RedundantTocError):

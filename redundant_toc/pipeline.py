@@ -15,17 +15,24 @@ import numpy as np
 
 from .avoidance import AvoidanceResult, resolve_with_obstacles
 from .bobrow import BobrowOptions
-from .errors import PathGeometryError, ProblemFileError
+from .errors import (
+    OptionError,
+    PathGeometryError,
+    ProblemFileError,
+    SolverError,
+    WorkspaceError,
+)
 from .joint_path import JointPath
 from .obstacles import Obstacle
 from .path_dynamics import PathDynamics
-from .problem import SOLVERS, Problem
+from .problem import GRID_POINTS_RANGE, MAX_MAGNITUDE, MIN_PATH_LENGTH_M, SOLVERS, Problem
 from .redundancy import ResolutionOptions, resolve_pseudoinverse
+from .resolved_path import reach_annulus
 from .resources import resolve_urdf
 from .robot_model import RobotModel
 from .task_path import ArcPath, LinePath, TaskPath
 from .torque_limits import ConstantTorqueLimits, TorqueLimits, VelocityDependentTorqueLimits
-from .time_optimal import solve_time_optimal
+from .time_optimal import check_rate, solve_time_optimal
 from .trajectory import Trajectory
 
 #: an explicit path start farther than this from fk(q0) is refused, in m
@@ -74,10 +81,10 @@ def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
         raise ProblemFileError(
             f"{where}: torque_limits.limits has {T.shape[0]} values but {robot.name} has {n} joints"
         )
-    if np.any(T <= 0.0):
+    if not np.all((T > 0.0) & (T <= MAX_MAGNITUDE)):
         raise ProblemFileError(
-            f"{where}: torque limits must be positive; the URDF gives {T.tolist()} N*m, "
-            f"set torque_limits.limits"
+            f"{where}: torque limits must be positive and at most {MAX_MAGNITUDE:g} N*m; the "
+            f"URDF gives {T.tolist()} N*m, set torque_limits.limits"
         )
     if problem.limits_kind == "constant":
         return ConstantTorqueLimits(T)
@@ -100,6 +107,41 @@ def make_task_path(problem: Problem, start: np.ndarray) -> TaskPath:
     return ArcPath(start, spec.center, spec.angle)
 
 
+def check_joint_ranges(where, robot: RobotModel, q0: np.ndarray) -> None:
+    """Refuse initial joint angles outside the URDF's joint ranges.
+
+    Raises:
+        ProblemFileError: naming the key, the value (rad and deg) and the range.
+    """
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    for i, (q, lo, hi) in enumerate(zip(q0, lower, upper)):
+        if not lo <= q <= hi:
+            raise ProblemFileError(
+                f"{where}: initial.joint_angles[{i}] = {q:.6g} rad ({np.degrees(q):.6g} deg) is "
+                f"outside the range of {robot.joints.names[i]}, [{lo:.6g}, {hi:.6g}] rad "
+                f"([{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg, from the URDF); give an "
+                f"angle inside it"
+            )
+
+
+def check_stated_start(where, robot: RobotModel, start: np.ndarray) -> None:
+    """Refuse a stated path start that the arm cannot reach at all.
+
+    Raises:
+        WorkspaceError: naming path.start, its distance from the base and the reachable shell.
+    """
+    inner, outer = reach_annulus(robot)
+    dist = float(np.linalg.norm(start - robot.base_position()))
+    if not inner <= dist <= outer:
+        side = f"beyond the reach of {outer:.4f} m" if dist > outer else (
+            f"closer than the tip can come ({inner:.4f} m with its joint ranges)")
+        raise WorkspaceError(
+            f"{where}: path.start {start.tolist()} m (s = 0) is {dist:.4g} m from the base, "
+            f"{side}; give a start the arm can reach (or drop path.start: the path starts at "
+            f"fk(initial.joint_angles))"
+        )
+
+
 def build(problem: Problem) -> Parts:
     """Robot, task path, limits and joint path of a problem.
 
@@ -116,10 +158,12 @@ def build(problem: Problem) -> Parts:
             f"{where}: initial.joint_angles has {q0.shape[0]} values but {robot.name} has "
             f"{robot.nq} joints ({', '.join(robot.joints.names)})"
         )
+    check_joint_ranges(where, robot, q0)
     limits = make_limits(problem, robot)
     start = robot.fk(q0)
     offset = None
     if problem.path.start is not None:
+        check_stated_start(where, robot, np.asarray(problem.path.start, dtype=float))
         offset = float(np.linalg.norm(np.asarray(problem.path.start) - start))
         if offset > START_TOLERANCE_M:
             raise PathGeometryError(
@@ -129,6 +173,12 @@ def build(problem: Problem) -> Parts:
                 f"path.start"
             )
     task_path = make_task_path(problem, start)
+    if task_path.length < MIN_PATH_LENGTH_M:
+        fix = "raise path.angle" if problem.path.kind == "arc" else "raise path.length"
+        raise PathGeometryError(
+            f"{where}: the path is {task_path.length:.3g} m long; it must be at least "
+            f"{MIN_PATH_LENGTH_M:g} m: {fix}"
+        )
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
     avoidance = None
@@ -179,7 +229,9 @@ class Report:
 
     ``grid_points`` is the grid finally used; ``grid_points_requested`` the one asked for (the
     solver refines the grid when the output, resampled at 1 kHz, would overshoot a torque bound by
-    more than 0.1 %, see :mod:`.time_optimal`).
+    more than 0.1 %, see :mod:`.time_optimal`). ``check_rate_hz`` is the resampling rate of the
+    path error and torque ratios: 1 kHz, lower for motions longer than 5 s (at most 5000
+    samples).
 
     The obstacle fields (None without obstacles): ``min_clearance_m``, the smallest distance from
     any link segment to any obstacle circle along the motion; ``clearance_by_link_m``, each link's
@@ -215,6 +267,7 @@ class Report:
     obstacles: Optional[list] = None
     obstacle_search: Optional[dict] = None
     grid_points_requested: Optional[int] = None
+    check_rate_hz: float = CHECK_RATE_HZ
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "extra"}
@@ -259,7 +312,16 @@ def solve(
     solver = solver or problem.solver
     if solver not in SOLVERS:
         raise ProblemFileError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
-    grid_points = int(grid_points or problem.grid_points)
+    grid_points = problem.grid_points if grid_points is None else grid_points
+    lo, hi = GRID_POINTS_RANGE
+    if isinstance(grid_points, bool) or not isinstance(grid_points, (int, np.integer)) or not (
+        lo <= grid_points <= hi
+    ):
+        raise OptionError(
+            f"the grid size (--grid-points, solver.grid_points) must be an integer in "
+            f"[{lo}, {hi}]; got {grid_points!r}"
+        )
+    grid_points = int(grid_points)
     parts = parts or build(problem)
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
@@ -274,7 +336,8 @@ def solve(
         profile = solve_toppra(robot, path, limits, grid_points)
         solve_time = profile.solve_time_s
     trajectory = Trajectory(robot, path, limits, profile)
-    path_err, ratio, bang = measure(parts, trajectory)
+    rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
+    path_err, ratio, bang = measure(parts, trajectory, rate)
     q_end = path.q_end
     clearance = {}
     if parts.avoidance is not None:
@@ -304,6 +367,13 @@ def solve(
         path=parts.task_path.describe(),
         resolution_method=parts.resolution_method,
         grid_points_requested=grid_points,
+        check_rate_hz=rate,
         **clearance,
     )
+    bad = [k for k, v in report.to_dict().items() if isinstance(v, float) and not np.isfinite(v)]
+    if bad:
+        raise SolverError(
+            f"the solution of {problem.name!r} has non-finite {', '.join(bad)}; this should not "
+            f"happen: please report the problem file"
+        )
     return Solution(parts, solver, grid_used, dynamics, profile, trajectory, solve_time, report)

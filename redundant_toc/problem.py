@@ -2,9 +2,11 @@ r"""Problem files: a TOML description of one time-optimal motion, read and check
 
 Every key, its unit and its default is listed in the README ("Problem files"). Checking happens
 before any computation: unknown keys (with a "did you mean" hint), missing keys, wrong types or
-lengths and non-finite numbers are refused with a :class:`ProblemFileError` that names the file
-and the key. Checks that need the robot (the number of joint angles) happen in
-:func:`redundant_toc.pipeline.build`.
+lengths, non-finite numbers, numbers beyond +/-:data:`MAX_MAGNITUDE`, non-positive lengths,
+limits and gains, unknown kinds and out-of-range sizes are refused with a
+:class:`ProblemFileError` that names the file and the key. Checks that need the robot (the number
+of joint angles and torque limits, the joint ranges, a stated start the arm cannot reach) happen
+in :func:`redundant_toc.pipeline.build`. docs/errors.md lists every refusal.
 """
 
 from __future__ import annotations
@@ -31,6 +33,19 @@ SOLVERS = ("bobrow", "toppra")
 RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space")
 ACCELERATION_FORMS = ("consistent", "minimum_norm")
 GRID_POINTS_RANGE = (10, 200_000)
+#: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
+#: it is physical, and its squares would overflow
+MAX_MAGNITUDE = 1e9
+#: shortest task path accepted, m (far below any arm's repeatability; the solver is exact to 1e-9 m)
+MIN_PATH_LENGTH_M = 1e-6
+#: an arc turns at most once around its centre, rad
+MAX_ARC_ANGLE_RAD = 2.0 * math.pi
+#: largest redundancy.correction_gain, 1/m: a task error decays within 1 mm already; larger gains
+#: only amplify integration noise into q'' (torque overshoots) and stiffen the integration
+MAX_CORRECTION_GAIN = 1e3
+#: largest redundancy.null_space_gain, rad^2/m (default 3): larger gains make the self-motion so
+#: stiff that the joint path's q'' is mostly noise
+MAX_NULL_SPACE_GAIN = 100.0
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 _SCHEMA: dict[str, Any] = {
@@ -137,14 +152,26 @@ def _check_keys(table: dict, schema: dict, where: str, prefix: str) -> None:
             raise ProblemFileError(f"{where}: unknown key {prefix}{key!r}{_suggest(key, schema)}")
 
 
-def _number(value, where: str, key: str, positive: bool = False) -> float:
+def _number(
+    value, where: str, key: str, positive: bool = False, maximum: Optional[float] = None
+) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ProblemFileError(f"{where}: {key} must be a number; got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # a TOML integer beyond the float range
+        x = math.inf
     if not math.isfinite(x):
         raise ProblemFileError(f"{where}: {key} must be finite; got {value!r}")
+    if abs(x) > MAX_MAGNITUDE:
+        raise ProblemFileError(
+            f"{where}: {key} = {value!r} is out of range: every number of a problem file must be "
+            f"within +/-{MAX_MAGNITUDE:g} (SI units)"
+        )
     if positive and x <= 0.0:
         raise ProblemFileError(f"{where}: {key} must be positive; got {value!r}")
+    if maximum is not None and x > maximum:
+        raise ProblemFileError(f"{where}: {key} must be at most {maximum:g}; got {value!r}")
     return x
 
 
@@ -193,8 +220,12 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         raise ProblemFileError(f"{where}: a problem must be a TOML table")
     _check_keys(data, _SCHEMA, where, "")
     name = data.get("name", source.stem if source is not None else "problem")
-    if not isinstance(name, str):
-        raise ProblemFileError(f"{where}: name must be a string; got {name!r}")
+    if not isinstance(name, str) or not name.strip():
+        raise ProblemFileError(f"{where}: name must be a non-empty string; got {name!r}")
+    if not isinstance(data.get("description", ""), str):
+        raise ProblemFileError(
+            f"{where}: description must be a string (free text); got {data['description']!r}"
+        )
 
     robot = _table(data, "robot", where, required=False)
     urdf = robot.get("urdf", "three_link_planar")
@@ -230,6 +261,10 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                 f"{where}: path.direction must be a unit vector; its length is {norm:.6g}"
             )
         length = _number(ptab["length"], where, "path.length", positive=True)
+        if length < MIN_PATH_LENGTH_M:
+            raise ProblemFileError(
+                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got {length!r}"
+            )
         path = PathSpec("line", start, direction, length)
     else:
         if dim != 2:
@@ -242,8 +277,12 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                 raise ProblemFileError(f"{where}: path.{key} is for lines; an arc takes center and angle")
         center = _vector(ptab["center"], where, "path.center", 2)
         angle = _number(ptab["angle"], where, "path.angle")
-        if angle == 0.0:
-            raise ProblemFileError(f"{where}: path.angle must be non-zero (rad)")
+        if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
+            raise ProblemFileError(
+                f"{where}: path.angle must be non-zero and at most 2 pi = "
+                f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
+                f"got {angle!r}"
+            )
         path = PathSpec("arc", start, center=center, angle=angle)
 
     itab = _table(data, "initial", where, required=True)
@@ -283,9 +322,15 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     rtab = _table(data, "redundancy", where, required=False)
     resolution: dict = {}
     method = _choice(rtab.get("method", "pseudoinverse"), where, "redundancy.method", RESOLUTIONS)
-    for key in ("singularity_threshold", "correction_gain"):
-        if key in rtab:
-            resolution[key] = _number(rtab[key], where, f"redundancy.{key}", positive=True)
+    if "singularity_threshold" in rtab:
+        resolution["singularity_threshold"] = _number(
+            rtab["singularity_threshold"], where, "redundancy.singularity_threshold", positive=True
+        )
+    if "correction_gain" in rtab:
+        resolution["correction_gain"] = _number(
+            rtab["correction_gain"], where, "redundancy.correction_gain (1/m)", positive=True,
+            maximum=MAX_CORRECTION_GAIN,
+        )
     if "acceleration" in rtab:
         resolution["acceleration"] = _choice(
             rtab["acceleration"], where, "redundancy.acceleration", ACCELERATION_FORMS
@@ -296,9 +341,16 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                 f"pseudoinverse only; the {method} resolution always uses the consistent q''"
             )
     avoidance: dict = {}
-    for key in ("null_space_gain", "conditioning_threshold"):
-        if key in rtab:
-            avoidance[key] = _number(rtab[key], where, f"redundancy.{key}", positive=True)
+    if "null_space_gain" in rtab:
+        avoidance["null_space_gain"] = _number(
+            rtab["null_space_gain"], where, "redundancy.null_space_gain (rad^2/m)", positive=True,
+            maximum=MAX_NULL_SPACE_GAIN,
+        )
+    if "conditioning_threshold" in rtab:
+        avoidance["conditioning_threshold"] = _number(
+            rtab["conditioning_threshold"], where, "redundancy.conditioning_threshold",
+            positive=True,
+        )
     if avoidance.get("conditioning_threshold", 0.0) >= 1.0:
         raise ProblemFileError(
             f"{where}: redundancy.conditioning_threshold must be below 1 (it is the sine of an "

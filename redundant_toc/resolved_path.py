@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import JointLimitError, RedundantTocError, SingularConfigurationError, WorkspaceError
 from .joint_path import JointPath
-from .obstacles import fmt_q
+from .obstacles import fmt_q, path_distance
 
 if TYPE_CHECKING:
     from .robot_model import RobotModel
@@ -54,15 +54,94 @@ class ResolutionOptions:
     acceleration: str = "consistent"
 
 
+#: reach_annulus results by (URDF file, its mtime, tip frame, task axes)
+_ANNULUS_CACHE: dict = {}
+
+#: right-hand-side evaluations after which a joint-path integration is given up (the shipped
+#: examples need under 2000; a crawling integrator means the rates blow up)
+MAX_RATE_EVALUATIONS = 100_000
+
+
+def reach_annulus(robot: RobotModel) -> tuple[float, float]:
+    r"""Inner and outer radius (m) of the shell around the base that the tip can reach.
+
+    The outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out). The inner one
+    is a guaranteed lower bound of the tip's closest approach to the first joint. For any chain
+    of rigid offsets L_i it is max(0, 2 max L_i - sum L_i) (0 for the reference arm: 0.5 m <
+    0.43 m + 0.35 m). With the joint ranges it is larger (0.095 m for the reference arm; the true
+    closest approach is 0.119 m at |q2| = 120 deg): q1 turns the arm about the base and leaves
+    the distance alone, so a grid over q2..qn gives the smallest distance up to
+    sum_j (h_j / 2) R_j, the most it can change between grid points (h_j the grid step, R_j the
+    chain length from joint j to the tip), which is subtracted. The inner radius is 0 when the
+    task axes do not see the true distance (an arm that leaves the task plane), for prismatic
+    joints, or for chains of more than five joints.
+    """
+    key = (str(robot.urdf_path), robot.urdf_path.stat().st_mtime_ns, robot.tip_frame,
+           tuple(robot.task_axes))
+    if key not in _ANNULUS_CACHE:
+        _ANNULUS_CACHE[key] = (_inner_radius(robot), float(robot.reach_radius()))
+    return _ANNULUS_CACHE[key]
+
+
+def _inner_radius(robot: RobotModel) -> float:
+    model = robot.model
+    frame = model.frames[robot.tip_id]
+    chain, lengths = [], [float(np.linalg.norm(frame.placement.translation))]
+    joint = frame.parentJoint
+    while joint > 0:
+        chain.insert(0, joint)
+        if model.parents[joint] > 0:
+            lengths.insert(0, float(np.linalg.norm(model.jointPlacements[joint].translation)))
+        joint = model.parents[joint]
+    # lengths[i]: joint chain[i] -> joint chain[i + 1] (the last: -> tip)
+    if not chain or chain[0] != 1:
+        return 0.0
+    if any(not model.joints[j].shortname().startswith("JointModelR") for j in chain):
+        return 0.0
+    inner = max(0.0, 2.0 * max(lengths) - sum(lengths))
+    free = chain[1:]
+    if not free or len(free) > 4:
+        return inner
+    rng = np.random.default_rng(0)
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    planar_axes = [a for a in range(3) if a not in robot.task_axes]
+    for _ in range(3):  # do the task axes see the whole distance? (a planar arm in the plane)
+        q = rng.uniform(np.maximum(lower, -np.pi), np.minimum(upper, np.pi))
+        points = robot.joint_positions(q)[:, planar_axes]
+        if planar_axes and np.ptp(points, axis=0).max() > 1e-9:
+            return inner
+    sizes = {1: 200, 2: 101, 3: 22, 4: 10}[len(free)]  # about 10^4 configurations at most
+    axes, steps, reach_from = [], [], []
+    for j in free:
+        i = model.joints[j].idx_q
+        lo, hi = float(lower[i]), float(upper[i])
+        if hi - lo >= 2.0 * np.pi:
+            lo, hi = -np.pi, np.pi
+        axes.append(np.linspace(lo, hi, sizes))
+        steps.append((hi - lo) / (sizes - 1))
+        reach_from.append(sum(lengths[chain.index(j):]))
+    base = robot.base_position()
+    q = np.zeros(robot.nq)
+    best = np.inf
+    for values in np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(free), -1).T:
+        for j, v in zip(free, values):
+            q[model.joints[j].idx_q] = v
+        best = min(best, float(np.linalg.norm(robot.fk(q) - base)))
+    loss = sum(0.5 * h * r for h, r in zip(steps, reach_from))
+    return max(inner, best - loss)
+
+
 def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> None:
-    """Refuse a task path that leaves the ball the arm can reach.
+    """Refuse a task path that leaves the shell the arm can reach (:func:`reach_annulus`).
 
     Raises:
-        WorkspaceError: naming the first s where |r(s) - base| exceeds the reach radius.
+        WorkspaceError: naming the first s where |r(s) - base| exceeds the reach radius, or the
+            s where the path comes closer to the base than the tip can.
     """
     s = np.linspace(0.0, task_path.length, samples)
-    dist = np.linalg.norm(task_path.position(s) - robot.base_position(), axis=1)
-    reach = robot.reach_radius()
+    base = robot.base_position()
+    dist = np.linalg.norm(task_path.position(s) - base, axis=1)
+    inner, reach = reach_annulus(robot)
     outside = np.nonzero(dist > reach)[0]
     if outside.size:
         k = outside[0]
@@ -71,8 +150,14 @@ def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> 
             f"{np.round(task_path.position(s[k]), 4).tolist()} m is {dist[k]:.4f} m from the base, "
             f"beyond the reach of {reach:.4f} m; shorten the path or move it inward"
         )
-
-
+    if inner > 0.0:
+        d_min, s_min = path_distance(task_path, base)
+        if d_min < inner:
+            raise WorkspaceError(
+                f"the path comes within {d_min:.4f} m of the base at s = {s_min:.4f} m (the point "
+                f"{np.round(task_path.position(s_min), 4).tolist()} m), closer than the arm's tip "
+                f"can come ({inner:.4f} m with its joint ranges); move the path away from the base"
+            )
 
 
 @dataclass(frozen=True)
@@ -167,16 +252,37 @@ def integrate_rates(
 
         event.terminal = True
         events.append(event)
-    sol = solve_ivp(
-        rate,
-        (0.0, task_path.length),
-        q0,
-        method="DOP853",
-        rtol=options.rtol,
-        atol=options.atol,
-        dense_output=True,
-        events=events,
-    )
+    calls = [0]
+
+    def counted_rate(s, q):
+        calls[0] += 1
+        if calls[0] > MAX_RATE_EVALUATIONS:
+            raise _Crawling(s, q)
+        return rate(s, q)
+
+    try:
+        sol = solve_ivp(
+            counted_rate,
+            (0.0, task_path.length),
+            q0,
+            method="DOP853",
+            rtol=options.rtol,
+            atol=options.atol,
+            dense_output=True,
+            events=events,
+        )
+    except _Crawling as crawl:
+        s_at, q_at = float(crawl.args[0]), np.asarray(crawl.args[1], dtype=float)
+        if explain_failure is not None:
+            explain_failure(s_at, q_at)
+        sigma = float(np.linalg.svd(robot.jacobian(q_at), compute_uv=False)[-1])
+        raise SingularConfigurationError(
+            f"the joint path integration crawls: {MAX_RATE_EVALUATIONS} evaluations reached only "
+            f"s = {s_at:.4f} m of {task_path.length:.4f} m, q = {fmt_q(q_at)} "
+            f"(sigma_min(J) = {sigma:.3g} m/rad): the joint rates change too fast there (near a "
+            f"singularity, or stiff [redundancy] gains); change the path, the initial joint "
+            f"angles or the gains"
+        ) from None
     for guard, s_hit, q_hit in zip(guards, sol.t_events, sol.y_events):
         if s_hit.size:
             _refuse(guard, float(s_hit[0]), q_hit[0])
@@ -188,6 +294,10 @@ def integrate_rates(
             f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
         )
     return sol.sol
+
+
+class _Crawling(Exception):
+    """Raised inside the integration when it exceeds MAX_RATE_EVALUATIONS (args: s, q)."""
 
 
 class ResolvedJointPath(JointPath):

@@ -17,6 +17,7 @@ RUNS = {
     "compare_toppra.py": ["--examples", "example1", "--repeats", "1"],
     "phase_plane_figures.py": ["--examples", "multi_arc", "--out", "{tmp}"],
     "integrator_comparison.py": ["--examples", "example1", "--grid-points", "100", "--repeats", "1"],
+    "fuzz.py": ["--cases", "20", "--seed", "3", "--json", "{tmp}/fuzz.json"],
     "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
                             "--grid-points", "200"],
 }

@@ -1,0 +1,68 @@
+"""Fuzzing: 650 hypothesis cases end in a result or in the package's own error, fast.
+
+The strategies live in scripts/fuzz.py (which runs them longer and reports the counts):
+perturbed shipped examples (keys dropped, NaN/inf/negative/huge/tiny numbers, booleans, strings,
+dates, wrong lengths, tables for scalars, typos of keys, scaled values), valid-but-odd problems
+drawn from scratch (most reach the solver), and garbled TOML text read from a file. Every case
+goes through ``problem_from_dict`` (or ``load_problem``) and ``pipeline.solve`` on a 50-200 point
+grid; it must end solved (finite report, positive duration, torque ratio within 1.001, path
+error below 1e-6 m) or refused by a ``RedundantTocError`` with a one-line message, within
+``BOUND_S`` = 30 s. The examples are derandomized (the same cases on every run).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+from hypothesis import HealthCheck, given, settings
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "fuzz.py"
+_spec = importlib.util.spec_from_file_location("redundant_toc_fuzz_script", SCRIPT)
+fuzz = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = fuzz  # dataclasses look their module up by name
+_spec.loader.exec_module(fuzz)
+
+FUZZ = settings(deadline=None, derandomize=True, database=None, print_blob=True,
+                suppress_health_check=list(HealthCheck))
+
+#: outcomes of the valid-but-odd cases, for the last test
+VALID_ODD: list = []
+
+
+def check(outcome) -> None:
+    case = outcome.case
+    detail = (f"{case.kind}: {case.description}: {outcome.status} {outcome.error_class}: "
+              f"{outcome.message}\n{case.data if case.text is None else case.text!r}")
+    assert outcome.status in ("solved", "refused"), detail
+    assert outcome.seconds < fuzz.BOUND_S, f"{outcome.seconds:.1f} s: {detail}"
+
+
+@settings(FUZZ, max_examples=400)
+@given(fuzz.perturbed())
+def test_perturbed_examples_end_in_a_result_or_a_refusal(case):
+    check(fuzz.run_case(case))
+
+
+@settings(FUZZ, max_examples=120)
+@given(fuzz.toml_text())
+def test_garbled_toml_ends_in_a_result_or_a_refusal(case):
+    check(fuzz.run_case(case))
+
+
+@settings(FUZZ, max_examples=130)
+@given(fuzz.valid_odd())
+def test_valid_but_odd_problems_end_in_a_result_or_a_refusal(case):
+    outcome = fuzz.run_case(case)
+    VALID_ODD.append(outcome)
+    check(outcome)
+
+
+def test_valid_but_odd_problems_mostly_reach_the_solver():
+    if len(VALID_ODD) < 100:  # the test above did not run (test selection)
+        return
+    solved = sum(o.status == "solved" for o in VALID_ODD)
+    past_validation = sum(o.error_class not in ("ProblemFileError",) for o in VALID_ODD)
+    assert solved >= 0.3 * len(VALID_ODD), f"{solved} of {len(VALID_ODD)} solved"
+    assert past_validation == len(VALID_ODD)  # drawn within the schema: never a file error
