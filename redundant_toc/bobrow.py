@@ -26,9 +26,9 @@ import enum
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .errors import NeedsMultipleSwitchingError, SolverError, TorqueInfeasibleError
+from .integration import BudgetExceeded, integrate_budgeted
 from .phase_plane import PhasePlane
 from .switch_points import SwitchPoint, find_switch_points
 
@@ -303,32 +303,21 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
     if options.integrator != "dop853":
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
-    calls = [0]
-
     def rhs(tau, y):
-        calls[0] += 1
-        if calls[0] > options.max_evaluations:
-            raise _Crawling(y)
         f, g, _ = plane.limits_at(y[0], max(y[1], 0.0))
         return (sign * y[1], sign * (g if accel == "max" else f))
 
     curve = "acceleration" if accel == "max" else "deceleration"
     where = f"the {curve} curve from s = {y0[0]:.4f} m"
     try:
-        sol = solve_ivp(
-            rhs,
-            (0.0, options.max_duration_s),
-            y0,
-            method="DOP853",
-            rtol=options.rtol,
-            atol=options.atol,
-            dense_output=True,
-            events=events,
+        sol = integrate_budgeted(
+            rhs, (0.0, options.max_duration_s), y0, options.rtol, options.atol, events,
+            options.max_evaluations,
         )
-    except _Crawling as crawl:
+    except BudgetExceeded as crawl:
         raise SolverError(
             f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
-            f"{crawl.args[0][0]:.4f} m at sd = {crawl.args[0][1]:.3g} m/s (the phase plane is "
+            f"{crawl.y[0]:.4f} m at sd = {crawl.y[1]:.3g} m/s (the phase plane is "
             f"stiff there: typically a huge torque_limits.coefficient or limits barely above "
             f"what the path needs); change the limits"
         ) from None
@@ -353,10 +342,6 @@ def _mvc_event(plane: PhasePlane, s_start: float):
     event.terminal = True
     event.direction = -1
     return event
-
-
-class _Crawling(Exception):
-    """Raised inside a curve's integration past ``max_evaluations`` (args: the state y)."""
 
 
 #: what goes wrong at a path end, and what it means for the motion

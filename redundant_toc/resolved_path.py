@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .errors import JointLimitError, RedundantTocError, SingularConfigurationError, WorkspaceError
+from .integration import BudgetExceeded, integrate_budgeted
 from .joint_path import JointPath
 from .obstacles import fmt_q, path_distance
 
@@ -252,27 +252,13 @@ def integrate_rates(
 
         event.terminal = True
         events.append(event)
-    calls = [0]
-
-    def counted_rate(s, q):
-        calls[0] += 1
-        if calls[0] > MAX_RATE_EVALUATIONS:
-            raise _Crawling(s, q)
-        return rate(s, q)
-
     try:
-        sol = solve_ivp(
-            counted_rate,
-            (0.0, task_path.length),
-            q0,
-            method="DOP853",
-            rtol=options.rtol,
-            atol=options.atol,
-            dense_output=True,
-            events=events,
+        sol = integrate_budgeted(
+            rate, (0.0, task_path.length), q0, options.rtol, options.atol, events,
+            MAX_RATE_EVALUATIONS,
         )
-    except _Crawling as crawl:
-        s_at, q_at = float(crawl.args[0]), np.asarray(crawl.args[1], dtype=float)
+    except BudgetExceeded as crawl:
+        s_at, q_at = crawl.t, crawl.y
         if explain_failure is not None:
             explain_failure(s_at, q_at)
         sigma = float(np.linalg.svd(robot.jacobian(q_at), compute_uv=False)[-1])
@@ -294,10 +280,6 @@ def integrate_rates(
             f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
         )
     return sol.sol
-
-
-class _Crawling(Exception):
-    """Raised inside the integration when it exceeds MAX_RATE_EVALUATIONS (args: s, q)."""
 
 
 class ResolvedJointPath(JointPath):
