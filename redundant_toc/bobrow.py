@@ -137,7 +137,7 @@ class PhaseCurve:
         """Speed sd (K,) of the curve at path positions s (K,)."""
         return self.sol(self.tau_at(s))[1]
 
-    def points(self, per_step: int = 8) -> np.ndarray:
+    def points(self) -> np.ndarray:
         """(K, 2) samples (s, sd) along the curve, for plots."""
         return np.column_stack((self._s_tab, self._sd_tab))
 

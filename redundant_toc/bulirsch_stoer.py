@@ -75,7 +75,7 @@ import math
 import numpy as np
 
 from .bobrow import BobrowOptions, CurveRun
-from .phase_plane import ZERO_INERTIA_RTOL, PhasePlane
+from .phase_plane import PhasePlane
 
 #: substep counts of the extrapolation levels (the Bulirsch sequence after its leading 1)
 NSEQ = (2, 4, 6, 8, 12, 16, 24, 32, 48, 64)
@@ -363,30 +363,18 @@ def _illinois(fun, a: float, b: float, fa: float, fb: float, xtol: float) -> flo
 
 
 class _RowEnds:
-    """Per-row ends of the sdd interval (upper ends for g, lower ends for f) and the binding row.
-
-    The same algebra as :meth:`PhasePlane.limits`, row by row: it tells where the binding row
-    changes, which ``limits`` does not report.
-    """
+    """Per-row ends of the sdd interval (upper ends for g, lower ends for f) and the binding row,
+    from :meth:`PhasePlane.row_ends`: it tells where the binding row changes, which
+    :meth:`PhasePlane.limits` does not report."""
 
     def __init__(self, plane: PhasePlane, accel: str) -> None:
         self.plane = plane
         self.upper = accel == "max"
-        self.a_eps = ZERO_INERTIA_RTOL * max(float(np.abs(plane.rows.a).max()), 1e-300)
 
     def ends(self, s: np.ndarray, sd: np.ndarray) -> np.ndarray:
         """(K, m) upper (g) or lower (f) row ends at s (K,), sd (K,); zero-inertia rows +-inf."""
-        a, b, e, c, lo, hi = self.plane.coefficients(s)
-        if lo is None:
-            lo, hi = self.plane.rows.bounds_fn(s, sd)
-        r = (b * sd[:, None] + e) * sd[:, None] + c
-        small = np.abs(a) <= self.a_eps
-        a_safe = np.where(small, 1.0, a)
-        x1 = (lo - r) / a_safe
-        x2 = (hi - r) / a_safe
-        if self.upper:
-            return np.where(small, np.inf, np.maximum(x1, x2))
-        return np.where(small, -np.inf, np.minimum(x1, x2))
+        low, up, _ = self.plane.row_ends(s, sd)
+        return up if self.upper else low
 
     def binding(self, s: np.ndarray, sd: np.ndarray) -> np.ndarray:
         """(K,) index of the row that gives g (or f) at s, sd."""

@@ -87,6 +87,7 @@ def _cmd_solve(args) -> int:
 
 
 def _cmd_demo(args) -> int:
+    from .compare import constant_parts
     from .pipeline import build, solve
 
     problem = load_problem(examples_dir() / "example1.toml")
@@ -95,7 +96,7 @@ def _cmd_demo(args) -> int:
     print(format_report(solution.report))
     # independent check: the same joint path with constant limits, ours against toppra
     const = replace(problem, limits_kind="constant")
-    const_parts = replace(parts, limits=_constant_limits(parts))
+    const_parts = constant_parts(parts)
     ours = solve(const, parts=const_parts, solver="bobrow")
     theirs = solve(const, parts=const_parts, solver="toppra", grid_points=2000)
     rel = abs(ours.report.duration_s - theirs.report.duration_s) / theirs.report.duration_s
@@ -256,13 +257,6 @@ def _cmd_replay(args) -> int:
                 pass
         print("  viewer stopped")
     return 0
-
-
-def _constant_limits(parts):
-    from .torque_limits import ConstantTorqueLimits
-
-    limits = parts.limits
-    return ConstantTorqueLimits(getattr(limits, "T", getattr(limits, "tau_max", None)))
 
 
 def _cmd_compare(args) -> int:

@@ -90,15 +90,16 @@ class PhasePlane:
             return lo, hi
         return self.rows.bounds_fn(s, sd)
 
-    def limits(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        r"""Admissible sdd interval [f, g] and the zero-inertia residual at (s, sd).
+    def row_ends(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""Each row's sdd interval and zero-inertia slack at (s, sd).
 
         Args:
             s, sd: arrays (K,) (or floats) of path position (m) and speed (m/s).
 
         Returns:
-            f (K,), g (K,) in m/s^2, and z (K,) >= 0 where every zero-inertia row holds
-            (z is the smallest slack of those rows; +inf where there are none).
+            low (K, m), up (K, m): each row's lower and upper end of sdd, m/s^2 (-inf/+inf for a
+            zero-inertia row); slack (K, m): a zero-inertia row's distance to its bounds (+inf
+            for the other rows).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         sd = np.atleast_1d(np.asarray(sd, dtype=float))
@@ -112,6 +113,19 @@ class PhasePlane:
         low = np.where(small, -np.inf, np.minimum(x1, x2))
         up = np.where(small, np.inf, np.maximum(x1, x2))
         slack = np.where(small, np.minimum(hi - r, r - lo), np.inf)
+        return low, up, slack
+
+    def limits(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""Admissible sdd interval [f, g] and the zero-inertia residual at (s, sd).
+
+        Args:
+            s, sd: arrays (K,) (or floats) of path position (m) and speed (m/s).
+
+        Returns:
+            f (K,), g (K,) in m/s^2, and z (K,) >= 0 where every zero-inertia row holds
+            (z is the smallest slack of those rows; +inf where there are none).
+        """
+        low, up, slack = self.row_ends(s, sd)
         return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
 
     def limits_at(self, s: float, sd: float) -> tuple[float, float, float]:

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from redundant_toc.link_chain import LinkChain
 from redundant_toc.problem import load_problem
 from redundant_toc.redundancy import resolve_pseudoinverse
 from redundant_toc.robot_model import RobotModel
@@ -41,3 +42,16 @@ def reference_paths(robot):
 @pytest.fixture(scope="session")
 def example_problems():
     return {name: load_problem(EXAMPLES / f"{name}.toml") for name in ("example1", "example2")}
+
+
+@pytest.fixture(scope="session")
+def chain(robot) -> LinkChain:
+    """The reference arm's link segments (for clearance and the obstacle function)."""
+    return LinkChain(robot)
+
+
+@pytest.fixture(scope="session")
+def line(robot) -> LinePath:
+    """Example 1's (and example 3's) task path: 0.5 m in -y from fk(q0)."""
+    q0 = np.array(REFERENCE_LINES["example1"][0])
+    return LinePath(robot.fk(q0), REFERENCE_LINES["example1"][1], 0.5)

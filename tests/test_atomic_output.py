@@ -119,8 +119,7 @@ def test_nan_in_json_is_refused_before_the_file_is_touched(old_file):
 
 
 def test_figure_writer_is_atomic(tmp_path):
-    pytest.importorskip("matplotlib")
-    from redundant_toc.plots import _pyplot, save_figure
+    from redundant_toc.plots import _pyplot, save_figure  # matplotlib is a test dependency
 
     plt = _pyplot()
     fig = plt.figure()

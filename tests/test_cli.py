@@ -14,6 +14,8 @@ import pytest
 from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE
 
+from problem_files import write_problem  # tests/ is on sys.path (pytest's prepend import mode)
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 REPORT_KEYS = {
@@ -21,30 +23,6 @@ REPORT_KEYS = {
     "initial_joint_angles_rad", "final_joint_angles_rad", "max_path_error_m", "max_torque_ratio",
     "solve_time_s",
 }
-
-LINE_PROBLEM = """
-name = "{name}"
-[path]
-kind = "line"
-{start}
-direction = {direction}
-length = {length}
-[initial]
-joint_angles = {q0}
-[torque_limits]
-kind = "velocity_dependent"
-[solver]
-grid_points = 300
-"""
-
-
-def problem_file(tmp_path, name="p", start="", direction="[0.0, -1.0]", length=0.5,
-                 q0="[0.12, 0.406, 0.659]"):
-    path = tmp_path / f"{name.replace(' ', '_')}.toml"
-    path.write_text(LINE_PROBLEM.format(name=name, start=start, direction=direction,
-                                        length=length, q0=q0))
-    return path
-
 
 def test_solve_writes_the_json_keys(tmp_path, capsys):
     out = tmp_path / "out.json"
@@ -96,7 +74,7 @@ def test_toppra_refuses_velocity_dependent_limits(capsys):
     ],
 )
 def test_refusals_print_one_line_and_exit_non_zero(tmp_path, capsys, kwargs, code, message):
-    problem = problem_file(tmp_path, **kwargs)
+    problem = write_problem(tmp_path, **kwargs)
     out = tmp_path / "never.json"
     assert main(["solve", str(problem), "--json", str(out)]) == code
     err = capsys.readouterr().err
@@ -106,7 +84,7 @@ def test_refusals_print_one_line_and_exit_non_zero(tmp_path, capsys, kwargs, cod
 
 
 def test_unknown_key_gets_a_suggestion(tmp_path, capsys):
-    problem = problem_file(tmp_path)
+    problem = write_problem(tmp_path)
     problem.write_text(problem.read_text().replace("direction", "direktion"))
     assert main(["solve", str(problem)]) == EXIT_BAD_INPUT
     assert "did you mean 'direction'" in capsys.readouterr().err
@@ -115,7 +93,7 @@ def test_unknown_key_gets_a_suggestion(tmp_path, capsys):
 def test_console_script_refuses_without_traceback(tmp_path):
     exe = shutil.which("redundant-toc")
     assert exe, "the console script redundant-toc is not installed (pip install -e .)"
-    problem = problem_file(tmp_path, length=1.5)
+    problem = write_problem(tmp_path, length=1.5)
     run = subprocess.run([exe, "solve", str(problem)], capture_output=True, text=True, timeout=120)
     assert run.returncode == EXIT_INFEASIBLE
     assert "Traceback" not in run.stderr and run.stderr.count("\n") == 1

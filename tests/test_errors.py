@@ -22,40 +22,9 @@ from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL
 from redundant_toc.resources import models_dir
 
+from problem_files import write_problem  # tests/ is on sys.path (pytest's prepend import mode)
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-
-BASE = """\
-name = "catalogue"
-[robot]
-urdf = "{urdf}"
-task_axes = "{axes}"
-[path]
-kind = "line"
-{start}
-direction = {direction}
-length = {length}
-[initial]
-joint_angles = {q0}
-[torque_limits]
-kind = "velocity_dependent"
-limits = {limits}
-coefficient = {coefficient}
-[solver]
-method = "bobrow"
-grid_points = 200
-{extra}
-"""
-
-DEFAULTS = dict(urdf="three_link_planar", axes="xy", start="", direction="[0.0, -1.0]",
-                length="0.5", q0="[0.12, 0.406, 0.659]", limits="[50.0, 30.0, 10.0]",
-                coefficient="1.0", extra="")
-
-
-def write_problem(folder: Path, text: str | None = None, **fields) -> Path:
-    path = folder / "problem.toml"
-    path.write_text(text if text is not None else BASE.format(**{**DEFAULTS, **fields}))
-    return path
-
 
 def run_cli(capsys, args, out: Path | None = None):
     """Run the CLI; return (exit code, stderr). With ``out``, ask for --json and check that no

@@ -12,27 +12,15 @@ import pytest
 from redundant_toc.clearance import compute_clearance, format_clearance
 from redundant_toc.compare import constant_parts
 from redundant_toc.inverse_function import ObstacleFunction, conditioning, resolve_inverse_function
-from redundant_toc.link_chain import LinkChain
 from redundant_toc.obstacles import Obstacle
 from redundant_toc.pipeline import build, solve
 from redundant_toc.problem import load_problem
 from redundant_toc.redundancy import resolve_pseudoinverse
-from redundant_toc.task_path import LinePath
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 Q0 = np.array([0.12, 0.406, 0.659])  # SPEC section 9, examples 1 and 3
 SOURCE_OBSTACLE = Obstacle((0.6, -0.3), 0.0, (1.0, 1.0, -1.0), (1.0, 1.0, 1.0), (0.0, 0.0))
-
-
-@pytest.fixture(scope="module")
-def chain(robot):
-    return LinkChain(robot)
-
-
-@pytest.fixture(scope="module")
-def line(robot):
-    return LinePath(robot.fk(Q0), (0.0, -1.0), 0.5)
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,6 @@ from redundant_toc.errors import (
     ProblemFileError,
     SingularConfigurationError,
 )
-from redundant_toc.link_chain import LinkChain
 from redundant_toc.null_space import ClearancePotential, resolve_null_space
 from redundant_toc.obstacle_tuning import tune_obstacle_constants
 from redundant_toc.obstacles import Obstacle
@@ -35,16 +34,6 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 Q0 = np.array([0.12, 0.406, 0.659])
 POINT = Obstacle((0.6, -0.3))
 SOURCE_CONSTANTS = dict(weights=(1.0, 1.0, -1.0), powers=(1.0, 1.0, 1.0), beta=(0.0, 0.0))
-
-
-@pytest.fixture(scope="module")
-def chain(robot):
-    return LinkChain(robot)
-
-
-@pytest.fixture(scope="module")
-def line(robot):
-    return LinePath(robot.fk(Q0), (0.0, -1.0), 0.5)
 
 
 # ---------------------------------------------------------------- clearance geometry
@@ -95,12 +84,13 @@ def test_segment_distance_gradients_equal_finite_differences(robot, chain, seed)
 @pytest.mark.parametrize("seed", range(4))
 def test_clearance_potential_gradients_equal_finite_differences(robot, chain, seed):
     rng = np.random.default_rng(seed)
-    q, dq = rng.uniform(-2.0, 2.0, 3), rng.normal(size=3)
-    H = ClearancePotential([Obstacle(tuple(rng.uniform(-1.5, 1.5, 2)), 0.02) for _ in range(2)])
-    P, Jp, dJp = chain.jacobians(q, dq)
-    value, grad, dgrad, d_min = H.terms(P, Jp, dJp, dq)
-    if d_min <= 0.0:
-        pytest.skip("random obstacle on a link")
+    while True:  # redraw (seeded) until no obstacle touches a link: H is defined only then
+        q, dq = rng.uniform(-2.0, 2.0, 3), rng.normal(size=3)
+        H = ClearancePotential([Obstacle(tuple(rng.uniform(-1.5, 1.5, 2)), 0.02) for _ in range(2)])
+        P, Jp, dJp = chain.jacobians(q, dq)
+        value, grad, dgrad, d_min = H.terms(P, Jp, dJp, dq)
+        if d_min > 0.0:
+            break
     h = 1e-6
     fd = [(H.terms(*chain.jacobians(q + h * e)[:2])[0] - H.terms(*chain.jacobians(q - h * e)[:2])[0])
           / (2 * h) for e in np.eye(3)]

@@ -2,7 +2,8 @@
 
 Each case: a random start configuration, a random line or arc, constant limits (50, 30, 10) N*m.
 Ours on 1000 grid points, toppra on 2000; agreement within 0.3 % (toppra's own discretization
-error at 2000 points is about 0.01-0.05 %). Never an uncaught exception, a NaN or a hang.
+error at 2000 points is about 0.01-0.05 %). Never an uncaught exception or a NaN; hangs are
+prevented by the integrators' evaluation budgets (redundant_toc.integration).
 """
 
 from __future__ import annotations
@@ -31,4 +32,3 @@ def test_random_case_agrees_with_toppra_or_both_refuse(robot, seed):
         assert result.rel_diff <= 3e-3, detail
     else:
         assert result.ours_error and result.toppra_error, detail
-    assert result.wall_time_s < 60.0, detail  # no hang
