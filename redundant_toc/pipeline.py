@@ -33,7 +33,7 @@ from .robot_model import RobotModel
 from .task_path import ArcPath, LinePath, TaskPath
 from .torque_limits import ConstantTorqueLimits, TorqueLimits, VelocityDependentTorqueLimits
 from .time_optimal import check_rate, solve_time_optimal
-from .trajectory import Trajectory
+from .trajectory import Trajectory, TrajectorySample
 
 #: an explicit path start farther than this from fk(q0) is refused, in m
 START_TOLERANCE_M = 5e-3
@@ -275,14 +275,13 @@ class Report:
         return d
 
 
-def measure(parts: Parts, trajectory: Trajectory, rate_hz: float = CHECK_RATE_HZ):
-    """Path error and torque ratios of a trajectory resampled at ``rate_hz``.
+def measure(parts: Parts, sample: TrajectorySample):
+    """Path error and torque ratios of a resampled trajectory.
 
     Returns:
         max |fk(q(t)) - r(s(t))| in m, the largest torque ratio, and the smallest over samples of
         the largest ratio over joints (>= 0.999 means bang-bang: some joint at a bound always).
     """
-    sample = trajectory.resample(rate_hz)
     err = np.linalg.norm(
         parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
     )
@@ -337,7 +336,9 @@ def solve(
         solve_time = profile.solve_time_s
     trajectory = Trajectory(robot, path, limits, profile)
     rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
-    path_err, ratio, bang = measure(parts, trajectory, rate)
+    # bobrow's output was already resampled at this rate by its torque check
+    sample = result.check if solver == "bobrow" else trajectory.resample(rate)
+    path_err, ratio, bang = measure(parts, sample)
     q_end = path.q_end
     clearance = {}
     if parts.avoidance is not None:
