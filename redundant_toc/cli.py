@@ -14,9 +14,9 @@ from dataclasses import replace
 from typing import Optional, Sequence
 
 from .errors import EXIT_INTERNAL, OptionError, RedundantTocError
-from .output import write_json
-from .problem import SOLVERS, load_problem
-from .resources import examples_dir
+from .io.output import write_json
+from .io.problem import SOLVERS, load_problem
+from .io.resources import examples_dir
 
 
 def _fmt_vec(v, digits: int = 4) -> str:
@@ -65,7 +65,7 @@ def format_report(report) -> str:
         f"  solve time        {report.solve_time_s * 1e3:.1f} ms (dynamics + time-optimal solve; "
         f"joint path {report.resolve_time_s * 1e3:.1f} ms)",
     ]
-    from .clearance import format_clearance
+    from .obstacles.clearance import format_clearance
 
     clearance = format_clearance(report)
     if clearance:
@@ -116,8 +116,8 @@ def _write_outputs(solution, out_dir) -> None:
     """Simulate, plot and export the HTML replay of a solution into ``out_dir`` (demo)."""
     from pathlib import Path
 
-    from .plots import file_prefix, plot_solution
-    from .replay import export_html
+    from .viz.plots import file_prefix, plot_solution
+    from .viz.replay import export_html
     from .simulation import simulate_solution
 
     simulation = simulate_solution(solution)
@@ -163,7 +163,7 @@ def _positive(flag: str, value: float, unit: str = "", maximum: Optional[float] 
 
 
 def _grid(flag: str, value: Optional[int]) -> None:
-    from .problem import GRID_POINTS_RANGE
+    from .io.problem import GRID_POINTS_RANGE
 
     lo, hi = GRID_POINTS_RANGE
     if value is not None and not lo <= value <= hi:
@@ -209,7 +209,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .plots import plot_solution
+    from .viz.plots import plot_solution
     from .simulation import simulate_solution
 
     solution = _solve_for(args)
@@ -224,7 +224,7 @@ def _cmd_plot(args) -> int:
 def _cmd_replay(args) -> int:
     import time
 
-    from .replay import ReplayOptions, ReplayServer, export_html
+    from .viz.replay import ReplayOptions, ReplayServer, export_html
 
     if not (args.serve or args.html):
         raise OptionError("replay needs --serve (live viewer) or --html FILE (or both)")

@@ -15,13 +15,13 @@ from typing import Optional
 
 import numpy as np
 
-from .bobrow import BobrowOptions, solve_bobrow
-from .path_dynamics import compute_path_dynamics
-from .phase_plane import PhasePlane
+from .timing.bobrow import BobrowOptions, solve_bobrow
+from .dynamics import compute_path_dynamics
+from .timing.phase_plane import PhasePlane
 from .pipeline import Parts, build
-from .problem import Problem
-from .toppra_adapter import solve_toppra
-from .torque_limits import ConstantTorqueLimits
+from .io.problem import Problem
+from .timing.toppra_adapter import solve_toppra
+from .constraints.torque import ConstantTorqueLimits
 
 
 @dataclass(frozen=True)

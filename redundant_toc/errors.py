@@ -13,6 +13,8 @@ Exit codes:
 
 from __future__ import annotations
 
+import numpy as np
+
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_INTERNAL = 4
@@ -38,6 +40,10 @@ class PathGeometryError(RedundantTocError):
 
 class OptionError(RedundantTocError):
     """A command-line option or API argument is out of range (grid size, frame rate, gains)."""
+
+
+class ConstraintError(RedundantTocError):
+    """A constraint is ill-defined (wrong number of values, non-positive or non-finite limits)."""
 
 
 class OutputError(RedundantTocError):
@@ -84,3 +90,8 @@ class ObstacleError(InfeasibleError):
 
 class CollisionError(ObstacleError):
     """A motion brings a link onto an obstacle (negative clearance)."""
+
+
+def fmt_q(q) -> str:
+    """Joint angles as ``(a, b, c) rad`` for messages."""
+    return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(q, dtype=float)) + ") rad"

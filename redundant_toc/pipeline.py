@@ -8,31 +8,45 @@ path; ``solve(problem)`` adds the time-optimal profile and the trajectory and me
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, replace
+from typing import Optional, Union
 
 import numpy as np
 
-from .avoidance import AvoidanceResult, resolve_with_obstacles
-from .bobrow import BobrowOptions
+from .constraints.base import Constraint
+from .constraints.joint_limits import JointVelocityLimits
+from .constraints.torque import (
+    ConstantTorqueLimits,
+    TorqueLimits,
+    VelocityDependentTorqueLimits,
+)
+from .dynamics import PathDynamics
 from .errors import (
+    ConstraintError,
     OptionError,
     PathGeometryError,
     ProblemFileError,
     SolverError,
     WorkspaceError,
 )
-from .joint_path import JointPath
-from .obstacles import Obstacle
-from .path_dynamics import PathDynamics
-from .problem import GRID_POINTS_RANGE, MAX_MAGNITUDE, MIN_PATH_LENGTH_M, SOLVERS, Problem
-from .redundancy import ResolutionOptions, resolve_pseudoinverse
-from .resolved_path import reach_annulus
-from .resources import resolve_urdf
-from .robot_model import RobotModel
-from .task_path import ArcPath, LinePath, TaskPath
-from .torque_limits import ConstantTorqueLimits, TorqueLimits, VelocityDependentTorqueLimits
-from .time_optimal import check_rate, solve_time_optimal
+from .io.problem import (
+    GRID_POINTS_RANGE,
+    MAX_MAGNITUDE,
+    MIN_PATH_LENGTH_M,
+    SOLVERS,
+    Problem,
+)
+from .io.resources import resolve_urdf
+from .model.robot import RobotModel
+from .obstacles.obstacle import Obstacle
+from .paths.joint import JointPath
+from .paths.task import ArcPath, LinePath, TaskPath
+from .redundancy.base import reach_annulus
+from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
+from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles
+from .time_optimal import TimeOptimalResult, check_rate, time_optimal
+from .timing.result import BobrowOptions, PhasePlaneSolution
+from .timing.toppra_adapter import ToppraResult
 from .trajectory import Trajectory, TrajectorySample
 
 #: an explicit path start farther than this from fk(q0) is refused, in m
@@ -49,7 +63,7 @@ class Parts:
     Attributes:
         problem: the problem.
         robot: the arm.
-        task_path: r(s), starting at fk(q0).
+        task_path: r(s), starting at fk(q0); None for a joint-waypoint path.
         limits: the torque limits.
         joint_path: q(s) of the redundancy resolution.
         start_offset_m: |stated start - fk(q0)| in m, or None when no start was stated.
@@ -70,6 +84,13 @@ class Parts:
     obstacles: tuple[Obstacle, ...] = ()
     resolution_method: str = "pseudoinverse"
     avoidance: Optional[AvoidanceResult] = None
+    velocity_limits: Optional[JointVelocityLimits] = None
+
+    @property
+    def constraints(self) -> tuple[Constraint, ...]:
+        """Every constraint of the problem: the torque limits, then the velocity limits."""
+        extra = () if self.velocity_limits is None else (self.velocity_limits,)
+        return (self.limits, *extra)
 
 
 def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
@@ -97,6 +118,30 @@ def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
             f"{n} joints"
         )
     return VelocityDependentTorqueLimits(T, k)
+
+
+def make_velocity_limits(problem: Problem, robot: RobotModel) -> Optional[JointVelocityLimits]:
+    """Joint-velocity limits of the problem's [velocity_limits] table (None without one).
+
+    Raises:
+        ProblemFileError: naming velocity_limits.limits.
+    """
+    given = getattr(problem, "velocity_limits", None)
+    if given is None:
+        return None
+    where = problem.source or "problem"
+    values = robot.joints.velocity_rad_s if given == "urdf" else np.asarray(given, dtype=float)
+    origin = "the URDF's velocity limits" if given == "urdf" else "velocity_limits.limits"
+    try:
+        limits = JointVelocityLimits(values)
+    except ConstraintError as exc:
+        raise ProblemFileError(f"{where}: {origin}: {exc}") from None
+    if limits.limits.shape[0] != robot.nq:
+        raise ProblemFileError(
+            f"{where}: velocity_limits.limits has {limits.limits.shape[0]} values but "
+            f"{robot.name} has {robot.nq} joints"
+        )
+    return limits
 
 
 def make_task_path(problem: Problem, start: np.ndarray) -> TaskPath:
@@ -160,6 +205,7 @@ def build(problem: Problem) -> Parts:
         )
     check_joint_ranges(where, robot, q0)
     limits = make_limits(problem, robot)
+    velocity_limits = make_velocity_limits(problem, robot)
     start = robot.fk(q0)
     offset = None
     if problem.path.start is not None:
@@ -195,6 +241,7 @@ def build(problem: Problem) -> Parts:
         obstacles=() if avoidance is None else avoidance.obstacles,
         resolution_method=problem.resolution_method,
         avoidance=avoidance,
+        velocity_limits=velocity_limits,
     )
 
 
@@ -217,10 +264,11 @@ class Solution:
     solver: str
     grid_points: int
     dynamics: Optional[PathDynamics]
-    profile: object
+    profile: Union[PhasePlaneSolution, ToppraResult]
     trajectory: Trajectory
     solve_time_s: float
     report: "Report"
+    result: Optional[TimeOptimalResult] = None
 
 
 @dataclass(frozen=True)
@@ -256,10 +304,10 @@ class Report:
     joint_path_max_task_error_m: float
     max_torque_ratio: float
     min_bang_bang_ratio: float
+    max_velocity_ratio: Optional[float]
     solve_time_s: float
     resolve_time_s: float
     path: str
-    extra: dict = field(default_factory=dict)
     resolution_method: str = "pseudoinverse"
     min_clearance_m: Optional[float] = None
     clearance_by_link_m: Optional[list] = None
@@ -270,23 +318,27 @@ class Report:
     check_rate_hz: float = CHECK_RATE_HZ
 
     def to_dict(self) -> dict:
-        d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "extra"}
-        d.update(self.extra)
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        if d["max_velocity_ratio"] is None:
+            del d["max_velocity_ratio"]
         return d
 
 
 def measure(parts: Parts, sample: TrajectorySample):
-    """Path error and torque ratios of a resampled trajectory.
+    """Path error and constraint ratios of a resampled trajectory.
 
     Returns:
-        max |fk(q(t)) - r(s(t))| in m, the largest torque ratio, and the smallest over samples of
-        the largest ratio over joints (>= 0.999 means bang-bang: some joint at a bound always).
+        max |fk(q(t)) - r(s(t))| in m (0 on a joint path), the largest torque ratio, and the
+        smallest over samples of the largest ratio over every constraint's rows (>= 0.999 means
+        some limit binds at every instant: bang-bang, or sliding along a velocity limit).
     """
-    err = np.linalg.norm(
-        parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
-    )
-    ratio = sample.torque_ratio
-    return float(err.max()), float(ratio.max()), float(ratio.max(axis=1).min())
+    if parts.task_path is None:
+        err = 0.0
+    else:
+        err = float(np.linalg.norm(
+            parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
+        ).max())
+    return err, sample.max_ratio("torque"), sample.min_active_ratio()
 
 
 def solve(
@@ -325,19 +377,17 @@ def solve(
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
     grid_used = grid_points
-    if solver == "bobrow":
-        result = solve_time_optimal(robot, path, limits, grid_points, options, CHECK_RATE_HZ)
-        solve_time = result.solve_time_s
-        dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
-    else:
-        from .toppra_adapter import solve_toppra
-
-        profile = solve_toppra(robot, path, limits, grid_points)
-        solve_time = profile.solve_time_s
-    trajectory = Trajectory(robot, path, limits, profile)
+    try:
+        result = time_optimal(robot, path, parts.constraints, grid_points, solver, options,
+                              CHECK_RATE_HZ)
+    except ConstraintError as exc:
+        hint = ' (set [torque_limits] kind = "constant")' if solver == "toppra" else ""
+        raise ProblemFileError(f"{problem.source or 'problem'}: {exc}{hint}") from None
+    solve_time = result.solve_time_s
+    dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
+    trajectory = result.trajectory
     rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
-    # bobrow's output was already resampled at this rate by its torque check
-    sample = result.check if solver == "bobrow" else trajectory.resample(rate)
+    sample = result.check  # already resampled at this rate by the solver's check
     path_err, ratio, bang = measure(parts, sample)
     q_end = path.q_end
     clearance = {}
@@ -363,6 +413,8 @@ def solve(
         joint_path_max_task_error_m=float(getattr(path, "max_task_error_m", float("nan"))),
         max_torque_ratio=ratio,
         min_bang_bang_ratio=bang,
+        max_velocity_ratio=(sample.max_ratio("joint_velocity")
+                            if parts.velocity_limits is not None else None),
         solve_time_s=solve_time,
         resolve_time_s=parts.resolve_time_s,
         path=parts.task_path.describe(),
@@ -377,4 +429,5 @@ def solve(
             f"the solution of {problem.name!r} has non-finite {', '.join(bad)}; this should not "
             f"happen: please report the problem file"
         )
-    return Solution(parts, solver, grid_used, dynamics, profile, trajectory, solve_time, report)
+    return Solution(parts, solver, grid_used, dynamics, profile, trajectory, solve_time, report,
+                    result)

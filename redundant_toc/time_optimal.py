@@ -12,18 +12,24 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional, Sequence, Union
 
 import numpy as np
 
-from .bobrow import REST_FAILURES, BobrowOptions, PhasePlaneSolution, solve_bobrow
-from .errors import SolverError, TorqueInfeasibleError
-from .joint_path import JointPath
-from .obstacles import fmt_q
-from .path_dynamics import PathDynamics, compute_path_dynamics
-from .phase_plane import PhasePlane
-from .robot_model import RobotModel
-from .torque_limits import TorqueLimits
+from .constraints.base import Constraint
+
+from .dynamics import PathDynamics, compute_path_dynamics
+from .errors import ConstraintError, OptionError, SolverError, TorqueInfeasibleError, fmt_q
+from .model.robot import RobotModel
+from .paths.joint import JointPath
+from .timing.bobrow import REST_FAILURES, solve_bobrow
+from .timing.phase_plane import PhasePlane
+from .timing.result import BobrowOptions, PhasePlaneSolution, Switch
+
 from .trajectory import Trajectory, TrajectorySample
+
+if TYPE_CHECKING:
+    from .timing.toppra_adapter import ToppraResult
 
 #: largest admissible |tau - mid| / half-width of the output resampled at 1 kHz
 MAX_TORQUE_RATIO = 1.001
@@ -50,77 +56,166 @@ class TimeOptimalResult:
     """A verified time-optimal solution on a joint path.
 
     Attributes:
-        profile: the phase-plane solution.
-        dynamics: path coefficients on the grid finally used.
-        trajectory: the trajectory.
-        check: the trajectory resampled at the check rate.
+        profile: the phase-plane solution (``solver="bobrow"``) or toppra's
+            (:class:`~redundant_toc.timing.toppra_adapter.ToppraResult`).
+        dynamics: path coefficients on the grid finally used (None for toppra, which evaluates
+            its own).
+        trajectory: the trajectory (sample it at any t).
+        check: the trajectory resampled at the check rate, with every constraint's ratios.
+        constraints: the constraints solved for.
+        solver: "bobrow" or "toppra".
         grid_points_requested: grid asked for.
         grid_points: grid finally used (larger when refinement was needed).
         solve_time_s: wall time of path dynamics plus phase-plane solve, summed over the
             refinement passes, s.
-        check_time_s: wall time of the 1 kHz torque checks, s.
+        check_time_s: wall time of the checks at the check rate, s.
     """
 
-    profile: PhasePlaneSolution
-    dynamics: PathDynamics
+    profile: Union[PhasePlaneSolution, "ToppraResult"]
+    dynamics: Optional[PathDynamics]
     trajectory: Trajectory
     check: TrajectorySample
+    constraints: tuple[Constraint, ...]
+    solver: str
     grid_points_requested: int
     grid_points: int
     solve_time_s: float
     check_time_s: float
 
+    @property
+    def duration_s(self) -> float:
+        """t_f, s."""
+        return self.trajectory.duration_s
+
+    @property
+    def switches(self) -> tuple[Switch, ...]:
+        """The switches of the control, in time order."""
+        return tuple(self.profile.switches)
+
+    @property
+    def max_ratio(self) -> float:
+        """Largest ratio of any constraint at the check rate (1 = at a bound)."""
+        return self.check.max_ratio()
+
+
+def _constraint_list(constraints) -> tuple[Constraint, ...]:
+    if isinstance(constraints, Constraint):
+        return (constraints,)
+    out = tuple(constraints)
+    for c in out:
+        if not isinstance(c, Constraint):
+            raise ConstraintError(
+                f"{c!r} is not a Constraint; pass redundant_toc constraints (TorqueLimits, "
+                f"JointVelocityLimits, ... or a subclass of redundant_toc.Constraint)"
+            )
+    return out
+
+
+def time_optimal(
+    robot: RobotModel,
+    path: JointPath,
+    constraints: Union[Constraint, Sequence[Constraint]],
+    grid_points: int = 1000,
+    solver: str = "bobrow",
+    options: BobrowOptions = BobrowOptions(),
+    check_rate_hz: float = 1000.0,
+    max_ratio: float = MAX_TORQUE_RATIO,
+    max_refinements: int = 5,
+) -> TimeOptimalResult:
+    """The time-optimal motion along ``path`` under ``constraints``, checked.
+
+    Args:
+        robot: the arm (its RNEA gives the path dynamics and the torques).
+        path: the joint path q(s) (any :class:`~redundant_toc.JointPath`).
+        constraints: a list of constraints (or one), at least one bounding the acceleration.
+        grid_points: grid of the path coefficients (uniform in s).
+        solver: "bobrow" (our phase-plane solver) or "toppra" (the independent check; it takes
+            only constraints linear in sd^2).
+        options: integration tolerances of the phase-plane solver.
+        check_rate_hz: the trajectory is resampled at this rate (lower for long motions, at most
+            :data:`MAX_CHECK_SAMPLES` instants) and measured against every constraint.
+        max_ratio: with the bobrow solver, the grid is refined (doubled) while any constraint is
+            exceeded by more than this ratio at the check rate.
+        max_refinements: at most this many refinements.
+
+    Raises:
+        ConstraintError: a constraint is not one, or none bounds the acceleration.
+        OptionError: unknown solver.
+        RedundantTocError: from the solver (infeasible, singular, ...).
+    """
+    constraints = _constraint_list(constraints)
+    if solver == "toppra":
+        from .timing.toppra_adapter import solve_toppra
+
+        profile = solve_toppra(robot, path, constraints, int(grid_points))
+        trajectory = Trajectory(robot, path, constraints, profile)
+        t1 = time.perf_counter()
+        check = trajectory.resample(check_rate(profile.duration_s, check_rate_hz))
+        return TimeOptimalResult(
+            profile, None, trajectory, check, constraints, "toppra", int(grid_points),
+            int(grid_points), profile.solve_time_s, time.perf_counter() - t1,
+        )
+    if solver != "bobrow":
+        raise OptionError(f"solver must be \"bobrow\" or \"toppra\"; got {solver!r}")
+    return solve_time_optimal(robot, path, constraints, grid_points, options, check_rate_hz,
+                              max_ratio, max_refinements)
+
 
 def solve_time_optimal(
     robot: RobotModel,
     path: JointPath,
-    limits: TorqueLimits,
+    constraints: Union[Constraint, Sequence[Constraint]],
     grid_points: int,
     options: BobrowOptions = BobrowOptions(),
     check_rate_hz: float = 1000.0,
-    max_torque_ratio: float = MAX_TORQUE_RATIO,
+    max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
 ) -> TimeOptimalResult:
-    """Solve, check the torques at ``check_rate_hz``, refine the grid until they hold.
+    """Solve with our phase-plane solver, check every constraint at ``check_rate_hz``, refine the
+    grid until they hold (see :func:`time_optimal`).
 
     Raises:
         RedundantTocError: from the solver; SolverError when refinement does not help.
     """
+    constraints = _constraint_list(constraints)
     n = int(grid_points)
     solve_time = check_time = 0.0
+    worst = ""
     for _ in range(max_refinements + 1):
         t0 = time.perf_counter()
         dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, n))
         try:
-            profile = solve_bobrow(PhasePlane(limits.rows(dyn)), options)
+            profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
         except TorqueInfeasibleError as exc:
             raise _name_joint(exc, robot, path) from None
         if not (np.isfinite(profile.duration_s) and profile.duration_s > 0.0):
             raise SolverError(
                 f"the phase-plane solution has duration {profile.duration_s!r} s on {n} grid "
-                f"points; check the torque limits"
+                f"points; check the limits"
             )
         t1 = time.perf_counter()
-        trajectory = Trajectory(robot, path, limits, profile)
+        trajectory = Trajectory(robot, path, constraints, profile)
         check = trajectory.resample(check_rate(profile.duration_s, check_rate_hz))
-        ratio = float(check.torque_ratio.max())
+        ratio = check.max_ratio()
         if not np.isfinite(ratio):
             raise SolverError(
-                f"the trajectory's torques or torque bounds are not finite on {n} grid points "
-                f"(duration {profile.duration_s:.6g} s); check the torque limits"
+                f"the trajectory's torques or bounds are not finite on {n} grid points "
+                f"(duration {profile.duration_s:.6g} s); check the limits"
             )
         solve_time += t1 - t0
         check_time += time.perf_counter() - t1
-        if ratio <= max_torque_ratio:
+        if ratio <= max_ratio:
             return TimeOptimalResult(
-                profile, dyn, trajectory, check, int(grid_points), n, solve_time, check_time
+                profile, dyn, trajectory, check, constraints, "bobrow", int(grid_points), n,
+                solve_time, check_time,
             )
+        worst = max(check.ratios, key=lambda k: float(check.ratios[k].max()))
         if 2 * n > MAX_GRID_POINTS:
             break
         n *= 2
     raise SolverError(
-        f"the torques exceed their bounds by {100 * (ratio - 1):.2f} % even on {n} grid "
-        f"points; raise solver.grid_points (at most {MAX_GRID_POINTS})"
+        f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even on "
+        f"{n} grid points; raise the grid size (at most {MAX_GRID_POINTS})"
     )
 
 

@@ -2,20 +2,23 @@ r"""The time-optimal trajectory: s(t), sd(t), sdd(t), q(t), qd(t), qdd(t) and ta
 
 A *profile* (the phase-plane solution, or toppra's) gives s, sd, sdd at time t; the joint path
 gives q, q', q''; then qd = q' sd, qdd = q' sdd + q'' sd^2 and tau comes from Pinocchio's RNEA.
+Each constraint measures the sampled trajectory against itself (``ratios``: 1 at a bound).
 Shapes: t (K,) in s; joint quantities (K, n) in rad, rad/s, rad/s^2, N*m.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Optional, Protocol, Sequence, Union
 
 import numpy as np
 
-from .bobrow import Switch
-from .joint_path import JointPath
-from .robot_model import RobotModel
-from .torque_limits import TorqueLimits
+from .constraints.base import Constraint
+from .constraints.torque import TorqueLimits
+from .dynamics import compute_path_dynamics
+from .model.robot import RobotModel
+from .paths.joint import JointPath
+from .timing.result import Switch
 
 
 class Profile(Protocol):
@@ -36,7 +39,10 @@ class TrajectorySample:
         t: (K,) s.   s, sd, sdd: (K,) m, m/s, m/s^2.
         q, qd, qdd: (K, n) rad, rad/s, rad/s^2.
         tau: (K, n) joint torques, N*m.
-        tau_min, tau_max: (K, n) torque bounds at (q, qd), N*m.
+        ratios: for each constraint (by kind), (K, m) how close the trajectory comes to its
+            bounds: |value - mid| / half-width, 1 at a bound.
+        tau_min, tau_max: (K, n) torque bounds at (q, qd) of the (first) torque constraint, N*m;
+            None without one.
     """
 
     t: np.ndarray
@@ -47,15 +53,34 @@ class TrajectorySample:
     qd: np.ndarray
     qdd: np.ndarray
     tau: np.ndarray
-    tau_min: np.ndarray
-    tau_max: np.ndarray
+    ratios: dict[str, np.ndarray]
+    tau_min: Optional[np.ndarray] = None
+    tau_max: Optional[np.ndarray] = None
 
     @property
     def torque_ratio(self) -> np.ndarray:
-        r"""(K, n) |tau - mid| / half-width of the bound interval; 1 means at the bound."""
-        mid = 0.5 * (self.tau_min + self.tau_max)
-        half = 0.5 * (self.tau_max - self.tau_min)
-        return np.abs(self.tau - mid) / half
+        r"""(K, n) |tau - mid| / half-width of the torque bounds; 1 means at the bound.
+
+        Raises:
+            KeyError: the trajectory has no torque constraint.
+        """
+        return self.ratios["torque"]
+
+    def max_ratio(self, kind: Optional[str] = None) -> float:
+        """Largest ratio of the constraint ``kind`` (all constraints when None); 0 without any."""
+        arrays = [self.ratios[kind]] if kind is not None else list(self.ratios.values())
+        return max((float(a.max()) for a in arrays if a.size), default=0.0)
+
+    def min_active_ratio(self) -> float:
+        """Smallest over the instants of the largest ratio over all constraints' rows.
+
+        At least 0.999 means that at every instant some constraint is at its bound (bang-bang,
+        or sliding along a velocity limit).
+        """
+        if not self.ratios:
+            return 0.0
+        per_instant = np.max(np.hstack(list(self.ratios.values())), axis=1)
+        return float(per_instant.min())
 
 
 class Trajectory:
@@ -64,17 +89,28 @@ class Trajectory:
     Args:
         robot: the arm (RNEA for the torques).
         path: the joint path q(s).
-        limits: the torque limits (for the bounds and ratios).
+        constraints: the constraints the motion obeys (a list, or one constraint), for the ratios.
         profile: s(t) from a time-optimal solver.
     """
 
     def __init__(
-        self, robot: RobotModel, path: JointPath, limits: TorqueLimits, profile: Profile
+        self,
+        robot: RobotModel,
+        path: JointPath,
+        constraints: Union[Constraint, Sequence[Constraint]],
+        profile: Profile,
     ) -> None:
         self.robot = robot
         self.path = path
-        self.limits = limits
+        self.constraints = (
+            (constraints,) if isinstance(constraints, Constraint) else tuple(constraints)
+        )
         self.profile = profile
+
+    @property
+    def torque_limits(self) -> Optional[TorqueLimits]:
+        """The first torque constraint, or None."""
+        return next((c for c in self.constraints if isinstance(c, TorqueLimits)), None)
 
     @property
     def duration_s(self) -> float:
@@ -92,8 +128,19 @@ class Trajectory:
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
         tau = self.robot.rnea_many(q, qd, qdd)
-        lo, hi = self.limits.bounds(q, qd)
-        return TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, np.array(lo), np.array(hi))
+        sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {})
+        dyn = None
+        if any(type(c).ratio is Constraint.ratio for c in self.constraints):
+            dyn = compute_path_dynamics(self.robot, self.path, s)  # exact rows at the samples
+        for c in self.constraints:
+            key = c.kind if c.kind not in sample.ratios else f"{c.kind}_{len(sample.ratios) + 1}"
+            sample.ratios[key] = np.asarray(c.ratio(sample, dyn), dtype=float)
+        torque = self.torque_limits
+        if torque is None:
+            return sample
+        lo, hi = torque.bounds(q, qd)
+        return TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, sample.ratios,
+                                np.array(lo, dtype=float), np.array(hi, dtype=float))
 
     def resample(self, rate_hz: float = 1000.0) -> TrajectorySample:
         """The trajectory on a uniform time grid at ``rate_hz`` (end point included)."""

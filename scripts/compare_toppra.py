@@ -15,8 +15,8 @@ import os
 import platform
 
 from redundant_toc.compare import constant_parts, run_bobrow, run_toppra
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
-from redundant_toc.problem import load_problem
 
 EXAMPLES = ["example1", "example2", "multi_arc", "multi_line", "multi_circle"]
 OURS_LADDER = [10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 1000]

@@ -14,13 +14,14 @@ import time
 
 import numpy as np
 
-from redundant_toc.bobrow import BobrowOptions, solve_bobrow
 from redundant_toc.compare import constant_parts
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import PhasePlane
+from redundant_toc.dynamics import compute_path_dynamics
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
-from redundant_toc.problem import load_problem
-from redundant_toc.toppra_adapter import solve_toppra
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.result import BobrowOptions
+from redundant_toc.timing.toppra_adapter import solve_toppra
 
 EXAMPLES = ["example1", "example2", "multi_arc", "multi_line", "multi_circle"]
 

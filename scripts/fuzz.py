@@ -36,7 +36,8 @@ import tempfile
 import time
 import traceback
 from dataclasses import dataclass
-from datetime import date, datetime, time as clock
+from datetime import date, datetime
+from datetime import time as clock
 from functools import lru_cache
 from pathlib import Path
 
@@ -54,10 +55,10 @@ except ImportError:  # pragma: no cover
 import numpy as np
 
 from redundant_toc.errors import RedundantTocError
-from redundant_toc.output import write_json
+from redundant_toc.io.output import write_json
+from redundant_toc.io.problem import load_problem, problem_from_dict
+from redundant_toc.io.resources import examples_dir
 from redundant_toc.pipeline import solve
-from redundant_toc.problem import load_problem, problem_from_dict
-from redundant_toc.resources import examples_dir
 
 #: a case must end within this, s (tests assert it; a case still running at HANG_S is stopped)
 BOUND_S = 30.0
@@ -231,7 +232,7 @@ def perturbed(draw):
 
 @lru_cache(maxsize=1)
 def _robot():
-    from redundant_toc.robot_model import RobotModel
+    from redundant_toc.model.robot import RobotModel
 
     return RobotModel("three_link_planar")
 

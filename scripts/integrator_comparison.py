@@ -24,11 +24,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from redundant_toc.bobrow import BobrowOptions, solve_bobrow
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import PhasePlane
+from redundant_toc.dynamics import compute_path_dynamics
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, make_limits
-from redundant_toc.problem import load_problem
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.result import BobrowOptions
 
 INTEGRATORS = ("dop853", "bulirsch_stoer")
 LIMIT_KINDS = ("constant", "velocity_dependent")

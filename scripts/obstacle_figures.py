@@ -16,8 +16,8 @@ from dataclasses import replace
 
 from redundant_toc.compare import constant_parts
 from redundant_toc.errors import RedundantTocError
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
-from redundant_toc.problem import load_problem
 
 METHODS = ("pseudoinverse", "inverse_function", "null_space")
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import solve
-from redundant_toc.plots import _pyplot, phase_plane_figure, save_figure
-from redundant_toc.problem import load_problem
+from redundant_toc.viz.plots import _pyplot, phase_plane_figure, save_figure
 
 EXAMPLES = ["multi_arc", "multi_line", "multi_circle"]
 

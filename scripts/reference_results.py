@@ -12,9 +12,9 @@ import argparse
 from dataclasses import replace
 
 from redundant_toc.compare import constant_parts
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
-from redundant_toc.problem import load_problem
-from redundant_toc.toppra_adapter import solve_toppra
+from redundant_toc.timing.toppra_adapter import solve_toppra
 
 
 def main(argv=None) -> None:

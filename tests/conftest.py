@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from redundant_toc.link_chain import LinkChain
-from redundant_toc.problem import load_problem
-from redundant_toc.redundancy import resolve_pseudoinverse
-from redundant_toc.robot_model import RobotModel
-from redundant_toc.task_path import LinePath
+from redundant_toc.io.problem import load_problem
+from redundant_toc.model.link_chain import LinkChain
+from redundant_toc.model.robot import RobotModel
+from redundant_toc.paths.task import LinePath
+from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
 
 REPO = Path(__file__).resolve().parent.parent
+# the seeded random-case generator is a script-side helper, not part of the library
+sys.path.insert(0, str(REPO / "scripts"))
 EXAMPLES = REPO / "examples"
 
 #: SPEC section 9: (theta0 in rad, line direction), both lines 0.5 m long

@@ -10,11 +10,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from problem_files import (
+    write_problem,  # tests/ is on sys.path (pytest's prepend import mode)
+)
 
 from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE
-
-from problem_files import write_problem  # tests/ is on sys.path (pytest's prepend import mode)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -57,7 +58,8 @@ def test_toppra_refuses_velocity_dependent_limits(capsys):
     code = main(["solve", "example1", "--solver", "toppra"])
     err = capsys.readouterr().err
     assert code == EXIT_BAD_INPUT
-    assert err.count("\n") == 1 and "toppra takes only constant torque limits" in err
+    assert err.count("\n") == 1 and "toppra takes only constraints linear in sd^2" in err
+    assert 'kind = "constant"' in err
 
 
 @pytest.mark.parametrize(

@@ -5,16 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundant_toc.bobrow import SwitchKind, solve_bobrow
 from redundant_toc.compare import constant_parts
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import ConstraintRows, PhasePlane
+from redundant_toc.constraints.base import ConstraintRows
+from redundant_toc.constraints.torque import CallableTorqueLimits
+from redundant_toc.dynamics import compute_path_dynamics
+from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
-from redundant_toc.problem import load_problem
-from redundant_toc.switch_points import find_switch_points
 from redundant_toc.time_optimal import solve_time_optimal
-from redundant_toc.toppra_adapter import solve_toppra
-from redundant_toc.torque_limits import CallableTorqueLimits
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.result import SwitchKind
+from redundant_toc.timing.switch_points import find_switch_points
+from redundant_toc.timing.toppra_adapter import solve_toppra
 
 MULTI = ["multi_arc", "multi_line", "multi_circle"]
 SHIPPED = ["example1", "example2"] + MULTI
@@ -61,7 +63,7 @@ def test_switch_kinds_are_reported(parts, name):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_velocity_dependent_limits_hold_at_1khz(parts, name):
     part = parts[name]
-    assert part.limits.kind == "velocity_dependent"
+    assert part.limits.form == "velocity_dependent"
     result = solve_time_optimal(part.robot, part.joint_path, part.limits, 1000)
     ratio = result.check.torque_ratio
     assert ratio.max() <= 1.001

@@ -23,8 +23,12 @@ RUNS = {
 }
 
 
+#: modules in scripts/ that scripts and tests import, not scripts themselves
+HELPERS = {"random_cases.py"}
+
+
 def test_every_script_has_a_smoke_run():
-    assert sorted(p.name for p in SCRIPTS.glob("*.py")) == sorted(RUNS)
+    assert sorted(p.name for p in SCRIPTS.glob("*.py") if p.name not in HELPERS) == sorted(RUNS)
 
 
 @pytest.mark.parametrize("script", sorted(RUNS))

@@ -1,0 +1,211 @@
+r"""Path constraints: each turns the joint path, sampled on a grid, into phase-plane rows.
+
+A time-optimal solver sees a path constraint only through its rows. With qd = q' sd and
+qdd = q' sdd + q'' sd^2, every constraint of interest becomes, along the path, either
+
+- **second order** (:class:`ConstraintRows`): lo <= a(s) sdd + b(s) sd^2 + e(s) sd + c(s) <= hi,
+  which bounds sdd at a given (s, sd) -- joint torques (a = M q', b = M q'' + C(q, q') q',
+  c = g(q)), joint accelerations (a = q', b = q''), or
+- **first order** (:class:`VelocityRows`): lo <= e(s) sd <= hi with lo < 0 < hi, which bounds sd
+  alone -- joint velocities (e = q'), a tip speed (e = |J q'|). It caps sd at the velocity-limit
+  curve sd_v(s) = min_j hi_j / e_j (e_j > 0) or lo_j / e_j (e_j < 0).
+
+:class:`Constraint` is the base of every constraint, the package's and a user's: it produces its
+rows from :class:`~redundant_toc.dynamics.PathDynamics` (the path and its dynamics coefficients on
+the grid) and measures a sampled trajectory against itself (:meth:`Constraint.ratio`), so the
+solvers, the trajectory check, the toppra boundary and the report iterate over a list of them.
+
+Units: s in the path's unit (m on a task path, rad on a joint-waypoint path), sd in that unit per
+s; rows in the constraint's own unit (N*m for torque, rad/s for joint velocity).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+if TYPE_CHECKING:  # typing only: the rows do not depend on how the path was made
+    from ..dynamics import PathDynamics
+    from ..trajectory import TrajectorySample
+
+BoundsFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class ConstraintRows:
+    r"""Second-order rows lo <= a sdd + b sd^2 + e sd + c <= hi on a grid.
+
+    Attributes:
+        s: (N,) increasing grid.
+        a, b, e, c: (N, m) coefficients.
+        lo, hi: (N, m) bounds (ignored where ``bounds_fn`` is given).
+        bounds_fn: optional ``(s (K,), sd (K,)) -> (lo (K, m), hi (K, m))`` for bounds that are not
+            affine in sd (a user's torque-speed callable).
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    e: np.ndarray
+    c: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    bounds_fn: Optional[BoundsFn] = None
+
+    @property
+    def m(self) -> int:
+        """Number of rows."""
+        return self.a.shape[1]
+
+
+@dataclass(frozen=True)
+class VelocityRows:
+    r"""First-order rows lo <= e sd <= hi on a grid, with lo < 0 < hi (rest is admissible).
+
+    Attributes:
+        s: (N,) increasing grid.
+        e: (N, m) coefficients (q' for joint velocities).
+        lo, hi: (N, m) bounds.
+    """
+
+    s: np.ndarray
+    e: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def m(self) -> int:
+        """Number of rows."""
+        return self.e.shape[1]
+
+
+Rows = Union[ConstraintRows, VelocityRows]
+
+
+class Constraint(ABC):
+    """A constraint along the path, in the phase plane's terms.
+
+    Subclasses set :attr:`kind` and :attr:`order`, and implement :meth:`rows` and
+    :meth:`describe`. :meth:`ratio` measures a sampled trajectory; its default evaluates the rows
+    themselves exactly at the sampled s (a subclass with an independent measure, such as torques
+    from RNEA, overrides it).
+    """
+
+    #: short name used in reports, JSON keys (``max_<kind>_ratio``) and messages
+    kind: str = "constraint"
+    #: 1: bounds sd only (:class:`VelocityRows`); 2: bounds sdd at (s, sd) (:class:`ConstraintRows`)
+    order: int = 2
+
+    @abstractmethod
+    def rows(self, dyn: "PathDynamics") -> Rows:
+        """Phase-plane rows of the constraint on the grid ``dyn.s``."""
+
+    @abstractmethod
+    def describe(self) -> str:
+        """One line with units, for reports."""
+
+    def ratio(self, sample: "TrajectorySample", dyn: "PathDynamics") -> np.ndarray:
+        r"""How close a sampled trajectory comes to the bounds, (K, m): 1 at a bound, > 1 beyond.
+
+        The default is the rows' value v against [lo, hi] as |v - mid| / half-width, with the rows
+        evaluated on ``dyn``, the path dynamics at the sampled s (so it is exact, not
+        interpolated).
+
+        Args:
+            sample: the trajectory at K instants.
+            dyn: the path and its dynamics coefficients at ``sample.s``.
+        """
+        rows = self.rows(dyn)
+        sd, sdd = sample.sd[:, None], sample.sdd[:, None]
+        if isinstance(rows, VelocityRows):
+            value, lo, hi = rows.e * sd, rows.lo, rows.hi
+        else:
+            value = rows.a * sdd + (rows.b * sd + rows.e) * sd + rows.c
+            lo, hi = rows.lo, rows.hi
+            if rows.bounds_fn is not None:
+                lo, hi = rows.bounds_fn(sample.s, sample.sd)
+        return interval_ratio(value, lo, hi)
+
+    def toppra_constraint(self, robot, path):
+        """This constraint as a toppra constraint object, for the independent check.
+
+        The default hands toppra the rows on toppra's own grid (through
+        :func:`redundant_toc.timing.toppra_adapter.rows_constraint`); the package's constraints
+        give toppra its own classes instead (``JointTorqueConstraint`` with Pinocchio's RNEA,
+        ``JointVelocityConstraint``).
+
+        Raises:
+            SolverError: rows that toppra cannot take (linear in sd, not in sd^2).
+        """
+        from ..timing.toppra_adapter import rows_constraint
+
+        return rows_constraint(self, robot, path)
+
+
+def interval_ratio(value, lo, hi) -> np.ndarray:
+    r"""|value - mid| / half-width of [lo, hi], elementwise: 1 at a bound, > 1 outside."""
+    value, lo, hi = (np.asarray(x, dtype=float) for x in (value, lo, hi))
+    return np.abs(value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+
+
+def second_order(constraints: Sequence[Constraint]) -> list[Constraint]:
+    """The constraints that bound sdd (order 2), in list order."""
+    return [c for c in constraints if c.order == 2]
+
+
+def first_order(constraints: Sequence[Constraint]) -> list[Constraint]:
+    """The constraints that bound sd only (order 1), in list order."""
+    return [c for c in constraints if c.order == 1]
+
+
+def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
+    """Second-order rows of several constraints on one grid, as one set of rows.
+
+    Where some have a ``bounds_fn`` the stacked rows get one that evaluates each part (affine parts
+    through cubic splines of their lo, hi).
+    """
+    if len(rows) == 1:
+        return rows[0]
+    s = rows[0].s
+    a, b, e, c, lo, hi = (np.hstack([getattr(r, k) for r in rows]) for k in "a b e c lo hi".split())
+    bounds_fn = None
+    if any(r.bounds_fn is not None for r in rows):
+        parts = []
+        for r in rows:
+            if r.bounds_fn is not None:
+                parts.append(r.bounds_fn)
+            else:
+                spline = CubicSpline(s, np.hstack((r.lo, r.hi)), axis=0)
+                parts.append(_affine_bounds(spline, r.m))
+
+        def bounds_fn(s_q, sd_q):
+            got = [p(s_q, sd_q) for p in parts]
+            return np.hstack([g[0] for g in got]), np.hstack([g[1] for g in got])
+
+    return ConstraintRows(s=s, a=a, b=b, e=e, c=c, lo=lo, hi=hi, bounds_fn=bounds_fn)
+
+
+def stack_velocity_rows(rows: Sequence[VelocityRows]) -> Optional[VelocityRows]:
+    """First-order rows of several constraints as one set, or None when there are none."""
+    if not rows:
+        return None
+    if len(rows) == 1:
+        return rows[0]
+    return VelocityRows(
+        s=rows[0].s,
+        e=np.hstack([r.e for r in rows]),
+        lo=np.hstack([r.lo for r in rows]),
+        hi=np.hstack([r.hi for r in rows]),
+    )
+
+
+def _affine_bounds(spline: CubicSpline, m: int) -> BoundsFn:
+    def fn(s, sd):
+        vals = spline(np.atleast_1d(s))
+        return vals[:, :m], vals[:, m:]
+
+    return fn

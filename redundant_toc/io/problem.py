@@ -1,0 +1,451 @@
+r"""Problem files: a TOML description of one time-optimal motion, read and checked here.
+
+Every key, its unit and its default is listed in the README ("Problem files"). Checking happens
+before any computation: unknown keys (with a "did you mean" hint), missing keys, wrong types or
+lengths, non-finite numbers, numbers beyond +/-:data:`MAX_MAGNITUDE`, non-positive lengths,
+limits and gains, unknown kinds and out-of-range sizes are refused with a
+:class:`ProblemFileError` that names the file and the key. Checks that need the robot (the number
+of joint angles and torque limits, the joint ranges, a stated start the arm cannot reach) happen
+in :func:`redundant_toc.pipeline.build`. docs/errors.md lists every refusal.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from ..errors import ObstacleSpecError, ProblemFileError
+from ..obstacles.obstacle import Obstacle
+from .resources import examples_dir
+
+PATH_KINDS = ("line", "arc")
+LIMIT_KINDS = ("constant", "velocity_dependent")
+SOLVERS = ("bobrow", "toppra")
+RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space")
+ACCELERATION_FORMS = ("consistent", "minimum_norm")
+GRID_POINTS_RANGE = (10, 200_000)
+#: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
+#: it is physical, and its squares would overflow
+MAX_MAGNITUDE = 1e9
+#: shortest task path accepted, m (far below any arm's repeatability; the solver is exact to 1e-9 m)
+MIN_PATH_LENGTH_M = 1e-6
+#: an arc turns at most once around its centre, rad
+MAX_ARC_ANGLE_RAD = 2.0 * math.pi
+#: largest redundancy.correction_gain, 1/m: a task error decays within 1 mm already; larger gains
+#: only amplify integration noise into q'' (torque overshoots) and stiffen the integration
+MAX_CORRECTION_GAIN = 1e3
+#: largest redundancy.null_space_gain, rad^2/m (default 3): larger gains make the self-motion so
+#: stiff that the joint path's q'' is mostly noise
+MAX_NULL_SPACE_GAIN = 100.0
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+_SCHEMA: dict[str, Any] = {
+    "name": str,
+    "description": str,
+    "robot": {"urdf": str, "tip_frame": str, "task_axes": str},
+    "path": {
+        "kind": str,
+        "start": list,
+        "direction": list,
+        "length": float,
+        "center": list,
+        "angle": float,
+    },
+    "initial": {"joint_angles": list},
+    "torque_limits": {"kind": str, "limits": list, "coefficient": (float, list)},
+    "solver": {"method": str, "grid_points": int},
+    "redundancy": {
+        "method": str,
+        "singularity_threshold": float,
+        "correction_gain": float,
+        "acceleration": str,
+        "null_space_gain": float,
+        "conditioning_threshold": float,
+        "search_budget": int,
+    },
+    "obstacles": list,
+}
+
+#: keys of one [[obstacles]] table
+_OBSTACLE_KEYS = ("center", "radius", "weights", "powers", "beta")
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """The [path] table. Lengths in m, angle in rad."""
+
+    kind: str
+    start: Optional[tuple[float, ...]] = None
+    direction: Optional[tuple[float, ...]] = None
+    length: Optional[float] = None
+    center: Optional[tuple[float, ...]] = None
+    angle: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A whole problem file, checked.
+
+    Attributes:
+        name: problem name (shown in output and plot titles).
+        source: the file it was read from, or None.
+        urdf: shipped model name or URDF path (resolved against the file's folder).
+        tip_frame: end-effector frame name.
+        task_axes: world axes of the task, e.g. (0, 1) for planar x-y.
+        path: the task path.
+        joint_angles: initial joint angles q0, rad.
+        limits_kind: "constant" or "velocity_dependent".
+        limits: torque limits T in N*m, or None for the URDF's effort limits.
+        coefficient: k of the velocity-dependent limits, N*m*s/rad (scalar or per joint).
+        solver: "bobrow" or "toppra".
+        grid_points: number of grid points of the path discretization.
+        resolution: options of the pseudoinverse resolution (``ResolutionOptions`` fields).
+        resolution_method: "pseudoinverse", "inverse_function" or "null_space".
+        avoidance: options of the obstacle-avoiding resolutions (null_space_gain,
+            conditioning_threshold, search_budget) that the file sets.
+        obstacles: the [[obstacles]] tables.
+    """
+
+    name: str
+    path: PathSpec
+    joint_angles: tuple[float, ...]
+    source: Optional[Path] = None
+    urdf: str = "three_link_planar"
+    tip_frame: str = "tip"
+    task_axes: tuple[int, ...] = (0, 1)
+    limits_kind: str = "velocity_dependent"
+    limits: Optional[tuple[float, ...]] = None
+    coefficient: tuple[float, ...] | float = 1.0
+    solver: str = "bobrow"
+    grid_points: int = 1000
+    resolution: dict = field(default_factory=dict)
+    resolution_method: str = "pseudoinverse"
+    avoidance: dict = field(default_factory=dict)
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @property
+    def folder(self) -> Optional[Path]:
+        return None if self.source is None else self.source.parent
+
+
+def _where(source: Optional[Path]) -> str:
+    return f"{source}" if source is not None else "problem"
+
+
+def _suggest(key: str, allowed) -> str:
+    close = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else f"; allowed keys: {', '.join(allowed)}"
+
+
+def _check_keys(table: dict, schema: dict, where: str, prefix: str) -> None:
+    for key in table:
+        if key not in schema:
+            raise ProblemFileError(f"{where}: unknown key {prefix}{key!r}{_suggest(key, schema)}")
+
+
+def _number(
+    value, where: str, key: str, positive: bool = False, maximum: Optional[float] = None
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProblemFileError(f"{where}: {key} must be a number; got {value!r}")
+    try:
+        x = float(value)
+    except OverflowError:  # a TOML integer beyond the float range
+        x = math.inf
+    if not math.isfinite(x):
+        raise ProblemFileError(f"{where}: {key} must be finite; got {value!r}")
+    if abs(x) > MAX_MAGNITUDE:
+        raise ProblemFileError(
+            f"{where}: {key} = {value!r} is out of range: every number of a problem file must be "
+            f"within +/-{MAX_MAGNITUDE:g} (SI units)"
+        )
+    if positive and x <= 0.0:
+        raise ProblemFileError(f"{where}: {key} must be positive; got {value!r}")
+    if maximum is not None and x > maximum:
+        raise ProblemFileError(f"{where}: {key} must be at most {maximum:g}; got {value!r}")
+    return x
+
+
+def _vector(value, where: str, key: str, length: Optional[int] = None) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise ProblemFileError(f"{where}: {key} must be a list of numbers; got {value!r}")
+    if length is not None and len(value) != length:
+        raise ProblemFileError(
+            f"{where}: {key} must have {length} numbers; got {len(value)} ({value!r})"
+        )
+    return tuple(_number(v, where, f"{key}[{k}]") for k, v in enumerate(value))
+
+
+def _choice(value, where: str, key: str, choices) -> str:
+    if not isinstance(value, str) or value not in choices:
+        hint = ""
+        if isinstance(value, str):
+            close = difflib.get_close_matches(value, choices, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ProblemFileError(
+            f"{where}: {key} must be one of {', '.join(map(repr, choices))}; got {value!r}{hint}"
+        )
+    return value
+
+
+def _table(data: dict, key: str, where: str, required: bool) -> dict:
+    if key not in data:
+        if required:
+            raise ProblemFileError(f"{where}: missing table [{key}]")
+        return {}
+    table = data[key]
+    if not isinstance(table, dict):
+        raise ProblemFileError(f"{where}: [{key}] must be a table; got {table!r}")
+    _check_keys(table, _SCHEMA[key], where, f"{key}.")
+    return table
+
+
+def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
+    """Check a parsed problem dictionary and build a :class:`Problem`.
+
+    Raises:
+        ProblemFileError: any key is unknown, missing, of the wrong type or out of range.
+    """
+    where = _where(source)
+    if not isinstance(data, dict):
+        raise ProblemFileError(f"{where}: a problem must be a TOML table")
+    _check_keys(data, _SCHEMA, where, "")
+    name = data.get("name", source.stem if source is not None else "problem")
+    if not isinstance(name, str) or not name.strip():
+        raise ProblemFileError(f"{where}: name must be a non-empty string; got {name!r}")
+    if not isinstance(data.get("description", ""), str):
+        raise ProblemFileError(
+            f"{where}: description must be a string (free text); got {data['description']!r}"
+        )
+
+    robot = _table(data, "robot", where, required=False)
+    urdf = robot.get("urdf", "three_link_planar")
+    tip = robot.get("tip_frame", "tip")
+    axes_text = robot.get("task_axes", "xy")
+    for key, val in (("robot.urdf", urdf), ("robot.tip_frame", tip), ("robot.task_axes", axes_text)):
+        if not isinstance(val, str) or not val:
+            raise ProblemFileError(f"{where}: {key} must be a non-empty string; got {val!r}")
+    if any(ch not in _AXES for ch in axes_text) or len(set(axes_text)) != len(axes_text):
+        raise ProblemFileError(
+            f"{where}: robot.task_axes must be distinct letters among x, y, z (e.g. \"xy\"); "
+            f"got {axes_text!r}"
+        )
+    task_axes = tuple(_AXES[ch] for ch in axes_text)
+    dim = len(task_axes)
+
+    ptab = _table(data, "path", where, required=True)
+    if "kind" not in ptab:
+        raise ProblemFileError(f"{where}: missing key path.kind ({' or '.join(PATH_KINDS)})")
+    kind = _choice(ptab["kind"], where, "path.kind", PATH_KINDS)
+    start = _vector(ptab["start"], where, "path.start", dim) if "start" in ptab else None
+    if kind == "line":
+        for key in ("direction", "length"):
+            if key not in ptab:
+                raise ProblemFileError(f"{where}: a line needs path.{key}")
+        for key in ("center", "angle"):
+            if key in ptab:
+                raise ProblemFileError(f"{where}: path.{key} is for arcs; a line takes direction and length")
+        direction = _vector(ptab["direction"], where, "path.direction", dim)
+        norm = math.sqrt(sum(x * x for x in direction))
+        if abs(norm - 1.0) > 1e-6:
+            raise ProblemFileError(
+                f"{where}: path.direction must be a unit vector; its length is {norm:.6g}"
+            )
+        length = _number(ptab["length"], where, "path.length", positive=True)
+        if length < MIN_PATH_LENGTH_M:
+            raise ProblemFileError(
+                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got {length!r}"
+            )
+        path = PathSpec("line", start, direction, length)
+    else:
+        if dim != 2:
+            raise ProblemFileError(f"{where}: an arc needs a planar task (robot.task_axes of 2)")
+        for key in ("center", "angle"):
+            if key not in ptab:
+                raise ProblemFileError(f"{where}: an arc needs path.{key}")
+        for key in ("direction", "length"):
+            if key in ptab:
+                raise ProblemFileError(f"{where}: path.{key} is for lines; an arc takes center and angle")
+        center = _vector(ptab["center"], where, "path.center", 2)
+        angle = _number(ptab["angle"], where, "path.angle")
+        if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
+            raise ProblemFileError(
+                f"{where}: path.angle must be non-zero and at most 2 pi = "
+                f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
+                f"got {angle!r}"
+            )
+        path = PathSpec("arc", start, center=center, angle=angle)
+
+    itab = _table(data, "initial", where, required=True)
+    if "joint_angles" not in itab:
+        raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
+    q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
+
+    ltab = _table(data, "torque_limits", where, required=False)
+    lkind = _choice(ltab.get("kind", "velocity_dependent"), where, "torque_limits.kind", LIMIT_KINDS)
+    limits = None
+    if "limits" in ltab:
+        limits = _vector(ltab["limits"], where, "torque_limits.limits")
+        if any(x <= 0.0 for x in limits):
+            raise ProblemFileError(f"{where}: torque_limits.limits must be positive (N*m); got {list(limits)}")
+    coefficient: tuple[float, ...] | float = 1.0
+    if "coefficient" in ltab:
+        if lkind != "velocity_dependent":
+            raise ProblemFileError(
+                f"{where}: torque_limits.coefficient applies to kind = \"velocity_dependent\" only"
+            )
+        raw = ltab["coefficient"]
+        coefficient = (
+            _vector(raw, where, "torque_limits.coefficient")
+            if isinstance(raw, list)
+            else _number(raw, where, "torque_limits.coefficient")
+        )
+
+    stab = _table(data, "solver", where, required=False)
+    solver = _choice(stab.get("method", "bobrow"), where, "solver.method", SOLVERS)
+    grid = stab.get("grid_points", 1000)
+    if isinstance(grid, bool) or not isinstance(grid, int):
+        raise ProblemFileError(f"{where}: solver.grid_points must be an integer; got {grid!r}")
+    lo, hi = GRID_POINTS_RANGE
+    if not lo <= grid <= hi:
+        raise ProblemFileError(f"{where}: solver.grid_points must be in [{lo}, {hi}]; got {grid}")
+
+    rtab = _table(data, "redundancy", where, required=False)
+    resolution: dict = {}
+    method = _choice(rtab.get("method", "pseudoinverse"), where, "redundancy.method", RESOLUTIONS)
+    if "singularity_threshold" in rtab:
+        resolution["singularity_threshold"] = _number(
+            rtab["singularity_threshold"], where, "redundancy.singularity_threshold", positive=True
+        )
+    if "correction_gain" in rtab:
+        resolution["correction_gain"] = _number(
+            rtab["correction_gain"], where, "redundancy.correction_gain (1/m)", positive=True,
+            maximum=MAX_CORRECTION_GAIN,
+        )
+    if "acceleration" in rtab:
+        resolution["acceleration"] = _choice(
+            rtab["acceleration"], where, "redundancy.acceleration", ACCELERATION_FORMS
+        )
+        if method != "pseudoinverse" and resolution["acceleration"] != "consistent":
+            raise ProblemFileError(
+                f"{where}: redundancy.acceleration = \"minimum_norm\" applies to the "
+                f"pseudoinverse only; the {method} resolution always uses the consistent q''"
+            )
+    avoidance: dict = {}
+    if "null_space_gain" in rtab:
+        avoidance["null_space_gain"] = _number(
+            rtab["null_space_gain"], where, "redundancy.null_space_gain (rad^2/m)", positive=True,
+            maximum=MAX_NULL_SPACE_GAIN,
+        )
+    if "conditioning_threshold" in rtab:
+        avoidance["conditioning_threshold"] = _number(
+            rtab["conditioning_threshold"], where, "redundancy.conditioning_threshold",
+            positive=True,
+        )
+    if avoidance.get("conditioning_threshold", 0.0) >= 1.0:
+        raise ProblemFileError(
+            f"{where}: redundancy.conditioning_threshold must be below 1 (it is the sine of an "
+            f"angle); got {avoidance['conditioning_threshold']!r}"
+        )
+    if "search_budget" in rtab:
+        budget = rtab["search_budget"]
+        if isinstance(budget, bool) or not isinstance(budget, int) or not 8 <= budget <= 10_000:
+            raise ProblemFileError(
+                f"{where}: redundancy.search_budget must be an integer in [8, 10000] (joint paths "
+                f"tried by the search for obstacle constants); got {budget!r}"
+            )
+        avoidance["search_budget"] = budget
+    obstacles = _obstacles(data.get("obstacles", []), where, dim)
+    if method != "pseudoinverse" and not obstacles:
+        raise ProblemFileError(
+            f"{where}: redundancy.method = {method!r} avoids obstacles but the file has no "
+            f"[[obstacles]] table; add one or use method = \"pseudoinverse\""
+        )
+
+    return Problem(
+        name=name,
+        source=source,
+        urdf=urdf,
+        tip_frame=tip,
+        task_axes=task_axes,
+        path=path,
+        joint_angles=q0,
+        limits_kind=lkind,
+        limits=limits,
+        coefficient=coefficient,
+        solver=solver,
+        grid_points=grid,
+        resolution=resolution,
+        resolution_method=method,
+        avoidance=avoidance,
+        obstacles=obstacles,
+    )
+
+
+def _obstacles(raw, where: str, dim: int) -> tuple[Obstacle, ...]:
+    """Check the [[obstacles]] tables (centre, radius, weights, powers, beta)."""
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise ProblemFileError(
+            f"{where}: obstacles must be an array of tables, written [[obstacles]] (one per "
+            f"obstacle); got {raw!r}"
+        )
+    out = []
+    for k, table in enumerate(raw, 1):
+        at = f"{where}: [[obstacles]] {k}"
+        for key in table:
+            if key not in _OBSTACLE_KEYS:
+                raise ProblemFileError(f"{at}: unknown key {key!r}{_suggest(key, _OBSTACLE_KEYS)}")
+        if "center" not in table:
+            raise ProblemFileError(f"{at}: missing key center ({dim} numbers, m)")
+        center = _vector(table["center"], at, "center", dim)
+        radius = _number(table.get("radius", 0.0), at, "radius")
+        if radius < 0.0:
+            raise ProblemFileError(f"{at}: radius must be >= 0 m; got {radius!r}")
+        weights = _vector(table["weights"], at, "weights") if "weights" in table else None
+        powers = _vector(table["powers"], at, "powers") if "powers" in table else None
+        beta = _vector(table["beta"], at, "beta", 2) if "beta" in table else None
+        try:
+            out.append(Obstacle(center, radius, weights, powers, beta))
+        except ObstacleSpecError as exc:
+            raise ProblemFileError(f"{at}: {exc}") from None
+    return tuple(out)
+
+
+def resolve_problem_path(name_or_path: str | Path) -> Path:
+    """A problem file path, or the name of a shipped example (``example1``)."""
+    text = str(name_or_path)
+    path = Path(text).expanduser()
+    if path.is_file():
+        return path
+    shipped = examples_dir() / (text if text.endswith(".toml") else f"{text}.toml")
+    if "/" not in text and shipped.is_file():
+        return shipped
+    names = ", ".join(sorted(p.stem for p in examples_dir().glob("*.toml")))
+    raise ProblemFileError(
+        f"problem file {text!r} not found (shipped examples: {names or 'none'})"
+    )
+
+
+def load_problem(name_or_path: str | Path) -> Problem:
+    """Read and check a problem file (or a shipped example by name).
+
+    Raises:
+        ProblemFileError: the file is missing, is not valid TOML, or fails a check.
+    """
+    path = resolve_problem_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: cannot read: {exc}") from None
+    return problem_from_dict(data, source=path.resolve())

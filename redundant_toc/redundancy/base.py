@@ -1,0 +1,337 @@
+r"""What every redundancy resolution shares: integrating q'(s) and answering the contract.
+
+The pseudoinverse (:mod:`.redundancy`), inverse-function (:mod:`.inverse_function`) and
+null-space (:mod:`.null_space`) resolutions all integrate q'(s) = rate(s, q), with a closed-loop
+correction on the task error, from q0 with DOP853 and dense output; terminal events (guards)
+refuse a singular configuration, a joint leaving its range and whatever the method adds (an
+ill-conditioned [J; grad F], a link reaching an obstacle); q'' is computed by the method as the
+derivative of the same q' along the path.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
+
+import numpy as np
+
+from ..errors import JointLimitError, RedundantTocError, SingularConfigurationError, WorkspaceError
+from ..integration import BudgetExceeded, integrate_budgeted
+from ..paths.joint import JointPath
+from ..obstacles.obstacle import fmt_q, path_distance
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
+    from ..paths.task import TaskPath
+
+#: Smallest admissible singular value of the task Jacobian, in m/rad. On the reference arm
+#: (reach 1.28 m) the examples keep sigma_min above 0.1; 0.01 m/rad is about 0.8 % of the
+#: reach, where the joint rates for a unit tip speed exceed 100 rad/m.
+DEFAULT_SINGULARITY_THRESHOLD = 0.01
+
+#: Gain K of the closed-loop correction, in 1/m: a task error decays like exp(-K s).
+DEFAULT_CORRECTION_GAIN = 20.0
+
+
+@dataclass(frozen=True)
+class ResolutionOptions:
+    """Options of the pseudoinverse resolution.
+
+    Attributes:
+        singularity_threshold: smallest admissible sigma_min(J), m/rad.
+        correction_gain: K of the task-error feedback, 1/m.
+        rtol: relative tolerance of the ODE integration.
+        atol: absolute tolerance of the ODE integration, rad.
+        acceleration: ``"consistent"`` (derivative of q') or ``"minimum_norm"`` (the source's
+            [4.7.3], for comparison).
+    """
+
+    singularity_threshold: float = DEFAULT_SINGULARITY_THRESHOLD
+    correction_gain: float = DEFAULT_CORRECTION_GAIN
+    rtol: float = 1e-11
+    atol: float = 1e-12
+    acceleration: str = "consistent"
+
+
+#: reach_annulus results by (URDF file, its mtime, tip frame, task axes)
+_ANNULUS_CACHE: dict = {}
+
+#: right-hand-side evaluations after which a joint-path integration is given up (the shipped
+#: examples need under 2000; a crawling integrator means the rates blow up)
+MAX_RATE_EVALUATIONS = 100_000
+
+
+def reach_annulus(robot: RobotModel) -> tuple[float, float]:
+    r"""Inner and outer radius (m) of the shell around the base that the tip can reach.
+
+    The outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out). The inner one
+    is a guaranteed lower bound of the tip's closest approach to the first joint. For any chain
+    of rigid offsets L_i it is max(0, 2 max L_i - sum L_i) (0 for the reference arm: 0.5 m <
+    0.43 m + 0.35 m). With the joint ranges it is larger (0.095 m for the reference arm; the true
+    closest approach is 0.119 m at |q2| = 120 deg): q1 turns the arm about the base and leaves
+    the distance alone, so a grid over q2..qn gives the smallest distance up to
+    sum_j (h_j / 2) R_j, the most it can change between grid points (h_j the grid step, R_j the
+    chain length from joint j to the tip), which is subtracted. The inner radius is 0 when the
+    task axes do not see the true distance (an arm that leaves the task plane), for prismatic
+    joints, or for chains of more than five joints.
+    """
+    key = (str(robot.urdf_path), robot.urdf_path.stat().st_mtime_ns, robot.tip_frame,
+           tuple(robot.task_axes))
+    if key not in _ANNULUS_CACHE:
+        _ANNULUS_CACHE[key] = (_inner_radius(robot), float(robot.reach_radius()))
+    return _ANNULUS_CACHE[key]
+
+
+def _inner_radius(robot: RobotModel) -> float:
+    model = robot.model
+    frame = model.frames[robot.tip_id]
+    chain, lengths = [], [float(np.linalg.norm(frame.placement.translation))]
+    joint = frame.parentJoint
+    while joint > 0:
+        chain.insert(0, joint)
+        if model.parents[joint] > 0:
+            lengths.insert(0, float(np.linalg.norm(model.jointPlacements[joint].translation)))
+        joint = model.parents[joint]
+    # lengths[i]: joint chain[i] -> joint chain[i + 1] (the last: -> tip)
+    if not chain or chain[0] != 1:
+        return 0.0
+    if any(not model.joints[j].shortname().startswith("JointModelR") for j in chain):
+        return 0.0
+    inner = max(0.0, 2.0 * max(lengths) - sum(lengths))
+    free = chain[1:]
+    if not free or len(free) > 4:
+        return inner
+    rng = np.random.default_rng(0)
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    planar_axes = [a for a in range(3) if a not in robot.task_axes]
+    for _ in range(3):  # do the task axes see the whole distance? (a planar arm in the plane)
+        q = rng.uniform(np.maximum(lower, -np.pi), np.minimum(upper, np.pi))
+        points = robot.joint_positions(q)[:, planar_axes]
+        if planar_axes and np.ptp(points, axis=0).max() > 1e-9:
+            return inner
+    sizes = {1: 200, 2: 101, 3: 22, 4: 10}[len(free)]  # about 10^4 configurations at most
+    axes, steps, reach_from = [], [], []
+    for j in free:
+        i = model.joints[j].idx_q
+        lo, hi = float(lower[i]), float(upper[i])
+        if hi - lo >= 2.0 * np.pi:
+            lo, hi = -np.pi, np.pi
+        axes.append(np.linspace(lo, hi, sizes))
+        steps.append((hi - lo) / (sizes - 1))
+        reach_from.append(sum(lengths[chain.index(j):]))
+    base = robot.base_position()
+    q = np.zeros(robot.nq)
+    best = np.inf
+    for values in np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(free), -1).T:
+        for j, v in zip(free, values):
+            q[model.joints[j].idx_q] = v
+        best = min(best, float(np.linalg.norm(robot.fk(q) - base)))
+    loss = sum(0.5 * h * r for h, r in zip(steps, reach_from))
+    return max(inner, best - loss)
+
+
+def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> None:
+    """Refuse a task path that leaves the shell the arm can reach (:func:`reach_annulus`).
+
+    Raises:
+        WorkspaceError: naming the first s where |r(s) - base| exceeds the reach radius, or the
+            s where the path comes closer to the base than the tip can.
+    """
+    s = np.linspace(0.0, task_path.length, samples)
+    base = robot.base_position()
+    dist = np.linalg.norm(task_path.position(s) - base, axis=1)
+    inner, reach = reach_annulus(robot)
+    outside = np.nonzero(dist > reach)[0]
+    if outside.size:
+        k = outside[0]
+        raise WorkspaceError(
+            f"the path leaves the arm's reach at s = {s[k]:.4f} m: the point "
+            f"{np.round(task_path.position(s[k]), 4).tolist()} m is {dist[k]:.4f} m from the base, "
+            f"beyond the reach of {reach:.4f} m; shorten the path or move it inward"
+        )
+    if inner > 0.0:
+        d_min, s_min = path_distance(task_path, base)
+        if d_min < inner:
+            raise WorkspaceError(
+                f"the path comes within {d_min:.4f} m of the base at s = {s_min:.4f} m (the point "
+                f"{np.round(task_path.position(s_min), 4).tolist()} m), closer than the arm's tip "
+                f"can come ({inner:.4f} m with its joint ranges); move the path away from the base"
+            )
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A terminal event of the integration: ``margin(s, q) > 0`` must hold along the path.
+
+    Attributes:
+        margin: (s, q) -> float, positive while the path is admissible.
+        refuse: (s, q) -> None, raises the package error naming s and q.
+    """
+
+    margin: Callable[[float, np.ndarray], float]
+    refuse: Callable[[float, np.ndarray], None]
+
+
+def standard_guards(
+    robot, options: ResolutionOptions,
+    hint: str = "change the path, the initial joint angles or the obstacle constants",
+) -> list[Guard]:
+    """The singularity (sigma_min(J)) and joint-range guards every resolution has.
+
+    ``hint`` ends each message: what the user can change.
+    """
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    names = robot.joints.names
+    threshold = options.singularity_threshold
+
+    def sigma_min(q):
+        return float(np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1])
+
+    def refuse_singular(s, q):
+        raise SingularConfigurationError(
+            f"the joint path comes near a kinematic singularity at s = {s:.4f} m, "
+            f"q = {fmt_q(q)}: sigma_min(J) = {sigma_min(q):.3g} m/rad reaches the threshold "
+            f"{threshold:g} m/rad (arm stretched out or folded back); {hint}"
+        )
+
+    def refuse_limit(s, q):
+        margins = np.minimum(q - lower, upper - q)
+        j = int(np.argmin(margins))
+        raise JointLimitError(
+            f"{names[j]} leaves its range [{np.degrees(lower[j]):.1f}, "
+            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; {hint}"
+        )
+
+    return [
+        Guard(lambda s, q: sigma_min(q) - threshold, refuse_singular),
+        Guard(lambda s, q: float(np.min(np.minimum(q - lower, upper - q))), refuse_limit),
+    ]
+
+
+def _refuse(guard: Guard, s: float, q: np.ndarray) -> None:
+    """Raise the guard's error with the failing s (m) and q (rad) attached as attributes."""
+    try:
+        guard.refuse(s, q)
+    except RedundantTocError as exc:
+        exc.s_m, exc.q_rad = s, tuple(np.asarray(q, dtype=float).tolist())
+        raise
+
+
+def integrate_rates(
+    robot,
+    task_path,
+    q0: np.ndarray,
+    rate: Callable[[float, np.ndarray], np.ndarray],
+    guards: Sequence[Guard],
+    options: ResolutionOptions,
+    explain_failure: Optional[Callable[[float, np.ndarray], None]] = None,
+):
+    """Integrate q' = rate(s, q) from q0 over [0, length] with DOP853 and dense output.
+
+    ``explain_failure(s, q)``, when given, may raise a more precise error where the integrator
+    gives up (a step size collapse) before the generic one is raised.
+
+    Returns:
+        scipy's dense ``OdeSolution`` of q(s).
+
+    Raises:
+        WorkspaceError: the path leaves the arm's reach.
+        RedundantTocError: a guard fails at q0 or along the path (its own error), or the
+            integration fails (SingularConfigurationError).
+    """
+    check_reach(robot, task_path)
+    q0 = np.asarray(q0, dtype=float)
+    for guard in guards:
+        if guard.margin(0.0, q0) <= 0.0:
+            _refuse(guard, 0.0, q0)
+    events = []
+    for guard in guards:
+        def event(s, q, guard=guard):
+            return guard.margin(s, q)
+
+        event.terminal = True
+        events.append(event)
+    try:
+        sol = integrate_budgeted(
+            rate, (0.0, task_path.length), q0, options.rtol, options.atol, events,
+            MAX_RATE_EVALUATIONS,
+        )
+    except BudgetExceeded as crawl:
+        s_at, q_at = crawl.t, crawl.y
+        if explain_failure is not None:
+            explain_failure(s_at, q_at)
+        sigma = float(np.linalg.svd(robot.jacobian(q_at), compute_uv=False)[-1])
+        raise SingularConfigurationError(
+            f"the joint path integration crawls: {MAX_RATE_EVALUATIONS} evaluations reached only "
+            f"s = {s_at:.4f} m of {task_path.length:.4f} m, q = {fmt_q(q_at)} "
+            f"(sigma_min(J) = {sigma:.3g} m/rad): the joint rates change too fast there (near a "
+            f"singularity, or stiff [redundancy] gains); change the path, the initial joint "
+            f"angles or the gains"
+        ) from None
+    for guard, s_hit, q_hit in zip(guards, sol.t_events, sol.y_events):
+        if s_hit.size:
+            _refuse(guard, float(s_hit[0]), q_hit[0])
+    if sol.status != 0:
+        if explain_failure is not None:
+            explain_failure(float(sol.t[-1]), sol.y[:, -1])
+        raise SingularConfigurationError(
+            f"the joint path integration failed at s = {sol.t[-1]:.4f} m, "
+            f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
+        )
+    return sol.sol
+
+
+class ResolvedJointPath(JointPath):
+    """A joint path integrated from q0; subclasses give ``_rates(s, q) -> (q', q'')``.
+
+    Attributes:
+        robot: the arm.   task_path: r(s).   options: the resolution options used.
+        max_task_error_m: largest |fk(q(s)) - r(s)| on the check grid, m.
+        min_singular_value: smallest sigma_min(J) on the check grid, m/rad.
+    """
+
+    def __init__(self, robot, task_path, solution, options, check_points: int = 2001) -> None:
+        self.robot = robot
+        self.task_path = task_path
+        self.options = options
+        self._sol = solution
+        self._length = float(task_path.length)
+        grid = np.linspace(0.0, self._length, check_points)
+        q = self._sol(grid).T
+        err = np.linalg.norm(robot.fk_many(q) - task_path.position(grid), axis=1)
+        self.max_task_error_m = float(err.max())
+        self.min_singular_value = float(
+            min(np.linalg.svd(robot.jacobian(qi), compute_uv=False)[-1] for qi in q)
+        )
+
+    @property
+    def length(self) -> float:
+        return self._length
+
+    @property
+    def dof(self) -> int:
+        return self.robot.nq
+
+    def q(self, s) -> np.ndarray:
+        """Joint angles in rad (dense output only, no rates)."""
+        s_arr = np.asarray(s, dtype=float)
+        q = self._sol(np.clip(s_arr, 0.0, self._length))
+        return q.T if s_arr.ndim else q
+
+    def derivatives(self, s):
+        s_arr = np.asarray(s, dtype=float)
+        scalar = s_arr.ndim == 0
+        s_arr = np.clip(np.atleast_1d(s_arr), 0.0, self._length)
+        q = np.atleast_2d(self._sol(s_arr).T)
+        dq = np.empty_like(q)
+        ddq = np.empty_like(q)
+        for k in range(s_arr.shape[0]):
+            dq[k], ddq[k] = self._rates(float(s_arr[k]), q[k])
+        if scalar:
+            return q[0], dq[0], ddq[0]
+        return q, dq, ddq
+
+    @abstractmethod
+    def _rates(self, s: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q'(s) (rad/m) and the consistent q''(s) (rad/m^2) at (s, q)."""

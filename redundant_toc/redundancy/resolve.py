@@ -1,0 +1,191 @@
+r"""Redundancy resolution with obstacles: pick the method, find missing constants, check clearance.
+
+:func:`resolve_with_obstacles` is what :func:`redundant_toc.pipeline.build` calls when a problem
+has obstacles (or asks for an obstacle-avoiding method):
+
+1. refuse obstacles of the wrong size, on or next to the end-effector path, or on top of a joint
+   of the start configuration (:func:`.obstacles.check_placement`), and a start configuration
+   that already touches one;
+2. resolve: ``pseudoinverse`` (:mod:`.redundancy`), ``inverse_function``
+   (:mod:`.inverse_function`; omitted constants found by :mod:`.obstacle_tuning` first) or
+   ``null_space`` (:mod:`.null_space`);
+3. measure the clearance of every link along the joint path (:mod:`.clearance`); a negative one
+   is refused, as :class:`~.errors.ObstacleError` when the self-motion scan (:mod:`.self_motion`)
+   shows that no resolution can clear the obstacles, as :class:`~.errors.CollisionError`
+   otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..obstacles.clearance import (
+    ClearanceProfile,
+    check_collision,
+    compute_clearance,
+    obstacle_arrays,
+    segment_clearances,
+    time_at,
+)
+from ..errors import CollisionError, ObstacleError, RedundantTocError
+from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
+from ..paths.joint import JointPath
+from ..model.link_chain import LinkChain
+from .null_space import DEFAULT_NULL_SPACE_GAIN, resolve_null_space
+from ..obstacles.tuning import DEFAULT_BUDGET, TuningResult, tune_obstacle_constants
+from ..obstacles.obstacle import Obstacle, check_obstacle_sizes, check_placement, fmt_q
+from .pseudoinverse import ResolutionOptions, resolve_pseudoinverse
+from ..obstacles.self_motion import SelfMotionBound, refuse_unclearable, scan_self_motion
+
+METHODS = ("pseudoinverse", "inverse_function", "null_space")
+
+
+@dataclass(frozen=True)
+class AvoidanceResult:
+    """A joint path resolved among obstacles, and its clearance.
+
+    Attributes:
+        method: the resolution method.
+        joint_path: q(s).
+        obstacles: the obstacles with the constants used (found ones included).
+        clearance: each link's smallest clearance along the path (t_s not yet filled).
+        tuning: what the search for constants did, or None when none was searched.
+        chain: the arm's link chain.
+    """
+
+    method: str
+    joint_path: JointPath
+    obstacles: tuple[Obstacle, ...]
+    clearance: Optional[ClearanceProfile]
+    tuning: Optional[TuningResult]
+    chain: LinkChain
+
+    def report_fields(self, profile=None) -> dict:
+        """The Report's clearance fields; with a timing ``profile`` the t of each minimum."""
+        if self.clearance is None:
+            return {}
+        clearance = self.clearance
+        if profile is not None:
+            clearance = clearance.timed(lambda s: time_at(profile, s))
+        obstacles = []
+        for k, obs in enumerate(self.obstacles):
+            entry = {"center_m": list(obs.center), "radius_m": obs.radius}
+            if self.method == "inverse_function":
+                entry.update(weights=list(obs.weights), powers=list(obs.powers),
+                             beta=list(obs.beta))
+                if self.tuning is not None:
+                    entry["found_automatically"] = list(self.tuning.searched[k])
+            obstacles.append(entry)
+        return {
+            "obstacle_search": None if self.tuning is None else self.tuning.to_dict(),
+            "min_clearance_m": clearance.min_clearance_m,
+            "clearance_by_link_m": clearance.by_link_m,
+            "clearance_where": [lc.to_dict() for lc in clearance.links],
+            "obstacles": obstacles,
+        }
+
+
+def check_start_clearance(chain: LinkChain, q0, obstacles: Sequence[Obstacle]) -> None:
+    """Refuse a start configuration whose links already touch an obstacle.
+
+    Raises:
+        ObstacleError: naming the link, the obstacle and q0.
+    """
+    centers, radii = obstacle_arrays(obstacles)
+    clear = segment_clearances(chain.points(q0), centers, radii)
+    j, k = np.unravel_index(int(np.argmin(clear)), clear.shape)
+    if clear[j, k] <= 0.0:
+        raise ObstacleError(
+            f"the arm starts inside obstacle {k + 1} ({obstacles[k].describe()}): "
+            f"{chain.link_names[j]} is {-clear[j, k]:.4f} m inside it at q0 = {fmt_q(q0)}; "
+            f"move the obstacle or change the initial joint angles"
+        )
+
+
+def resolve_with_obstacles(
+    robot,
+    task_path,
+    q0,
+    obstacles: Sequence[Obstacle],
+    method: str = "pseudoinverse",
+    options: ResolutionOptions = ResolutionOptions(),
+    null_space_gain: float = DEFAULT_NULL_SPACE_GAIN,
+    conditioning_threshold: float = DEFAULT_CONDITIONING_THRESHOLD,
+    search_budget: int = DEFAULT_BUDGET,
+    progress: Optional[bool] = None,
+) -> AvoidanceResult:
+    """The joint path of ``method`` among ``obstacles``, checked for clearance.
+
+    Args:
+        robot: the arm.   task_path: r(s) from fk(q0).   q0: (n,) start joint angles, rad.
+        obstacles: the obstacles (may be empty for the pseudoinverse).
+        method: "pseudoinverse", "inverse_function" or "null_space".
+        options: tolerances, task correction gain, singularity threshold.
+        null_space_gain: k of the null-space resolution, rad^2/m.
+        conditioning_threshold: smallest admissible kappa of [J; grad F].
+        search_budget: joint paths the search for omitted constants may try.
+        progress: progress bar of the search on stderr (None: when stderr is a terminal).
+
+    Raises:
+        ObstacleSpecError: an obstacle has the wrong size, or the method cannot take this arm.
+        ObstacleError: an obstacle on or next to the path, on top of a joint, touching the start
+            configuration, or one that no resolution can clear.
+        CollisionError: the joint path of this method comes onto an obstacle.
+        RedundantTocError: the resolution itself is refused (singularity, joint range, reach).
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+    q0 = np.asarray(q0, dtype=float)
+    obstacles = tuple(obstacles)
+    chain = LinkChain(robot)
+    if obstacles:
+        check_obstacle_sizes(obstacles, chain.links, robot.task_dim)
+        check_placement(chain, task_path, q0, obstacles)
+        check_start_clearance(chain, q0, obstacles)
+    tuning = None
+    if method == "pseudoinverse":
+        joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    elif method == "null_space":
+        try:
+            joint_path = resolve_null_space(
+                robot, task_path, q0, obstacles, options, null_space_gain, chain=chain
+            )
+        except CollisionError:
+            _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options)
+            raise
+    else:
+        if not all(o.has_constants for o in obstacles):
+            _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options)
+            tuning = tune_obstacle_constants(
+                robot, chain, task_path, q0, obstacles, options, conditioning_threshold,
+                search_budget, progress=progress,
+            )
+            obstacles = tuning.obstacles
+        joint_path = resolve_inverse_function(
+            robot, task_path, q0, obstacles, options, conditioning_threshold, chain=chain
+        )
+    clearance = compute_clearance(chain, joint_path, obstacles) if obstacles else None
+    if clearance is not None and clearance.min_clearance_m <= 0.0:
+        if tuning is None:
+            _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options)
+        check_collision(clearance, obstacles, method)
+    return AvoidanceResult(method, joint_path, obstacles, clearance, tuning, chain)
+
+
+def _scan(robot, chain, task_path, q0, obstacles, options) -> Optional[SelfMotionBound]:
+    reference = resolve_pseudoinverse(robot, task_path, q0, options)
+    return scan_self_motion(
+        robot, chain, task_path, reference, obstacles,
+        singularity_threshold=options.singularity_threshold,
+    )
+
+
+def _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options) -> None:
+    try:
+        bound = _scan(robot, chain, task_path, q0, obstacles, options)
+    except RedundantTocError:  # the scan is a diagnostic: without it, report the collision
+        return
+    refuse_unclearable(bound, chain, task_path, obstacles)

@@ -1,0 +1,384 @@
+r"""Bobrow's phase-plane time-optimal parameterization (SPEC section 6; Bobrow et al. 1985).
+
+Single switching [Section 4.4]: integrate sdd = g(s, sd) (full acceleration) forward in time
+from (0, 0), and sdd = f(s, sd) (full deceleration) backward in time from (s_f, 0); where the two
+curves cross is the switch. All integrations are in the time domain with state (s, sd), so the
+duration t_f = int ds / sd [4.12.1] is the integration time itself and does not lose accuracy at
+the zero-speed ends. A crossing is an integration event of the backward curve (the curves it may
+cross are inverted from s to their time by safeguarded Newton iterations on their dense output),
+and reaching the maximum velocity curve (MVC) is an event of every curve.
+
+Multiple switching [Section 4.7]: when the acceleration curve reaches the MVC at s_hit, the
+profile must decelerate before it and touch the MVC at a switch point beyond s_hit
+(:mod:`.switch_points`: tangent, discontinuity and singular points). From the first switch point
+whose deceleration curve, integrated backward, crosses the profile built so far, the profile
+continues by deceleration up to that point and by acceleration after it; the process repeats
+until an acceleration curve reaches s_f, and the deceleration curve from (s_f, 0) closes it.
+Every curve integrated from an MVC point (or from rest at the ends) bounds the feasible speed
+from above, and the assembled profile is feasible, so it is the time-optimal one.
+
+Units: s in m, sd in m/s, sdd in m/s^2, t in s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import NeedsMultipleSwitchingError, SolverError, TorqueInfeasibleError
+from .curves import BridgeCurve, integrate_curve, integrate_slide
+from .phase_plane import PhasePlane
+from .result import (
+    BobrowOptions,
+    Curve,
+    PhasePlaneSolution,
+    Segment,
+    Switch,
+    SwitchKind,
+)
+from .switch_points import SwitchPoint, find_switch_points
+
+
+@dataclass
+class _Piece:
+    curve: Curve
+    s_lo: float
+    s_hi: float
+    kind: Optional[SwitchKind] = None  # switch kind at the piece's start (None: not a switch)
+
+class _Profile:
+    """Pieces of curves covering [0, reach] contiguously, in increasing s."""
+
+    def __init__(self) -> None:
+        self.pieces: list[_Piece] = []
+
+    @property
+    def reach(self) -> float:
+        return self.pieces[-1].s_hi if self.pieces else 0.0
+
+    def sd_at(self, s: float) -> float:
+        for piece in reversed(self.pieces):
+            if s >= piece.s_lo:
+                return float(piece.curve.sd_at(min(s, piece.s_hi))[0])
+        return float(self.pieces[0].curve.sd_at(s)[0])
+
+    def cut(self, s: float) -> None:
+        """Keep the profile on [0, s] only."""
+        self.pieces = [p for p in self.pieces if p.s_lo < s]
+        self.pieces[-1].s_hi = s
+
+    def crossing_event(self):
+        reach, sd_reach = self.reach, self.sd_at(self.reach)
+
+        def event(tau, y):
+            if y[0] > reach:  # beyond the profile: keep the function negative and continuous
+                return min(y[1] - sd_reach, 0.0) - (y[0] - reach)
+            return y[1] - self.sd_at(max(y[0], 0.0))
+
+        event.terminal = True
+        event.direction = 1
+        return event
+
+def _mvc_event(plane: PhasePlane, s_start: float):
+    """The curve leaves the feasible set (reaches the MVC), ignoring its first 1e-9 of the path."""
+    skip = 1e-9 * plane.length
+
+    def event(tau, y):
+        if abs(y[0] - s_start) < skip:
+            return 1.0
+        return plane.margin_at(y[0], max(y[1], 0.0))
+
+    event.terminal = True
+    event.direction = -1
+    return event
+
+
+#: what goes wrong at a path end, and what it means for the motion
+REST_FAILURES = {
+    "hold": ("cannot hold the arm at rest", "no motion along the path can {verb} there"),
+    "start": ("allow no forward acceleration from rest", "the motion cannot start"),
+    "stop": ("allow no deceleration into rest", "the motion cannot stop there"),
+}
+
+def _rest_error(plane: PhasePlane, s: float, what: str, failure: str) -> TorqueInfeasibleError:
+    """The error for a path end that the limits make impossible at rest, naming the worst row.
+
+    The error carries ``s_m``, ``failure`` (a key of :data:`REST_FAILURES`), ``row`` (0-based,
+    the row whose torque at rest is farthest outside its bounds), ``holding`` (that torque, the
+    row's c at rest) and ``bounds`` (its lo, hi there), so that a caller who knows the robot can
+    name the joint.
+    """
+    _, _, _, c, lo, hi = plane.coefficients(s)
+    if not plane.affine:
+        lo, hi = plane.rows.bounds_fn(np.array([s]), np.array([0.0]))
+    c, lo, hi = c[0], np.asarray(lo)[0], np.asarray(hi)[0]
+    excess = np.maximum(lo - c, c - hi)  # > 0: the holding term alone is outside the bounds
+    j = int(np.argmax(excess))
+    detail = (
+        f"row {j + 1} needs {c[j]:.4g} at rest, outside its bounds [{lo[j]:.4g}, {hi[j]:.4g}]"
+        if excess[j] > 0.0 else "no acceleration satisfies every row at once"
+    )
+    problem, consequence = REST_FAILURES[failure]
+    verb = "start" if what == "start" else "end"
+    err = TorqueInfeasibleError(
+        f"the torque limits {problem} at the path {what} (s = {s:.4f} m): {detail}, so "
+        f"{consequence.format(verb=verb)}; raise the limits"
+    )
+    err.s_m, err.failure, err.row = s, failure, j
+    err.holding, err.bounds = float(c[j]), (float(lo[j]), float(hi[j]))
+    return err
+
+def _check_rest_ends(plane: PhasePlane) -> None:
+    s_f = plane.length
+    for s_check, what in ((0.0, "start"), (s_f, "end")):
+        f, g, z = plane.limits(s_check, 0.0)
+        if z[0] < 0.0 or f[0] > g[0]:
+            raise _rest_error(plane, s_check, what, "hold")
+    if plane.limits(0.0, 0.0)[1][0] <= 0.0:
+        raise _rest_error(plane, 0.0, "start", "start")
+    if plane.limits(s_f, 0.0)[0][0] >= 0.0:
+        raise _rest_error(plane, s_f, "end", "stop")
+
+def _accelerate(plane, s0: float, sd0: float, options):
+    """Acceleration curve from (s0, sd0) to s_f, the MVC, the VLC or a stall.
+
+    Returns:
+        (curve, stop) with stop "end" (reached s_f), "mvc" or "vlc" (the point where it stopped is
+        the curve's end).
+    """
+    s_f = plane.length
+
+    def reach_end(tau, y):
+        return y[0] - s_f
+
+    reach_end.terminal = True
+    reach_end.direction = 1
+
+    def stall(tau, y):
+        return y[1] if tau > 0.0 else 1.0
+
+    stall.terminal = True
+    stall.direction = -1
+    events = [reach_end, _mvc_event(plane, s0), stall]
+    if plane.has_velocity_limits:
+        events.append(_vlc_event(plane, s0))
+    run = integrate_curve(plane, [s0, sd0], +1, "max", events, options)
+    if run.hits[2] is not None:
+        raise SolverError(
+            f"the acceleration curve from s = {s0:.4f} m stalls at s = {run.hits[2][1][0]:.4f} m "
+            f"(speed back to zero); the torque limits cannot move the arm along the path"
+        )
+    if not run.finished:
+        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: {run.message}")
+    if run.hits[0] is not None:
+        return run.curve, "end"
+    if len(run.hits) > 3 and run.hits[3] is not None:
+        return run.curve, "vlc"
+    return run.curve, "mvc"
+
+
+def _slide(plane, s0: float, options):
+    """Slide along the VLC from s0 while the limits allow it.
+
+    Returns:
+        (curve, stop) with stop "end" (reached s_f), "leave" (sliding needs more acceleration than
+        g: the profile drops below the VLC on full acceleration) or "stuck" (sliding needs more
+        deceleration than f, or the torque MVC dips below the VLC: a switch point lies ahead).
+    """
+    s_f = plane.length
+    skip = 1e-9 * s_f
+
+    def reach_end(tau, y):
+        return y[0] - s_f
+
+    reach_end.terminal, reach_end.direction = True, 1
+
+    def leave(tau, y):  # > 0: the VLC climbs faster than full acceleration allows
+        if y[0] - s0 < skip:
+            return -1.0
+        v, p = plane.vlc_at(y[0])
+        return p - plane.limits_at(y[0], v * (1.0 - 1e-9))[1]
+
+    leave.terminal, leave.direction = True, 1
+
+    def stuck(tau, y):  # > 0: the VLC falls faster than full deceleration allows
+        if y[0] - s0 < skip:
+            return -1.0
+        v, p = plane.vlc_at(y[0])
+        return plane.limits_at(y[0], v * (1.0 - 1e-9))[0] - p
+
+    stuck.terminal, stuck.direction = True, 1
+
+    def under_mvc(tau, y):  # < 0: the torque MVC is below the VLC
+        if y[0] - s0 < skip:
+            return 1.0
+        v, _ = plane.vlc_at(y[0])
+        return plane.margin_at(y[0], v)
+
+    under_mvc.terminal, under_mvc.direction = True, -1
+    run = integrate_slide(plane, s0, (reach_end, leave, stuck, under_mvc), options)
+    if not run.finished:
+        raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m did not "
+                          f"finish: {run.message}")
+    if run.hits[0] is not None:
+        return run.curve, "end"
+    if run.hits[1] is not None:
+        return run.curve, "leave"
+    return run.curve, "stuck"
+
+
+def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label: str,
+             options, slide_first: bool = False) -> bool:
+    """Extend ``profile`` from (s0, sd0) by full acceleration and slides along the VLC.
+
+    Returns:
+        True when the profile reached s_f, False when it stopped on the MVC or on the VLC where
+        no admissible motion follows it (``profile.reach`` is that point).
+    """
+    s, sd = s0, sd0
+    for _ in range(10_000):
+        if slide_first:
+            curve, stop = _slide(plane, s, options)
+            tried.append((f"velocity limit from s = {s:.4f} m", curve))
+            s_end = curve.s_range[1]
+            profile.pieces.append(_Piece(curve, s, s_end, kind))
+            if stop != "leave":
+                return stop == "end"
+            s, sd = s_end, float(plane.vlc(s_end)[0]) * (1.0 - 1e-9)
+            kind, label = SwitchKind.VELOCITY_LIMIT_EXIT, f"acceleration from the velocity limit at s = {s_end:.4f} m"
+        curve, stop = _accelerate(plane, s, sd, options)
+        tried.append((label, curve))
+        profile.pieces.append(_Piece(curve, s, curve.s_range[1], kind))
+        if stop != "vlc":
+            return stop == "end"
+        s = curve.s_range[1]
+        kind, slide_first = SwitchKind.VELOCITY_LIMIT, True
+    raise SolverError(f"the profile switches between the velocity limits and full acceleration "
+                      f"more than 10000 times before s = {s:.4f} m; check the velocity limits")
+
+
+def _vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None):
+    """The curve reaches the velocity-limit curve, ignoring its first 1e-9 of the path and,
+    with ``ahead_of``, everything at or behind that s (a profile there is crossed first)."""
+    skip = 1e-9 * plane.length
+
+    def event(tau, y):
+        if abs(y[0] - s_start) < skip or (ahead_of is not None and y[0] <= ahead_of):
+            return 1.0
+        return plane.vlc_at(y[0])[0] - y[1]
+
+    event.terminal = True
+    event.direction = -1
+    return event
+
+
+def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
+    """Deceleration curve integrated backward from (s0, sd0) until it crosses ``profile``.
+
+    Returns:
+        (curve, s_cross) or (curve, None) when it met the MVC or s = 0 first.
+    """
+
+    def reach_start(tau, y):
+        return y[0]
+
+    reach_start.terminal = True
+    reach_start.direction = -1
+    events = [reach_start, _mvc_event(plane, s0), profile.crossing_event()]
+    if plane.has_velocity_limits:
+        events.append(_vlc_event(plane, s0, ahead_of=profile.reach))
+    run = integrate_curve(plane, [s0, sd0], -1, "min", events, options)
+    if run.hits[2] is not None:
+        return run.curve, run.hits[2][1][0]
+    return run.curve, None
+
+def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) -> PhasePlaneSolution:
+    """Time-optimal profile along a path, with as many switches as it needs.
+
+    Args:
+        plane: phase plane of the path (grid from 0 to s_f).
+        options: integration tolerances.
+
+    Returns:
+        The profile, its duration and its switches.
+
+    Raises:
+        TorqueInfeasibleError: the limits cannot start the motion from rest at s = 0, stop it at
+            s_f, or hold the arm at rest there.
+        SolverError: a curve stalls inside the path, or no switch point lets the profile continue
+            past a point where it meets the MVC.
+    """
+    _check_rest_ends(plane)
+    s_f = plane.length
+    tried: list[tuple[str, object]] = []
+    profile = _Profile()
+    done = _advance(plane, 0.0, 0.0, None, profile, tried, "acceleration from rest", options)
+    candidates: list[SwitchPoint] | None = None
+    while True:
+        # can the deceleration curve from rest at s_f close the profile built so far?
+        backward, s_cross = _decelerate(plane, s_f, 0.0, profile, options)
+        if s_cross is not None:
+            tried.append(("deceleration to rest", backward))
+            break
+        if done:
+            raise SolverError(
+                f"the deceleration curve from rest at s_f = {s_f:.4f} m never crossed the "
+                f"acceleration profile (it stopped at s = {backward.s_range[0]:.4f} m)"
+            )
+        s_hit = profile.reach
+        if candidates is None:
+            candidates = find_switch_points(plane)
+        for point in (p for p in candidates if p.s_left_m > s_hit + 1e-9 * s_f):
+            dec, s_dec = _decelerate(plane, point.s_left_m, point.sd_start_m_per_s, profile, options)
+            if s_dec is not None:
+                break
+        else:
+            sd_hit = profile.sd_at(s_hit)
+            raise NeedsMultipleSwitchingError(
+                f"the profile meets the maximum velocity curve at s = {s_hit:.4f} m, "
+                f"sd = {sd_hit:.4f} m/s, and no switch point beyond it lets it continue "
+                f"({len(candidates)} candidates on the MVC); the path may be infeasible or need a "
+                f"finer grid (solver.grid_points)"
+            )
+        tried.append((f"deceleration to {point.kind} switch s = {point.s_m:.4f} m", dec))
+        profile.cut(s_dec)
+        profile.pieces.append(_Piece(dec, s_dec, point.s_left_m, SwitchKind.CROSSING))
+        kind = SwitchKind(point.kind)
+        if point.s_right_m > point.s_left_m:
+            bridge = BridgeCurve(point.s_left_m, point.sd_start_m_per_s,
+                                 point.s_right_m, point.sd_start_m_per_s)
+            profile.pieces.append(_Piece(bridge, point.s_left_m, point.s_right_m, kind))
+            kind = None
+        done = _advance(
+            plane, point.s_right_m, point.sd_start_m_per_s, kind, profile, tried,
+            f"acceleration from {point.kind} switch s = {point.s_m:.4f} m", options,
+            slide_first=point.kind == "velocity_limit",
+        )
+
+    profile.cut(s_cross)
+    profile.pieces.append(_Piece(backward, s_cross, s_f, SwitchKind.CROSSING))
+    return _assemble(plane, profile, tried)
+
+def _assemble(plane: PhasePlane, profile: _Profile, tried) -> PhasePlaneSolution:
+    segments, switches = [], []
+    t = 0.0
+    for piece in profile.pieces:
+        curve = piece.curve
+        tau_lo = float(curve.tau_at(piece.s_lo)[0])
+        tau_hi = float(curve.tau_at(piece.s_hi)[0])
+        duration = abs(tau_hi - tau_lo)
+        if piece.kind is not None:
+            sd = float(curve.sd_at(piece.s_lo)[0])
+            switches.append(Switch(float(piece.s_lo), sd, t, piece.kind))
+        segments.append(Segment(t, t + duration, curve, tau_lo))
+        t += duration
+    return PhasePlaneSolution(
+        duration_s=t,
+        switches=tuple(switches),
+        segments=tuple(segments),
+        plane=plane,
+        curves=tuple(tried),
+        grid_points=plane.s_grid.shape[0],
+    )
