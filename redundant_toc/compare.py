@@ -15,13 +15,14 @@ from typing import Optional
 
 import numpy as np
 
-from .timing.bobrow import BobrowOptions, solve_bobrow
-from .dynamics import compute_path_dynamics
-from .timing.phase_plane import PhasePlane
-from .pipeline import Parts, build
-from .io.problem import Problem
-from .timing.toppra_adapter import solve_toppra
 from .constraints.torque import ConstantTorqueLimits
+from .dynamics import compute_path_dynamics
+from .io.problem import Problem
+from .pipeline import Parts, build
+from .timing.bobrow import solve_bobrow
+from .timing.phase_plane import PhasePlane
+from .timing.result import BobrowOptions
+from .timing.toppra_adapter import solve_toppra
 
 
 @dataclass(frozen=True)

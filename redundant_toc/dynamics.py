@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .paths.joint import JointPath
 from .model.robot import RobotModel
+from .paths.joint import JointPath
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Outputs are atomic: a failed, refused or killed write leaves the old file or the new one whole.
 
-:func:`redundant_toc.output.write_atomic` writes a hidden temporary file in the target's folder
+:func:`redundant_toc.io.output.write_atomic` writes a hidden temporary file in the target's folder
 and renames it onto the target; every writer of the package (JSON, figures, HTML replay) goes
 through it. A writer killed mid-write (SIGKILL: no cleanup possible) leaves the old file intact and
 at most a hidden ``.<name>.*.tmp``; an interrupted one (SIGINT) or a failing one removes it.
@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from redundant_toc.errors import OutputError
-from redundant_toc.output import write_atomic, write_json
+from redundant_toc.io.output import write_atomic, write_json
 
 PACKAGE = Path(__file__).resolve().parent.parent / "redundant_toc"
 OLD = '{"old": true}\n'
@@ -28,7 +28,7 @@ OLD = '{"old": true}\n'
 #: a writer whose callback writes half a payload, reports it, then pauses (to be killed there)
 SLOW_WRITER = textwrap.dedent("""
     import sys, time
-    from redundant_toc.output import write_atomic
+    from redundant_toc.io.output import write_atomic
 
     def slow(tmp):
         with open(tmp, "w") as handle:
@@ -119,7 +119,10 @@ def test_nan_in_json_is_refused_before_the_file_is_touched(old_file):
 
 
 def test_figure_writer_is_atomic(tmp_path):
-    from redundant_toc.plots import _pyplot, save_figure  # matplotlib is a test dependency
+    from redundant_toc.viz.plots import (  # matplotlib is a test dependency
+        _pyplot,
+        save_figure,
+    )
 
     plt = _pyplot()
     fig = plt.figure()
@@ -140,7 +143,7 @@ def test_figure_writer_is_atomic(tmp_path):
 
 
 def test_html_writer_is_atomic(tmp_path, monkeypatch):
-    import redundant_toc.replay as replay
+    import redundant_toc.viz.replay as replay
 
     target = tmp_path / "replay.html"
     target.write_text("<html>old</html>")

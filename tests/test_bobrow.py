@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundant_toc.bobrow import SwitchKind, solve_bobrow
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import PhasePlane
-from redundant_toc.redundancy import resolve_pseudoinverse
-from redundant_toc.task_path import ArcPath, LinePath
-from redundant_toc.toppra_adapter import solve_toppra
-from redundant_toc.torque_limits import (
+from redundant_toc.constraints.torque import (
     CallableTorqueLimits,
     ConstantTorqueLimits,
     VelocityDependentTorqueLimits,
 )
+from redundant_toc.dynamics import compute_path_dynamics
+from redundant_toc.paths.task import ArcPath, LinePath
+from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.result import SwitchKind
+from redundant_toc.timing.toppra_adapter import solve_toppra
 from redundant_toc.trajectory import Trajectory
 
 T_REF = np.array([50.0, 30.0, 10.0])

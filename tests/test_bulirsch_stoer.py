@@ -9,14 +9,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redundant_toc.bobrow import BobrowOptions, SwitchKind, integrate_curve, solve_bobrow
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import ConstraintRows, PhasePlane
+from redundant_toc.constraints.base import ConstraintRows
+from redundant_toc.constraints.torque import (
+    ConstantTorqueLimits,
+    VelocityDependentTorqueLimits,
+)
+from redundant_toc.dynamics import compute_path_dynamics
+from redundant_toc.io.problem import load_problem
+from redundant_toc.paths.task import ArcPath
 from redundant_toc.pipeline import build
-from redundant_toc.problem import load_problem
-from redundant_toc.redundancy import resolve_pseudoinverse
-from redundant_toc.task_path import ArcPath
-from redundant_toc.torque_limits import ConstantTorqueLimits, VelocityDependentTorqueLimits
+from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.curves import integrate_curve
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.result import BobrowOptions, SwitchKind
 
 BS = BobrowOptions(integrator="bulirsch_stoer")
 DOP = BobrowOptions(integrator="dop853")

@@ -9,13 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redundant_toc.clearance import compute_clearance, format_clearance
 from redundant_toc.compare import constant_parts
-from redundant_toc.inverse_function import ObstacleFunction, conditioning, resolve_inverse_function
-from redundant_toc.obstacles import Obstacle
+from redundant_toc.io.problem import load_problem
+from redundant_toc.obstacles.clearance import compute_clearance, format_clearance
+from redundant_toc.obstacles.obstacle import Obstacle
 from redundant_toc.pipeline import build, solve
-from redundant_toc.problem import load_problem
-from redundant_toc.redundancy import resolve_pseudoinverse
+from redundant_toc.redundancy.inverse_function import (
+    ObstacleFunction,
+    conditioning,
+    resolve_inverse_function,
+)
+from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

@@ -21,17 +21,18 @@ import warnings
 import numpy as np
 import pytest
 
-from redundant_toc.bobrow import solve_bobrow
+from redundant_toc.constraints.base import ConstraintRows
+from redundant_toc.constraints.torque import ConstantTorqueLimits
+from redundant_toc.dynamics import compute_path_dynamics
 from redundant_toc.errors import ProblemFileError, SingularConfigurationError
-from redundant_toc.path_dynamics import compute_path_dynamics
-from redundant_toc.phase_plane import ConstraintRows, PhasePlane
+from redundant_toc.io.problem import MIN_PATH_LENGTH_M, load_problem, problem_from_dict
+from redundant_toc.paths.task import LinePath
 from redundant_toc.pipeline import build
-from redundant_toc.problem import MIN_PATH_LENGTH_M, load_problem, problem_from_dict
-from redundant_toc.redundancy import resolve_pseudoinverse
-from redundant_toc.task_path import LinePath
+from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
 from redundant_toc.time_optimal import solve_time_optimal
-from redundant_toc.toppra_adapter import solve_toppra
-from redundant_toc.torque_limits import ConstantTorqueLimits
+from redundant_toc.timing.bobrow import solve_bobrow
+from redundant_toc.timing.phase_plane import PhasePlane
+from redundant_toc.timing.toppra_adapter import solve_toppra
 
 Q0 = np.array([0.12, 0.406, 0.659])
 LIMITS = ConstantTorqueLimits([50.0, 30.0, 10.0])
@@ -160,7 +161,7 @@ def test_path_below_the_minimum_length_is_refused():
 LONG_GRID = textwrap.dedent("""
     import json, resource, sys, time
     from redundant_toc.pipeline import solve
-    from redundant_toc.problem import load_problem
+    from redundant_toc.io.problem import load_problem
 
     problem = load_problem("example1")
     reference = solve(problem, grid_points=1000).report.duration_s
@@ -217,8 +218,8 @@ def test_a_little_farther_is_refused_with_s_and_sigma(robot):
 def test_a_stiff_joint_path_integration_is_given_up_not_run_for_minutes(robot):
     """The problem file caps correction_gain at 1000 1/m; through the API a gain of 1e7 makes the
     integration crawl (steps of ~1e-7 m), and it is refused after 100000 evaluations (~3 s)."""
-    from redundant_toc.redundancy import ResolutionOptions
-    from redundant_toc.resolved_path import MAX_RATE_EVALUATIONS
+    from redundant_toc.redundancy.base import MAX_RATE_EVALUATIONS
+    from redundant_toc.redundancy.pseudoinverse import ResolutionOptions
 
     line = LinePath(robot.fk(Q0), (0.0, -1.0), 0.5)
     with pytest.raises(SingularConfigurationError,
@@ -233,9 +234,9 @@ def test_inner_reach_radius_is_a_true_lower_bound(tmp_path, first_link_m):
     """The tip can never come closer to the base than the inner radius: for the reference arm
     max(0, l1 - l2 - l3) = 0 but the joint ranges keep it >= 0.119 m away; with l1 = 1.0 m the
     chain alone keeps it >= 0.22 m away."""
-    from redundant_toc.resources import models_dir
-    from redundant_toc.resolved_path import reach_annulus
-    from redundant_toc.robot_model import RobotModel
+    from redundant_toc.io.resources import models_dir
+    from redundant_toc.model.robot import RobotModel
+    from redundant_toc.redundancy.base import reach_annulus
 
     text = (models_dir() / "three_link_planar.urdf").read_text()
     urdf = tmp_path / "arm.urdf"

@@ -10,9 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redundant_toc.avoidance import resolve_with_obstacles
 from redundant_toc.cli import main
-from redundant_toc.clearance import segment_clearances, segment_distance_terms
 from redundant_toc.compare import constant_parts
 from redundant_toc.errors import (
     EXIT_BAD_INPUT,
@@ -23,12 +21,14 @@ from redundant_toc.errors import (
     ProblemFileError,
     SingularConfigurationError,
 )
-from redundant_toc.null_space import ClearancePotential, resolve_null_space
-from redundant_toc.obstacle_tuning import tune_obstacle_constants
-from redundant_toc.obstacles import Obstacle
+from redundant_toc.io.problem import load_problem, problem_from_dict
+from redundant_toc.obstacles.clearance import segment_clearances, segment_distance_terms
+from redundant_toc.obstacles.obstacle import Obstacle
+from redundant_toc.paths.task import LinePath
 from redundant_toc.pipeline import build, solve
-from redundant_toc.problem import load_problem, problem_from_dict
-from redundant_toc.task_path import LinePath
+from redundant_toc.redundancy.null_space import ClearancePotential, resolve_null_space
+from redundant_toc.redundancy.resolve import resolve_with_obstacles
+from redundant_toc.redundancy.tuning import tune_obstacle_constants
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 Q0 = np.array([0.12, 0.406, 0.659])

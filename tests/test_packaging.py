@@ -37,8 +37,8 @@ def test_unpacked_wheel_resolves_its_own_data(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = (
-        "import redundant_toc.resources as r, redundant_toc.problem as p;"
-        "from redundant_toc.robot_model import RobotModel;"
+        "import redundant_toc.io.resources as r, redundant_toc.io.problem as p;"
+        "from redundant_toc.model.robot import RobotModel;"
         "assert r.__file__.startswith(%r), r.__file__;"
         "assert '_data' in str(r.models_dir()), r.models_dir();"
         "RobotModel('three_link_planar');"

@@ -82,7 +82,7 @@ def test_core_imports_neither_matplotlib_nor_meshcat():
     code = (
         "import sys\n"
         "import redundant_toc.pipeline, redundant_toc.simulation, redundant_toc.cli\n"
-        "import redundant_toc.plots, redundant_toc.replay\n"
+        "import redundant_toc.viz.plots, redundant_toc.viz.replay\n"
         "bad = [m for m in ('matplotlib', 'meshcat') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )

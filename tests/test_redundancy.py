@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from redundant_toc.errors import JointLimitError, SingularConfigurationError, WorkspaceError
-from redundant_toc.redundancy import ResolutionOptions, resolve_pseudoinverse
-from redundant_toc.task_path import ArcPath, LinePath
+from redundant_toc.errors import (
+    JointLimitError,
+    SingularConfigurationError,
+    WorkspaceError,
+)
+from redundant_toc.paths.task import ArcPath, LinePath
+from redundant_toc.redundancy.pseudoinverse import (
+    ResolutionOptions,
+    resolve_pseudoinverse,
+)
 
 Q1 = np.array([0.12, 0.406, 0.659])
 Q2 = np.array([-0.1, 1.079, 1.89])

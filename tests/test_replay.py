@@ -18,7 +18,13 @@ import pytest
 
 from redundant_toc.cli import main
 from redundant_toc.pipeline import solve
-from redundant_toc.replay import LOCAL_HOST, ReplayOptions, ReplayServer, export_html, free_port
+from redundant_toc.viz.replay import (
+    LOCAL_HOST,
+    ReplayOptions,
+    ReplayServer,
+    export_html,
+    free_port,
+)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 CHROMIUM = "/usr/bin/chromium"

@@ -12,10 +12,10 @@ import pytest
 from redundant_toc.cli import main
 from redundant_toc.pipeline import solve
 from redundant_toc.simulation import (
+    FeedbackGains,
     SimulationMode,
     SimulationOptions,
     TorqueLaw,
-    FeedbackGains,
     simulate,
     simulate_solution,
     switch_times,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from redundant_toc.errors import PathGeometryError
-from redundant_toc.task_path import ArcPath, LinePath
+from redundant_toc.paths.task import ArcPath, LinePath
 
 PATHS = {
     "line": lambda: LinePath([1.0, 0.6], [0.6, -0.8], 0.5),

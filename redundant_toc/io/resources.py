@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import UrdfError
 
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = Path(__file__).resolve().parent.parent
 
 
 def _data_dir(name: str) -> Path:

@@ -24,8 +24,8 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ..errors import CollisionError
-from .obstacle import Obstacle, fmt_q
+from ..errors import CollisionError, fmt_q
+from .obstacle import Obstacle
 
 #: grid on which a joint path's clearance is evaluated before refinement
 CLEARANCE_SAMPLES = 2001

@@ -20,7 +20,7 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..errors import ObstacleError, ObstacleSpecError
+from ..errors import ObstacleError, ObstacleSpecError, fmt_q
 
 #: An obstacle circle closer than this to the end-effector path is refused, in m: the tip passes
 #: within this distance whatever the resolution, and s_n -> 0 makes [J; grad F] singular.
@@ -28,11 +28,6 @@ PATH_MARGIN_M = 0.01
 
 #: An obstacle circle closer than this to a joint of the start configuration is refused, in m.
 JOINT_MARGIN_M = 0.01
-
-
-def fmt_q(q: np.ndarray) -> str:
-    """Joint angles as ``(a, b, c) rad`` for messages."""
-    return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(q, dtype=float)) + ") rad"
 
 
 def _finite_tuple(values, what: str, length: Optional[int] = None) -> tuple[float, ...]:

@@ -24,9 +24,9 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from ..errors import ObstacleError, fmt_q
 from .clearance import obstacle_arrays, segment_clearances
-from ..errors import ObstacleError
-from .obstacle import Obstacle, fmt_q
+from .obstacle import Obstacle
 
 #: score of a configuration outside the joint ranges or singular, for the bounded refinement
 _OUTSIDE = 1e3

@@ -16,10 +16,16 @@ from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 
-from ..errors import JointLimitError, RedundantTocError, SingularConfigurationError, WorkspaceError
+from ..errors import (
+    JointLimitError,
+    RedundantTocError,
+    SingularConfigurationError,
+    WorkspaceError,
+    fmt_q,
+)
 from ..integration import BudgetExceeded, integrate_budgeted
+from ..obstacles.obstacle import path_distance
 from ..paths.joint import JointPath
-from ..obstacles.obstacle import fmt_q, path_distance
 
 if TYPE_CHECKING:
     from ..model.robot import RobotModel

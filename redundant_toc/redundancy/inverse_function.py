@@ -44,11 +44,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import ObstacleSpecError, SingularConfigurationError
+from ..errors import ObstacleSpecError, SingularConfigurationError, fmt_q
 from ..model.link_chain import LinkChain
-from ..obstacles.obstacle import Obstacle, fmt_q
-from .pseudoinverse import ResolutionOptions
+from ..obstacles.obstacle import Obstacle
 from .base import Guard, ResolvedJointPath, integrate_rates, standard_guards
+from .pseudoinverse import ResolutionOptions
 
 #: smallest admissible kappa = |grad F . n| / |grad F| (sine of the angle between grad F and the
 #: rows of J); below it the self-motion rate needed to hold F exceeds ~20x the tip's joint rates

@@ -28,12 +28,12 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..obstacles.clearance import segment_distance_terms
-from ..errors import CollisionError, ObstacleSpecError
+from ..errors import CollisionError, ObstacleSpecError, fmt_q
 from ..model.link_chain import LinkChain
-from ..obstacles.obstacle import Obstacle, fmt_q
-from .pseudoinverse import ResolutionOptions
+from ..obstacles.clearance import segment_distance_terms
+from ..obstacles.obstacle import Obstacle
 from .base import Guard, ResolvedJointPath, integrate_rates, standard_guards
+from .pseudoinverse import ResolutionOptions
 
 #: gain k of the null-space term, rad^2/m. On example 3 it lifts link 2's clearance from 6 cm
 #: (pseudoinverse) to 21 cm (1 rad^2/m: 12 cm; 10 rad^2/m: the self-motion swings the arm so

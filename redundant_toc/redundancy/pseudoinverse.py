@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.robot import RobotModel
+from ..paths.task import TaskPath
 from .base import (  # the options and the reach check belong to every resolution
     DEFAULT_CORRECTION_GAIN,
     DEFAULT_SINGULARITY_THRESHOLD,
@@ -37,8 +39,6 @@ from .base import (  # the options and the reach check belong to every resolutio
     integrate_rates,
     standard_guards,
 )
-from ..model.robot import RobotModel
-from ..paths.task import TaskPath
 
 __all__ = [
     "DEFAULT_CORRECTION_GAIN",

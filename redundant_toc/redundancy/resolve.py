@@ -22,6 +22,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..errors import CollisionError, ObstacleError, RedundantTocError, fmt_q
+from ..model.link_chain import LinkChain
 from ..obstacles.clearance import (
     ClearanceProfile,
     check_collision,
@@ -30,15 +32,17 @@ from ..obstacles.clearance import (
     segment_clearances,
     time_at,
 )
-from ..errors import CollisionError, ObstacleError, RedundantTocError
-from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
+from ..obstacles.obstacle import Obstacle, check_obstacle_sizes, check_placement
+from ..obstacles.self_motion import (
+    SelfMotionBound,
+    refuse_unclearable,
+    scan_self_motion,
+)
 from ..paths.joint import JointPath
-from ..model.link_chain import LinkChain
+from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
 from .null_space import DEFAULT_NULL_SPACE_GAIN, resolve_null_space
-from ..obstacles.tuning import DEFAULT_BUDGET, TuningResult, tune_obstacle_constants
-from ..obstacles.obstacle import Obstacle, check_obstacle_sizes, check_placement, fmt_q
 from .pseudoinverse import ResolutionOptions, resolve_pseudoinverse
-from ..obstacles.self_motion import SelfMotionBound, refuse_unclearable, scan_self_motion
+from .tuning import DEFAULT_BUDGET, TuningResult, tune_obstacle_constants
 
 METHODS = ("pseudoinverse", "inverse_function", "null_space")
 

@@ -32,11 +32,11 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from .clearance import clearance_on_grid
 from ..errors import ObstacleError, RedundantTocError
-from ..redundancy.inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
-from .obstacle import Obstacle
-from ..redundancy.pseudoinverse import ResolutionOptions
+from ..obstacles.clearance import clearance_on_grid
+from ..obstacles.obstacle import Obstacle
+from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
+from .pseudoinverse import ResolutionOptions
 
 #: a candidate must track the path within this, m
 TRACKING_TOLERANCE_M = 1e-6
