@@ -1,13 +1,84 @@
 """redundant_toc: time-optimal motion of kinematically redundant arms along Cartesian paths.
 
-Pipeline (one module per stage, in the order data flows):
-``robot_model`` -> ``task_path`` -> ``redundancy`` (a ``joint_path``) -> ``path_dynamics`` ->
-``torque_limits`` / ``phase_plane`` -> ``bobrow`` (time-optimal solver; ``toppra_adapter`` is the
-independent check) -> ``trajectory``; ``problem``, ``pipeline`` and ``cli`` at the edge.
+The package's stages, in the order data flows (one subpackage or module each):
+
+- ``model``: the arm from its URDF (Pinocchio): kinematics, RNEA, joint ranges and limits;
+- ``paths``: task paths r(s) (lines, arcs) and joint paths q(s) (the :class:`JointPath` contract,
+  waypoint splines, any callable);
+- ``redundancy``: task path -> joint path (pseudoinverse, null-space obstacle avoidance, the
+  inverse-kinematic function); ``obstacles``: obstacle circles and clearance;
+- ``dynamics``: the path coefficients a(s), b(s), c(s) on a grid;
+- ``constraints``: torque, joint-velocity and joint-acceleration limits, and the base class of a
+  user's own, each turning the path into phase-plane rows;
+- ``timing``: the phase plane, switch points, Bobrow's solver and its integrators, and the toppra
+  boundary; ``solver``: solve and check (:func:`time_optimal`);
+- ``trajectory``, ``simulation``, ``viz`` (plots, meshcat replay), ``io`` (problem files,
+  outputs), ``pipeline`` and ``cli`` at the edge.
+
+The names below are the public API; they are imported on first use, so ``import redundant_toc``
+stays cheap and the optional parts (matplotlib, meshcat) are never imported by the solver.
 """
 
-from .errors import RedundantTocError
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["RedundantTocError", "__version__"]
+_EXPORTS = {
+    # robot and paths
+    "RobotModel": "model.robot",
+    "TaskPath": "paths.task",
+    "LinePath": "paths.task",
+    "ArcPath": "paths.task",
+    "JointPath": "paths.joint",
+    "WaypointJointPath": "paths.joint",
+    "CallableJointPath": "paths.joint",
+    # redundancy resolution
+    "resolve": "redundancy.resolve",
+    "ResolutionOptions": "redundancy.base",
+    "Obstacle": "obstacles.obstacle",
+    # constraints
+    "Constraint": "constraints.base",
+    "ConstraintRows": "constraints.base",
+    "VelocityRows": "constraints.base",
+    "TorqueLimits": "constraints.torque",
+    "ConstantTorqueLimits": "constraints.torque",
+    "VelocityDependentTorqueLimits": "constraints.torque",
+    "CallableTorqueLimits": "constraints.torque",
+    "JointVelocityLimits": "constraints.joint_limits",
+    "JointAccelerationLimits": "constraints.joint_limits",
+    # the time-optimal solve and its result
+    "time_optimal": "solver",
+    "TimeOptimalResult": "solver",
+    "BobrowOptions": "timing.result",
+    "Switch": "timing.result",
+    "SwitchKind": "timing.result",
+    "Trajectory": "trajectory",
+    "TrajectorySample": "trajectory",
+    "write_trajectory": "io.trajectory_file",
+    # problem files, end to end
+    "load_problem": "io.problem",
+    "solve": "pipeline",
+    # errors
+    "RedundantTocError": "errors",
+    "ConstraintError": "errors",
+    "PathGeometryError": "errors",
+    "InfeasibleError": "errors",
+    "SolverError": "errors",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'redundant_toc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -73,16 +73,29 @@ def format_report(report) -> str:
     return "\n".join(lines)
 
 
+#: default sampling rate of ``solve --trajectory``, Hz
+TRAJECTORY_RATE_HZ = 1000.0
+
+
 def _cmd_solve(args) -> int:
+    from .io.trajectory_file import check_trajectory_output, write_trajectory
     from .pipeline import solve
 
     _grid("--grid-points", args.grid_points)
+    rate_hz = TRAJECTORY_RATE_HZ if args.rate is None else args.rate
+    if args.trajectory:  # refuse a bad extension, folder or rate before minutes of solving
+        check_trajectory_output(args.trajectory, rate_hz)
+    elif args.rate is not None:
+        raise OptionError("--rate applies only with --trajectory OUT.csv|OUT.npz")
     problem = load_problem(args.problem)
     solution = solve(problem, solver=args.solver, grid_points=args.grid_points)
     print(format_report(solution.report))
     if args.json:
         write_json(args.json, solution.report.to_dict())
         print(f"  wrote             {args.json}")
+    if args.trajectory:
+        rows = write_trajectory(solution.trajectory, args.trajectory, rate_hz)
+        print(f"  wrote             {args.trajectory} ({rows} samples at {rate_hz:g} Hz)")
     return 0
 
 
@@ -116,9 +129,9 @@ def _write_outputs(solution, out_dir) -> None:
     """Simulate, plot and export the HTML replay of a solution into ``out_dir`` (demo)."""
     from pathlib import Path
 
+    from .simulation import simulate_solution
     from .viz.plots import file_prefix, plot_solution
     from .viz.replay import export_html
-    from .simulation import simulate_solution
 
     simulation = simulate_solution(solution)
     print(format_simulation(simulation))
@@ -209,8 +222,8 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .viz.plots import plot_solution
     from .simulation import simulate_solution
+    from .viz.plots import plot_solution
 
     solution = _solve_for(args)
     simulation = None if args.no_simulation else simulate_solution(solution)
@@ -312,6 +325,12 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--json", metavar="OUT.json", help="write the summary as JSON")
     solve.add_argument("--solver", choices=SOLVERS, help="override [solver] method")
     solve.add_argument("--grid-points", type=int, help="override [solver] grid_points")
+    solve.add_argument("--trajectory", metavar="OUT", help="write the trajectory sampled "
+                       "uniformly in time: OUT.csv (columns t,s,sd,sdd,q1..,qd1..,qdd1..,tau1.., "
+                       "SI units) or OUT.npz (one array per group, plus joint_names)")
+    solve.add_argument("--rate", type=float, metavar="HZ",
+                       help=f"samples per second of --trajectory (default {TRAJECTORY_RATE_HZ:g}; "
+                       "the last sample is at t_f)")
     solve.set_defaults(run=_cmd_solve)
     comp = sub.add_parser("compare", help="time ours against toppra on the same joint path")
     comp.add_argument("problem", help="problem file (TOML) or a shipped example name")

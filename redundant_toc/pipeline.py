@@ -44,7 +44,7 @@ from .paths.task import ArcPath, LinePath, TaskPath
 from .redundancy.base import reach_annulus
 from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles
-from .time_optimal import TimeOptimalResult, check_rate, time_optimal
+from .solver import TimeOptimalResult, check_rate, time_optimal
 from .timing.result import BobrowOptions, PhasePlaneSolution
 from .timing.toppra_adapter import ToppraResult
 from .trajectory import Trajectory, TrajectorySample

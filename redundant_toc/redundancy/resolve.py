@@ -22,7 +22,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import CollisionError, ObstacleError, RedundantTocError, fmt_q
+from ..errors import CollisionError, ObstacleError, ObstacleSpecError, RedundantTocError, fmt_q
 from ..model.link_chain import LinkChain
 from ..obstacles.clearance import (
     ClearanceProfile,
@@ -193,3 +193,44 @@ def _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options) -> N
     except RedundantTocError:  # the scan is a diagnostic: without it, report the collision
         return
     refuse_unclearable(bound, chain, task_path, obstacles)
+
+
+def resolve(
+    robot,
+    task_path,
+    q0,
+    method: str = "pseudoinverse",
+    obstacles: Sequence[Obstacle] = (),
+    options: ResolutionOptions = ResolutionOptions(),
+    **method_options,
+) -> JointPath:
+    """The joint path q(s) that moves the tip along ``task_path``: the one dispatcher.
+
+    Args:
+        robot: the arm.
+        task_path: r(s), starting at fk(q0).
+        q0: (n,) start joint angles, rad.
+        method: "pseudoinverse", "inverse_function" or "null_space".
+        obstacles: obstacles in the task plane (the obstacle-avoiding methods need at least one).
+        options: tolerances, task correction gain, singularity threshold.
+        **method_options: ``null_space_gain``, ``conditioning_threshold``, ``search_budget``,
+            ``progress`` of :func:`resolve_with_obstacles`.
+
+    Raises:
+        ObstacleSpecError: unknown method, or options of the wrong method.
+        RedundantTocError: the resolution is refused (singular, out of range, collision, ...).
+    """
+    if method not in METHODS:
+        raise ObstacleSpecError(
+            f"redundancy resolution method must be one of {', '.join(METHODS)}; got {method!r}"
+        )
+    if method == "pseudoinverse" and not obstacles:
+        if method_options:
+            raise ObstacleSpecError(
+                f"the pseudoinverse takes no {', '.join(sorted(method_options))}; those are "
+                f"options of the obstacle-avoiding methods"
+            )
+        return resolve_pseudoinverse(robot, task_path, q0, options)
+    return resolve_with_obstacles(
+        robot, task_path, q0, obstacles, method, options, **method_options
+    ).joint_path
