@@ -11,7 +11,7 @@ from redundant_toc.constraints.torque import CallableTorqueLimits
 from redundant_toc.dynamics import compute_path_dynamics
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
-from redundant_toc.time_optimal import solve_time_optimal
+from redundant_toc.solver import solve_time_optimal
 from redundant_toc.timing.bobrow import solve_bobrow
 from redundant_toc.timing.phase_plane import PhasePlane
 from redundant_toc.timing.result import SwitchKind

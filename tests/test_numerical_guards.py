@@ -29,7 +29,7 @@ from redundant_toc.io.problem import MIN_PATH_LENGTH_M, load_problem, problem_fr
 from redundant_toc.paths.task import LinePath
 from redundant_toc.pipeline import build
 from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
-from redundant_toc.time_optimal import solve_time_optimal
+from redundant_toc.solver import solve_time_optimal
 from redundant_toc.timing.bobrow import solve_bobrow
 from redundant_toc.timing.phase_plane import PhasePlane
 from redundant_toc.timing.toppra_adapter import solve_toppra
