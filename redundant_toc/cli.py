@@ -38,12 +38,15 @@ def format_report(report) -> str:
             else ""
         ),
         f"  torque limits     {report.torque_limits}",
-        f"  duration          {report.duration_s:.6f} s",
     ]
+    if report.velocity_limits is not None:
+        lines.append(f"  velocity limits   {report.velocity_limits}")
+    lines.append(f"  duration          {report.duration_s:.6f} s")
+    unit = report.path_parameter_unit
     for k, sw in enumerate(report.switches, 1):
         lines.append(
-            f"  switch {k}          s = {sw['s_m']:.6f} m, t = {sw['t_s']:.6f} s, "
-            f"sd = {sw['sd_m_per_s']:.4f} m/s ({sw['kind']})"
+            f"  switch {k:<2}         s = {sw['s_m']:.6f} {unit}, t = {sw['t_s']:.6f} s, "
+            f"sd = {sw['sd_m_per_s']:.4f} {unit}/s ({sw['kind']})"
         )
     if not report.switches:
         lines.append("  switches          none")
@@ -59,9 +62,14 @@ def format_report(report) -> str:
         f"  initial angles    {_fmt_vec(report.initial_joint_angles_rad)} rad",
         f"  final angles      {_fmt_vec(report.final_joint_angles_rad)} rad",
         f"  max path error    {report.max_path_error_m:.2e} m "
-        f"({_fmt_rate(getattr(report, 'check_rate_hz', 1000.0))} resampling)",
+        f"({_fmt_rate(report.check_rate_hz)} resampling)" if report.max_path_error_m is not None
+        else "  max path error    n/a (a joint path: no task path to follow)",
         f"  max torque ratio  {report.max_torque_ratio:.6f} (1.0 = at the bound; "
-        f"bang-bang: min over time of max over joints = {report.min_bang_bang_ratio:.6f})",
+        f"bang-bang: min over time of max over all limits = {report.min_bang_bang_ratio:.6f})",
+    ]
+    if report.max_velocity_ratio is not None:
+        lines.append(f"  max velocity ratio {report.max_velocity_ratio:.6f} (largest |qd_i| / v_i)")
+    lines += [
         f"  solve time        {report.solve_time_s * 1e3:.1f} ms (dynamics + time-optimal solve; "
         f"joint path {report.resolve_time_s * 1e3:.1f} ms)",
     ]

@@ -23,18 +23,22 @@ from .constraints.torque import (
 from .dynamics import PathDynamics
 from .errors import (
     ConstraintError,
+    JointLimitError,
     OptionError,
     PathGeometryError,
     ProblemFileError,
     SolverError,
     WorkspaceError,
+    fmt_q,
 )
 from .io.problem import (
     GRID_POINTS_RANGE,
+    JOINT_WAYPOINTS,
     MAX_MAGNITUDE,
     MIN_PATH_LENGTH_M,
     SOLVERS,
     Problem,
+    joint_path_from_spec,
 )
 from .io.resources import resolve_urdf
 from .model.robot import RobotModel
@@ -126,7 +130,7 @@ def make_velocity_limits(problem: Problem, robot: RobotModel) -> Optional[JointV
     Raises:
         ProblemFileError: naming velocity_limits.limits.
     """
-    given = getattr(problem, "velocity_limits", None)
+    given = problem.velocity_limits
     if given is None:
         return None
     where = problem.source or "problem"
@@ -197,6 +201,8 @@ def build(problem: Problem) -> Parts:
     robot = RobotModel(
         resolve_urdf(problem.urdf, problem.folder), problem.tip_frame, problem.task_axes
     )
+    if problem.path.kind == JOINT_WAYPOINTS:
+        return _build_joint_path(problem, robot)
     q0 = np.asarray(problem.joint_angles, dtype=float)
     if q0.shape != (robot.nq,):
         raise ProblemFileError(
@@ -242,6 +248,48 @@ def build(problem: Problem) -> Parts:
         resolution_method=problem.resolution_method,
         avoidance=avoidance,
         velocity_limits=velocity_limits,
+    )
+
+
+#: a joint-waypoint spline is checked against the joint ranges at this many points
+RANGE_CHECK_POINTS = 2001
+
+
+def _build_joint_path(problem: Problem, robot: RobotModel) -> Parts:
+    """Parts of a problem whose path is a joint-waypoint spline (no task path, no resolution)."""
+    where = problem.source or "problem"
+    t0 = time.perf_counter()
+    joint_path = joint_path_from_spec(problem.path, problem.source)
+    if joint_path.dof != robot.nq:
+        raise ProblemFileError(
+            f"{where}: path.waypoints rows have {joint_path.dof} values but {robot.name} has "
+            f"{robot.nq} joints ({', '.join(robot.joints.names)})"
+        )
+    lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
+    for k, w in enumerate(joint_path.waypoints):
+        bad = np.nonzero((w < lower) | (w > upper))[0]
+        if bad.size:
+            i = int(bad[0])
+            raise ProblemFileError(
+                f"{where}: path.waypoints[{k}][{i}] = {w[i]:.6g} rad is outside the range of "
+                f"{robot.joints.names[i]}, [{lower[i]:.6g}, {upper[i]:.6g}] rad (from the URDF); "
+                f"give a waypoint inside it"
+            )
+    s = np.linspace(0.0, joint_path.length, RANGE_CHECK_POINTS)
+    q = joint_path.q(s)
+    over = (q < lower) | (q > upper)
+    if over.any():
+        k, i = (int(x) for x in np.argwhere(over)[0])
+        raise JointLimitError(
+            f"{where}: the spline through path.waypoints leaves the range of "
+            f"{robot.joints.names[i]} ([{lower[i]:.6g}, {upper[i]:.6g}] rad) at s = {s[k]:.4f} rad "
+            f"(q = {fmt_q(q[k])}) between waypoints; add a waypoint there or move the waypoints "
+            f"away from the joint limit"
+        )
+    return Parts(
+        problem, robot, None, make_limits(problem, robot), joint_path, None,
+        time.perf_counter() - t0, resolution_method="none",
+        velocity_limits=make_velocity_limits(problem, robot),
     )
 
 
@@ -300,11 +348,13 @@ class Report:
     end_point_m: list
     initial_joint_angles_rad: list
     final_joint_angles_rad: list
-    max_path_error_m: float
-    joint_path_max_task_error_m: float
+    max_path_error_m: Optional[float]
+    joint_path_max_task_error_m: Optional[float]
     max_torque_ratio: float
     min_bang_bang_ratio: float
     max_velocity_ratio: Optional[float]
+    velocity_limits: Optional[str]
+    path_parameter_unit: str
     solve_time_s: float
     resolve_time_s: float
     path: str
@@ -319,21 +369,31 @@ class Report:
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        if d["max_velocity_ratio"] is None:
-            del d["max_velocity_ratio"]
+        for key in ("max_velocity_ratio", "velocity_limits"):
+            if d[key] is None:
+                del d[key]
         return d
+
+
+def describe_path(parts: Parts) -> str:
+    """One line on the path: the task path's, or the joint-waypoint spline's."""
+    if parts.task_path is not None:
+        return parts.task_path.describe()
+    path = parts.joint_path
+    return (f"joint-space spline through {path.waypoints.shape[0]} waypoints, s in rad "
+            f"(chord length or the given parameter), length {path.length:.4f}")
 
 
 def measure(parts: Parts, sample: TrajectorySample):
     """Path error and constraint ratios of a resampled trajectory.
 
     Returns:
-        max |fk(q(t)) - r(s(t))| in m (0 on a joint path), the largest torque ratio, and the
+        max |fk(q(t)) - r(s(t))| in m (None on a joint path), the largest torque ratio, and the
         smallest over samples of the largest ratio over every constraint's rows (>= 0.999 means
         some limit binds at every instant: bang-bang, or sliding along a velocity limit).
     """
     if parts.task_path is None:
-        err = 0.0
+        err = None
     else:
         err = float(np.linalg.norm(
             parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
@@ -403,21 +463,25 @@ def solve(
             {"s_m": sw.s_m, "t_s": sw.t_s, "sd_m_per_s": sw.sd_m_per_s, "kind": sw.kind.value}
             for sw in profile.switches
         ],
-        start_point_m=parts.task_path.start.tolist(),
+        start_point_m=robot.fk(path.q_start).tolist(),
         stated_start_m=None if problem.path.start is None else list(problem.path.start),
         start_offset_m=parts.start_offset_m,
         end_point_m=robot.fk(q_end).tolist(),
         initial_joint_angles_rad=path.q_start.tolist(),
         final_joint_angles_rad=q_end.tolist(),
         max_path_error_m=path_err,
-        joint_path_max_task_error_m=float(getattr(path, "max_task_error_m", float("nan"))),
+        joint_path_max_task_error_m=(None if parts.task_path is None
+                                     else float(getattr(path, "max_task_error_m", float("nan")))),
         max_torque_ratio=ratio,
         min_bang_bang_ratio=bang,
         max_velocity_ratio=(sample.max_ratio("joint_velocity")
                             if parts.velocity_limits is not None else None),
+        velocity_limits=(None if parts.velocity_limits is None
+                         else parts.velocity_limits.describe()),
+        path_parameter_unit="m" if parts.task_path is not None else "rad",
         solve_time_s=solve_time,
         resolve_time_s=parts.resolve_time_s,
-        path=parts.task_path.describe(),
+        path=describe_path(parts),
         resolution_method=parts.resolution_method,
         grid_points_requested=grid_points,
         check_rate_hz=rate,

@@ -17,15 +17,19 @@ from typing import TYPE_CHECKING, Optional, Sequence, Union
 import numpy as np
 
 from .constraints.base import Constraint
-
 from .dynamics import PathDynamics, compute_path_dynamics
-from .errors import ConstraintError, OptionError, SolverError, TorqueInfeasibleError, fmt_q
+from .errors import (
+    ConstraintError,
+    OptionError,
+    SolverError,
+    TorqueInfeasibleError,
+    fmt_q,
+)
 from .model.robot import RobotModel
 from .paths.joint import JointPath
 from .timing.bobrow import REST_FAILURES, solve_bobrow
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions, PhasePlaneSolution, Switch
-
 from .trajectory import Trajectory, TrajectorySample
 
 if TYPE_CHECKING:

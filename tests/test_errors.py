@@ -16,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from problem_files import (
+    write_problem,  # tests/ is on sys.path (pytest's prepend import mode)
+)
 
 from redundant_toc import errors
 from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL
-from redundant_toc.resources import models_dir
-
-from problem_files import write_problem  # tests/ is on sys.path (pytest's prepend import mode)
+from redundant_toc.io.resources import models_dir
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -136,7 +137,7 @@ def test_problem_file_error_unknown_path_kind(capsys, tmp_path):
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
-    assert "path.kind must be one of 'line', 'arc'; got 'spline'" in err
+    assert "path.kind must be one of 'line', 'arc', 'joint_waypoints'; got 'spline'" in err
 
 
 def test_problem_file_error_invalid_toml(capsys, tmp_path):
@@ -158,7 +159,7 @@ def test_problem_file_error_toppra_with_velocity_limits(capsys):
     code, err = run_cli(capsys, ["solve", "example1", "--solver", "toppra"])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
-    assert 'toppra takes only constant torque limits' in err and 'kind = "constant"' in err
+    assert 'toppra takes only constraints linear in sd^2' in err and 'kind = "constant"' in err
 
 
 # --------------------------------------------------------------------------- UrdfError
@@ -330,8 +331,8 @@ def test_torque_infeasible_error_gravity_at_the_end(capsys, tmp_path):
 
 def test_torque_infeasible_error_callable_limit(robot, reference_paths):
     """A user callable whose band excludes zero torque cannot hold the (gravity-free) arm."""
-    from redundant_toc.time_optimal import solve_time_optimal
-    from redundant_toc.torque_limits import CallableTorqueLimits
+    from redundant_toc.constraints.torque import CallableTorqueLimits
+    from redundant_toc.solver import solve_time_optimal
 
     def band(q, qd):  # tau in [1, 2] N*m on every joint: never 0
         return np.full(3, 1.0), np.full(3, 2.0)
@@ -403,7 +404,7 @@ def test_internal_error_is_one_line_with_exit_code_4(capsys, monkeypatch):
     def broken(*args, **kwargs):
         raise ZeroDivisionError("a bug")
 
-    monkeypatch.setattr(pipeline, "solve_time_optimal", broken)
+    monkeypatch.setattr(pipeline, "time_optimal", broken)
     code, err = run_cli(capsys, ["solve", "example1"])
     assert code == EXIT_INTERNAL
     assert_one_line(err, prefix="internal error: ")
@@ -416,7 +417,7 @@ def test_interrupt_exits_130(capsys, monkeypatch):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, "solve_time_optimal", interrupted)
+    monkeypatch.setattr(pipeline, "time_optimal", interrupted)
     code, err = run_cli(capsys, ["solve", "example1"])
     assert code == 130 and err == "interrupted\n"
 

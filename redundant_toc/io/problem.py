@@ -7,6 +7,11 @@ limits and gains, unknown kinds and out-of-range sizes are refused with a
 :class:`ProblemFileError` that names the file and the key. Checks that need the robot (the number
 of joint angles and torque limits, the joint ranges, a stated start the arm cannot reach) happen
 in :func:`redundant_toc.pipeline.build`. docs/errors.md lists every refusal.
+
+A ``kind = "joint_waypoints"`` path is a joint path given directly (the spline of
+:class:`~redundant_toc.paths.joint.WaypointJointPath` through ``path.waypoints``): it starts at its
+first waypoint, so it needs no [initial], and it takes no task-path keys, no [redundancy] and no
+[[obstacles]]. :func:`joint_path_from_spec` builds it.
 """
 
 from __future__ import annotations
@@ -16,18 +21,25 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Optional, Union
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-from ..errors import ObstacleSpecError, ProblemFileError
+from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
 from ..obstacles.obstacle import Obstacle
+from ..paths.joint import WaypointJointPath
 from .resources import examples_dir
 
-PATH_KINDS = ("line", "arc")
+#: the path kind that is a joint path already (no task path, no redundancy resolution)
+JOINT_WAYPOINTS = "joint_waypoints"
+PATH_KINDS = ("line", "arc", JOINT_WAYPOINTS)
+#: the [path] keys of a task path (line, arc), refused for a joint_waypoints path
+_TASK_PATH_KEYS = ("start", "direction", "length", "center", "angle")
+#: the [path] keys of a joint_waypoints path, refused for a line or an arc
+_JOINT_PATH_KEYS = ("waypoints", "parameter")
 LIMIT_KINDS = ("constant", "velocity_dependent")
 SOLVERS = ("bobrow", "toppra")
 RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space")
@@ -59,9 +71,12 @@ _SCHEMA: dict[str, Any] = {
         "length": float,
         "center": list,
         "angle": float,
+        "waypoints": list,
+        "parameter": list,
     },
     "initial": {"joint_angles": list},
     "torque_limits": {"kind": str, "limits": list, "coefficient": (float, list)},
+    "velocity_limits": {"limits": list},
     "solver": {"method": str, "grid_points": int},
     "redundancy": {
         "method": str,
@@ -81,7 +96,17 @@ _OBSTACLE_KEYS = ("center", "radius", "weights", "powers", "beta")
 
 @dataclass(frozen=True)
 class PathSpec:
-    """The [path] table. Lengths in m, angle in rad."""
+    """The [path] table. Lengths in m, angle in rad.
+
+    A line sets start (optional), direction and length; an arc start (optional), center and
+    angle; a joint_waypoints path sets waypoints and, optionally, parameter.
+
+    Attributes:
+        waypoints: (K, n) joint angles, rad, one row per waypoint, K >= 2 (joint_waypoints only).
+        parameter: (K,) strictly increasing path parameter at the waypoints, as written in the
+            file (the path shifts it to start at 0); None for the cumulative joint-space chord
+            length, rad.
+    """
 
     kind: str
     start: Optional[tuple[float, ...]] = None
@@ -89,6 +114,8 @@ class PathSpec:
     length: Optional[float] = None
     center: Optional[tuple[float, ...]] = None
     angle: Optional[float] = None
+    waypoints: Optional[tuple[tuple[float, ...], ...]] = None
+    parameter: Optional[tuple[float, ...]] = None
 
 
 @dataclass(frozen=True)
@@ -101,11 +128,14 @@ class Problem:
         urdf: shipped model name or URDF path (resolved against the file's folder).
         tip_frame: end-effector frame name.
         task_axes: world axes of the task, e.g. (0, 1) for planar x-y.
-        path: the task path.
-        joint_angles: initial joint angles q0, rad.
+        path: the task path, or the joint waypoints (kind "joint_waypoints").
+        joint_angles: initial joint angles q0, rad (the first waypoint of a joint_waypoints
+            path).
         limits_kind: "constant" or "velocity_dependent".
         limits: torque limits T in N*m, or None for the URDF's effort limits.
         coefficient: k of the velocity-dependent limits, N*m*s/rad (scalar or per joint).
+        velocity_limits: joint-velocity limits in rad/s from [velocity_limits], ``"urdf"`` when
+            the table omits ``limits`` (the URDF's), None without the table.
         solver: "bobrow" or "toppra".
         grid_points: number of grid points of the path discretization.
         resolution: options of the pseudoinverse resolution (``ResolutionOptions`` fields).
@@ -125,6 +155,7 @@ class Problem:
     limits_kind: str = "velocity_dependent"
     limits: Optional[tuple[float, ...]] = None
     coefficient: tuple[float, ...] | float = 1.0
+    velocity_limits: Union[tuple[float, ...], str, None] = None
     solver: str = "bobrow"
     grid_points: int = 1000
     resolution: dict = field(default_factory=dict)
@@ -246,49 +277,15 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     if "kind" not in ptab:
         raise ProblemFileError(f"{where}: missing key path.kind ({' or '.join(PATH_KINDS)})")
     kind = _choice(ptab["kind"], where, "path.kind", PATH_KINDS)
-    start = _vector(ptab["start"], where, "path.start", dim) if "start" in ptab else None
-    if kind == "line":
-        for key in ("direction", "length"):
-            if key not in ptab:
-                raise ProblemFileError(f"{where}: a line needs path.{key}")
-        for key in ("center", "angle"):
-            if key in ptab:
-                raise ProblemFileError(f"{where}: path.{key} is for arcs; a line takes direction and length")
-        direction = _vector(ptab["direction"], where, "path.direction", dim)
-        norm = math.sqrt(sum(x * x for x in direction))
-        if abs(norm - 1.0) > 1e-6:
-            raise ProblemFileError(
-                f"{where}: path.direction must be a unit vector; its length is {norm:.6g}"
-            )
-        length = _number(ptab["length"], where, "path.length", positive=True)
-        if length < MIN_PATH_LENGTH_M:
-            raise ProblemFileError(
-                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got {length!r}"
-            )
-        path = PathSpec("line", start, direction, length)
+    if kind == JOINT_WAYPOINTS:
+        path = _joint_waypoints(ptab, data, where)
+        q0 = _waypoint_start(data, where, path.waypoints[0])
     else:
-        if dim != 2:
-            raise ProblemFileError(f"{where}: an arc needs a planar task (robot.task_axes of 2)")
-        for key in ("center", "angle"):
-            if key not in ptab:
-                raise ProblemFileError(f"{where}: an arc needs path.{key}")
-        for key in ("direction", "length"):
-            if key in ptab:
-                raise ProblemFileError(f"{where}: path.{key} is for lines; an arc takes center and angle")
-        center = _vector(ptab["center"], where, "path.center", 2)
-        angle = _number(ptab["angle"], where, "path.angle")
-        if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
-            raise ProblemFileError(
-                f"{where}: path.angle must be non-zero and at most 2 pi = "
-                f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
-                f"got {angle!r}"
-            )
-        path = PathSpec("arc", start, center=center, angle=angle)
-
-    itab = _table(data, "initial", where, required=True)
-    if "joint_angles" not in itab:
-        raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
-    q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
+        path = _task_path(ptab, where, kind, dim)
+        itab = _table(data, "initial", where, required=True)
+        if "joint_angles" not in itab:
+            raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
+        q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
 
     ltab = _table(data, "torque_limits", where, required=False)
     lkind = _choice(ltab.get("kind", "velocity_dependent"), where, "torque_limits.kind", LIMIT_KINDS)
@@ -364,6 +361,18 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                 f"tried by the search for obstacle constants); got {budget!r}"
             )
         avoidance["search_budget"] = budget
+    velocity_limits = None
+    if "velocity_limits" in data:
+        vtab = _table(data, "velocity_limits", where, required=False)
+        velocity_limits = "urdf"
+        if "limits" in vtab:
+            velocity_limits = _vector(vtab["limits"], where, "velocity_limits.limits")
+            if any(x <= 0.0 for x in velocity_limits):
+                raise ProblemFileError(
+                    f"{where}: velocity_limits.limits must be positive (rad/s); got "
+                    f"{list(velocity_limits)}"
+                )
+
     obstacles = _obstacles(data.get("obstacles", []), where, dim)
     if method != "pseudoinverse" and not obstacles:
         raise ProblemFileError(
@@ -382,6 +391,7 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         limits_kind=lkind,
         limits=limits,
         coefficient=coefficient,
+        velocity_limits=velocity_limits,
         solver=solver,
         grid_points=grid,
         resolution=resolution,
@@ -389,6 +399,169 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         avoidance=avoidance,
         obstacles=obstacles,
     )
+
+
+def _task_path(ptab: dict, where: str, kind: str, dim: int) -> PathSpec:
+    """Check the [path] table of a line or an arc (task dimension ``dim``).
+
+    Raises:
+        ProblemFileError: a key is missing, belongs to another kind, or is out of range.
+    """
+    for key in _JOINT_PATH_KEYS:
+        if key in ptab:
+            raise ProblemFileError(
+                f"{where}: path.{key} is for kind = \"{JOINT_WAYPOINTS}\"; "
+                + ("a line takes direction and length" if kind == "line" else
+                   "an arc takes center and angle")
+            )
+    start = _vector(ptab["start"], where, "path.start", dim) if "start" in ptab else None
+    if kind == "line":
+        for key in ("direction", "length"):
+            if key not in ptab:
+                raise ProblemFileError(f"{where}: a line needs path.{key}")
+        for key in ("center", "angle"):
+            if key in ptab:
+                raise ProblemFileError(f"{where}: path.{key} is for arcs; a line takes direction and length")
+        direction = _vector(ptab["direction"], where, "path.direction", dim)
+        norm = math.sqrt(sum(x * x for x in direction))
+        if abs(norm - 1.0) > 1e-6:
+            raise ProblemFileError(
+                f"{where}: path.direction must be a unit vector; its length is {norm:.6g}"
+            )
+        length = _number(ptab["length"], where, "path.length", positive=True)
+        if length < MIN_PATH_LENGTH_M:
+            raise ProblemFileError(
+                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got {length!r}"
+            )
+        path = PathSpec("line", start, direction, length)
+    else:
+        if dim != 2:
+            raise ProblemFileError(f"{where}: an arc needs a planar task (robot.task_axes of 2)")
+        for key in ("center", "angle"):
+            if key not in ptab:
+                raise ProblemFileError(f"{where}: an arc needs path.{key}")
+        for key in ("direction", "length"):
+            if key in ptab:
+                raise ProblemFileError(f"{where}: path.{key} is for lines; an arc takes center and angle")
+        center = _vector(ptab["center"], where, "path.center", 2)
+        angle = _number(ptab["angle"], where, "path.angle")
+        if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
+            raise ProblemFileError(
+                f"{where}: path.angle must be non-zero and at most 2 pi = "
+                f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
+                f"got {angle!r}"
+            )
+        path = PathSpec("arc", start, center=center, angle=angle)
+    return path
+
+
+def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
+    """Check a kind = "joint_waypoints" [path] table (and that no table asks for a resolution).
+
+    Raises:
+        ProblemFileError: a task-path key, [redundancy] or [[obstacles]] is given; the waypoints
+            are missing, fewer than 2, ragged, non-finite or out of range; the parameter has the
+            wrong length or is not strictly increasing; or the spline through them is refused.
+    """
+    for key in _TASK_PATH_KEYS:
+        if key in ptab:
+            raise ProblemFileError(
+                f"{where}: path.{key} is for lines and arcs; a joint_waypoints path takes "
+                f"waypoints (and optionally parameter) and starts at its first waypoint: remove "
+                f"path.{key}"
+            )
+    for key, table, tables in (
+        ("redundancy", "[redundancy]", "[redundancy]"),
+        ("obstacles", "[[obstacles]]", "the [[obstacles]] tables"),
+    ):
+        if key in data:
+            raise ProblemFileError(
+                f"{where}: {table}: joint_waypoints paths are joint paths already: no redundancy "
+                f"resolution or obstacle avoidance applies; remove {tables}"
+            )
+    if "waypoints" not in ptab:
+        raise ProblemFileError(
+            f"{where}: a joint_waypoints path needs path.waypoints (rad, one row per waypoint)"
+        )
+    raw = ptab["waypoints"]
+    if not isinstance(raw, list) or not all(isinstance(row, list) for row in raw):
+        raise ProblemFileError(
+            f"{where}: path.waypoints must be a list of waypoints, each a list of joint angles "
+            f"(rad), e.g. [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]]; got {raw!r}"
+        )
+    if len(raw) < 2:
+        raise ProblemFileError(
+            f"{where}: path.waypoints must have at least 2 waypoints (rows); got {len(raw)}"
+        )
+    waypoints = tuple(_vector(row, where, f"path.waypoints[{k}]") for k, row in enumerate(raw))
+    for k, row in enumerate(waypoints):
+        if len(row) != len(waypoints[0]):
+            raise ProblemFileError(
+                f"{where}: path.waypoints[{k}] has {len(row)} joint angles but "
+                f"path.waypoints[0] has {len(waypoints[0])}; give every waypoint the same joints"
+            )
+    parameter = None
+    if "parameter" in ptab:
+        parameter = _vector(ptab["parameter"], where, "path.parameter", len(waypoints))
+        for k in range(1, len(parameter)):
+            if not parameter[k] > parameter[k - 1]:
+                raise ProblemFileError(
+                    f"{where}: path.parameter must be strictly increasing; path.parameter[{k}] "
+                    f"= {parameter[k]!r} is not above path.parameter[{k - 1}] = "
+                    f"{parameter[k - 1]!r}"
+                )
+    spec = PathSpec(JOINT_WAYPOINTS, waypoints=waypoints, parameter=parameter)
+    joint_path_from_spec(spec, where)  # the spline's own refusals (zero-length segments, ...)
+    return spec
+
+
+def _waypoint_start(data: dict, where: str, first: tuple[float, ...]) -> tuple[float, ...]:
+    """q0 of a joint_waypoints path: its first waypoint, which [initial] may only repeat.
+
+    Raises:
+        ProblemFileError: initial.joint_angles is given and differs from the first waypoint.
+    """
+    itab = _table(data, "initial", where, required=False)
+    if "joint_angles" in itab:
+        q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
+        if q0 != first:
+            raise ProblemFileError(
+                f"{where}: initial.joint_angles {list(q0)} rad differs from the first waypoint "
+                f"path.waypoints[0] = {list(first)} rad; a joint_waypoints path starts at its "
+                f"first waypoint: remove [initial] or make it equal"
+            )
+    return first
+
+
+def joint_path_from_spec(
+    spec: PathSpec, source: Optional[Path | str] = None
+) -> WaypointJointPath:
+    """The joint path of a kind = "joint_waypoints" [path] table.
+
+    Args:
+        spec: a checked [path] table of kind "joint_waypoints" (:attr:`Problem.path`).
+        source: the problem file (or a "where" text) for messages; None for "problem".
+
+    Returns:
+        The not-a-knot spline through ``spec.waypoints`` over ``spec.parameter`` (shifted to
+        start at 0) or the joint-space chord length, rad.
+
+    Raises:
+        ProblemFileError: ``spec`` is not a joint_waypoints path, or the path refuses the
+            waypoints or parameter (the message names path.waypoints or path.parameter).
+    """
+    where = source if isinstance(source, str) else _where(source)
+    if spec.kind != JOINT_WAYPOINTS or spec.waypoints is None:
+        raise ProblemFileError(
+            f"{where}: path.kind = {spec.kind!r} is a task path; only kind = "
+            f"\"{JOINT_WAYPOINTS}\" (with path.waypoints) is a joint path already"
+        )
+    try:
+        return WaypointJointPath(spec.waypoints, spec.parameter)
+    except PathGeometryError as exc:
+        # WaypointJointPath's messages start with the argument at fault
+        key = "path.parameter" if str(exc).startswith("parameter") else "path.waypoints"
+        raise ProblemFileError(f"{where}: {key}: {exc}") from None
 
 
 def _obstacles(raw, where: str, dim: int) -> tuple[Obstacle, ...]:

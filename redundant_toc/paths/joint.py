@@ -5,23 +5,36 @@ the task path's arc length). Both the phase-plane solver (through :mod:`.path_dy
 toppra boundary (:mod:`.toppra_adapter`) consume this one contract; it mirrors toppra's
 ``path(s, order)``.
 
-Shapes: s float -> (n,), s (N,) -> (N, n). Units: q in rad, q' in rad/m, q'' in rad/m^2.
+A joint path can also be given directly, with no task path and no redundancy resolution:
+
+- :class:`WaypointJointPath`: the not-a-knot cubic spline through joint waypoints, the same spline
+  as toppra's ``SplineInterpolator``. Its s is the cumulative joint-space chord length (rad) by
+  default, or a parameter the user gives (in the user's unit).
+- :class:`CallableJointPath`: any callable that returns q, q', q'' on an array of s.
+
+Shapes: s float -> (n,), s (N,) -> (N, n). Units: q in rad, q' in rad/[s], q'' in rad/[s]^2, where
+[s] is m on a resolved task path and rad on a chord-length waypoint path.
 """
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..errors import PathGeometryError
 
 
 class JointPath(ABC):
-    """A geometric joint path parameterized by the task path's arc length s (m)."""
+    """A geometric joint path q(s), s in [0, length] (m for a task path's arc length)."""
 
     @property
     @abstractmethod
     def length(self) -> float:
-        """End value s_f of the path parameter, in m."""
+        """End value s_f of the path parameter (m on a resolved task path)."""
 
     @property
     @abstractmethod
@@ -43,11 +56,11 @@ class JointPath(ABC):
         return self(s, 0)
 
     def dq(self, s) -> np.ndarray:
-        """q'(s) = dq/ds in rad/m."""
+        """q'(s) = dq/ds in rad/[s] (rad/m on a task path)."""
         return self(s, 1)
 
     def ddq(self, s) -> np.ndarray:
-        """q''(s) = d^2q/ds^2 in rad/m^2."""
+        """q''(s) = d^2q/ds^2 in rad/[s]^2 (rad/m^2 on a task path)."""
         return self(s, 2)
 
     @property
@@ -59,3 +72,317 @@ class JointPath(ABC):
     def q_end(self) -> np.ndarray:
         """q(length), (n,) rad: the end configuration the backward integration starts from."""
         return self.q(self.length)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _waypoint_array(waypoints) -> np.ndarray:
+    """``waypoints`` as a finite (K, n) float array, K >= 2, n >= 1.
+
+    Raises:
+        PathGeometryError: naming the waypoint (and joint) that is wrong.
+    """
+    try:
+        w = np.array(waypoints, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise PathGeometryError(_explain_waypoints(waypoints, exc)) from None
+    if w.ndim != 2:
+        raise PathGeometryError(
+            f"waypoints must be a (K, n) array, one row of n joint angles (rad) per waypoint; "
+            f"got shape {w.shape}"
+        )
+    if w.shape[0] < 2:
+        raise PathGeometryError(
+            f"waypoints must be at least 2 (K >= 2) for a joint path; got {w.shape[0]}"
+        )
+    if w.shape[1] < 1:
+        raise PathGeometryError("waypoints need at least one joint angle each; got empty rows")
+    bad = np.argwhere(~np.isfinite(w))
+    if bad.size:
+        k, j = (int(i) for i in bad[0])
+        raise PathGeometryError(
+            f"waypoint {k}, joint {j} is {w[k, j]}; every joint angle must be finite (rad)"
+        )
+    return w
+
+
+def _explain_waypoints(waypoints, exc: Exception) -> str:
+    """Why ``waypoints`` is not a (K, n) array of numbers: a ragged or non-numeric row."""
+    try:
+        rows = list(waypoints)
+    except TypeError:
+        return f"waypoints must be a (K, n) array of joint angles (rad); got {waypoints!r}"
+    width = None
+    for k, row in enumerate(rows):
+        try:
+            r = np.array(row, dtype=float)
+        except (TypeError, ValueError):
+            return f"waypoint {k} is not a list of joint angles (rad); got {row!r}"
+        if r.ndim != 1:
+            return f"waypoint {k} must be a flat list of joint angles (rad); got {row!r}"
+        if width is None:
+            width = r.shape[0]
+        elif r.shape[0] != width:
+            return (
+                f"waypoint {k} has {r.shape[0]} joint angles but waypoint 0 has {width}; give "
+                f"every waypoint the same joints"
+            )
+    return f"waypoints must be a (K, n) array of joint angles (rad): {exc}"
+
+
+def _chord_parameter(w: np.ndarray) -> np.ndarray:
+    r"""Cumulative joint-space chord length s_k = sum_{j<=k} |w_j - w_{j-1}|, s_0 = 0 (rad).
+
+    Raises:
+        PathGeometryError: two consecutive waypoints are equal, or the sum overflows.
+    """
+    with np.errstate(over="ignore"):
+        chord = np.linalg.norm(np.diff(w, axis=0), axis=1)
+    zero = np.flatnonzero(chord == 0.0)
+    if zero.size:
+        k = int(zero[0]) + 1
+        raise PathGeometryError(
+            f"waypoint {k} equals waypoint {k - 1}: a zero-length segment, along which the "
+            f"default parameter (cumulative joint-space chord length) does not increase; remove "
+            f"the repeated waypoint or give a strictly increasing parameter"
+        )
+    with np.errstate(over="ignore"):
+        s = np.concatenate(([0.0], np.cumsum(chord)))
+    if not np.isfinite(s[-1]):
+        raise PathGeometryError(
+            "waypoints too far apart: their cumulative joint-space chord length overflows; give "
+            "waypoints of physical magnitude (rad)"
+        )
+    return s
+
+
+def _given_parameter(parameter, count: int) -> np.ndarray:
+    """A user's parameter, checked and shifted to start at 0.
+
+    Raises:
+        PathGeometryError: wrong length, non-finite, or not strictly increasing.
+    """
+    try:
+        p = np.array(parameter, dtype=float)
+    except (TypeError, ValueError):
+        raise PathGeometryError(
+            f"parameter must be a list of {count} numbers, one per waypoint; got {parameter!r}"
+        ) from None
+    if p.ndim != 1 or p.shape[0] != count:
+        raise PathGeometryError(
+            f"parameter must have one value per waypoint: {count} waypoints but parameter has "
+            f"shape {p.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(p))
+    if bad.size:
+        k = int(bad[0])
+        raise PathGeometryError(f"parameter[{k}] is {p[k]}; every parameter value must be finite")
+    step = np.flatnonzero(~(p[1:] > p[:-1]))
+    if step.size:
+        k = int(step[0]) + 1
+        raise PathGeometryError(
+            f"parameter must be strictly increasing: parameter[{k}] = {float(p[k])!r} is not "
+            f"above parameter[{k - 1}] = {float(p[k - 1])!r}"
+        )
+    with np.errstate(over="ignore"):
+        shifted = p - p[0]
+    if not np.isfinite(shifted[-1]):
+        raise PathGeometryError(
+            f"parameter spans {float(p[0])!r} to {float(p[-1])!r}, beyond the float range once "
+            f"shifted to start at 0; give a parameter of physical magnitude"
+        )
+    step = np.flatnonzero(np.diff(shifted) <= 0.0)
+    if step.size:  # rounding of the shift merged two values that were distinct
+        k = int(step[0]) + 1
+        raise PathGeometryError(
+            f"parameter[{k - 1}] = {float(p[k - 1])!r} and parameter[{k}] = {float(p[k])!r} "
+            f"coincide once the parameter is shifted to start at 0 (their difference is below "
+            f"the float resolution at {float(p[k] - p[0]):.3g}); spread them apart"
+        )
+    return shifted
+
+
+def _check_spline_finite(w: np.ndarray, s: np.ndarray, coefficients=None) -> None:
+    """Refuse a spline whose slopes (or, given, coefficients (4, K - 1, n)) overflow.
+
+    Raises:
+        PathGeometryError: naming the segment whose parameter step is too short.
+    """
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        values = np.diff(w, axis=0) / np.diff(s)[:, None] if coefficients is None else coefficients
+    bad = np.argwhere(~np.isfinite(values))
+    if bad.size:
+        k = int(bad[0][0] if coefficients is None else bad[0][1])
+        raise PathGeometryError(
+            f"parameter step of {float(s[k + 1] - s[k]):.3g} between waypoints {k} and {k + 1} "
+            f"is too short for their joint change of {float(np.abs(w[k + 1] - w[k]).max()):.3g} "
+            f"rad: the spline overflows; spread the parameter"
+        )
+
+
+class WaypointJointPath(JointPath):
+    r"""The not-a-knot cubic spline q(s) through joint waypoints, as toppra interpolates them.
+
+    The spline is scipy's ``CubicSpline(parameter, waypoints, bc_type="not-a-knot", axis=0)``
+    with q' and q'' from ``derivative()``: exactly the construction of toppra's
+    ``SplineInterpolator(parameter, waypoints)`` (:meth:`to_toppra` gives that object), so both
+    solvers see the same path. Not-a-knot makes q''' continuous at the second and second-last
+    waypoints (K >= 4). With 2 waypoints scipy replaces both end conditions by the chord's slope,
+    so the path is the straight line between them (q'' = 0); with 3 it is the one parabola through
+    them (q''' = 0).
+
+    Default parameter: the cumulative joint-space chord length, s_0 = 0 and
+    s_k = sum_{j<=k} |w_j - w_{j-1}| (rad), so s is in rad and |q'| is about 1. A given parameter
+    may start anywhere; it is shifted to start at 0, since every joint path runs over
+    [0, length]. Outside [0, length] the end cubics are extended (as toppra does).
+
+    Args:
+        waypoints: (K, n) joint angles in rad, one row per waypoint, K >= 2.
+        parameter: (K,) path parameter at the waypoints, strictly increasing and finite, in any
+            unit (q' is then in rad per that unit); None for the chord length (rad).
+
+    Attributes:
+        waypoints: (K, n) the waypoints, rad (read-only).
+        parameter: (K,) the parameter at the waypoints, shifted to start at 0 (read-only).
+
+    Raises:
+        PathGeometryError: fewer than 2 waypoints, ragged or non-finite waypoints, two consecutive
+            equal waypoints under the default parameter (a zero-length segment), a parameter of
+            the wrong length, non-finite or not strictly increasing, or a spline that overflows.
+            The message starts with the argument at fault ("waypoint..." or "parameter...").
+    """
+
+    def __init__(self, waypoints, parameter=None) -> None:
+        w = _waypoint_array(waypoints)
+        s = _chord_parameter(w) if parameter is None else _given_parameter(parameter, w.shape[0])
+        _check_spline_finite(w, s)
+        spline = CubicSpline(s, w, bc_type="not-a-knot", axis=0)
+        _check_spline_finite(w, s, spline.c)
+        self._waypoints = _read_only(w)
+        self._parameter = _read_only(s)
+        self._spline = spline
+        self._d1 = spline.derivative()
+        self._d2 = self._d1.derivative()
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """(K, n) waypoints, rad (read-only)."""
+        return self._waypoints
+
+    @property
+    def parameter(self) -> np.ndarray:
+        """(K,) parameter at the waypoints, starting at 0 (read-only)."""
+        return self._parameter
+
+    @property
+    def length(self) -> float:
+        """Last parameter value s_f (rad for the default chord length)."""
+        return float(self._parameter[-1])
+
+    @property
+    def dof(self) -> int:
+        return int(self._waypoints.shape[1])
+
+    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q (rad), q' (rad/[s]), q'' (rad/[s]^2) at s, each (N, n) for s (N,), (n,) for a float."""
+        s_arr = np.asarray(s, dtype=float)
+        return self._spline(s_arr), self._d1(s_arr), self._d2(s_arr)
+
+    def to_toppra(self):
+        """toppra's ``SplineInterpolator`` over the same (shifted) parameter and waypoints.
+
+        Returns:
+            toppra.SplineInterpolator: the identical spline, for toppra's own algorithms.
+        """
+        import toppra  # optional at the boundary: the core does not import toppra
+
+        return toppra.SplineInterpolator(self._parameter.copy(), self._waypoints.copy())
+
+
+class CallableJointPath(JointPath):
+    r"""A joint path given by a user's function of s.
+
+    Every call of :meth:`derivatives` passes ``fn`` a (N,) array of s (a float becomes a (1,)
+    array) and checks that it returns q, q', q'' each of shape (N, dof) and finite; a wrong shape
+    or a non-finite value is refused there, from the first call on.
+
+    Args:
+        fn: ``fn(s) -> (q, q', q'')`` for s (N,), each (N, dof); q in rad, q' in rad/[s],
+            q'' in rad/[s]^2.
+        length: end value s_f > 0 of the parameter, in the unit of s.
+        dof: number of joints n >= 1.
+
+    Raises:
+        PathGeometryError: ``fn`` is not callable, ``length`` is not positive and finite, or
+            ``dof`` is not a positive integer; on a call, ``fn``'s answer has the wrong form.
+    """
+
+    def __init__(self, fn: Callable, length: float, dof: int) -> None:
+        if not callable(fn):
+            raise PathGeometryError(f"fn must be callable as fn(s) -> (q, q', q''); got {fn!r}")
+        if isinstance(length, bool) or not isinstance(length, (int, float, np.number)):
+            raise PathGeometryError(f"length must be a number; got {length!r}")
+        if not (math.isfinite(length) and length > 0.0):
+            raise PathGeometryError(f"length must be positive and finite; got {length!r}")
+        if isinstance(dof, bool) or not isinstance(dof, (int, np.integer)) or dof < 1:
+            raise PathGeometryError(
+                f"dof must be a positive integer (number of joints); got {dof!r}"
+            )
+        self._fn = fn
+        self._length = float(length)
+        self._dof = int(dof)
+
+    @property
+    def length(self) -> float:
+        return self._length
+
+    @property
+    def dof(self) -> int:
+        return self._dof
+
+    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, q', q'' from ``fn``, each (N, n) for s (N,), (n,) for a float.
+
+        Raises:
+            PathGeometryError: ``fn`` does not return three finite (N, n) arrays.
+        """
+        s_arr = np.asarray(s, dtype=float)
+        if s_arr.ndim > 1:
+            raise PathGeometryError(f"s must be a float or a (N,) array; got shape {s_arr.shape}")
+        s_vec = np.atleast_1d(s_arr)
+        out = self._fn(s_vec)
+        if isinstance(out, np.ndarray) or not isinstance(out, (tuple, list)) or len(out) != 3:
+            raise PathGeometryError(
+                f"fn must return the tuple (q, q', q''); got {type(out).__name__}"
+                + (f" of {len(out)} items" if isinstance(out, (tuple, list)) else "")
+            )
+        q, dq, ddq = (self._checked(a, name, s_vec) for a, name in zip(out, ("q", "q'", "q''")))
+        if s_arr.ndim == 0:
+            return q[0], dq[0], ddq[0]
+        return q, dq, ddq
+
+    def _checked(self, value, name: str, s: np.ndarray) -> np.ndarray:
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise PathGeometryError(
+                f"fn returned a {name} that is not an array of numbers"
+            ) from None
+        expected = (s.shape[0], self._dof)
+        if a.shape != expected:
+            raise PathGeometryError(
+                f"fn returned {name} of shape {a.shape} for s of shape {s.shape}; expected "
+                f"{expected} (N, dof): one row of {self._dof} joint values per s"
+            )
+        bad = np.argwhere(~np.isfinite(a))
+        if bad.size:
+            k, j = (int(i) for i in bad[0])
+            raise PathGeometryError(
+                f"fn returned {name} = {a[k, j]} at s = {s[k]:.6g}, joint {j}; q, q' and q'' "
+                f"must be finite on [0, {self._length:g}]"
+            )
+        return a

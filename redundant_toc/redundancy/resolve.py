@@ -22,7 +22,13 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import CollisionError, ObstacleError, ObstacleSpecError, RedundantTocError, fmt_q
+from ..errors import (
+    CollisionError,
+    ObstacleError,
+    ObstacleSpecError,
+    RedundantTocError,
+    fmt_q,
+)
 from ..model.link_chain import LinkChain
 from ..obstacles.clearance import (
     ClearanceProfile,
