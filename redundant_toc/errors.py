@@ -21,9 +21,20 @@ EXIT_INTERNAL = 4
 
 
 class RedundantTocError(Exception):
-    """Root of every error the package raises on purpose."""
+    """Root of every error the package raises on purpose.
+
+    Args:
+        message: what is wrong, where, and what to change.
+        s_m: where along the path it happened (the path parameter s), if it has a place.
+        q_rad: the joint angles there, rad, if known.
+    """
 
     exit_code = EXIT_BAD_INPUT
+
+    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None) -> None:
+        super().__init__(message)
+        self.s_m = None if s_m is None else float(s_m)
+        self.q_rad = None if q_rad is None else tuple(float(x) for x in np.ravel(q_rad))
 
 
 class ProblemFileError(RedundantTocError):
@@ -69,7 +80,23 @@ class JointLimitError(InfeasibleError):
 
 
 class TorqueInfeasibleError(InfeasibleError):
-    """The torque limits cannot move (or hold) the arm along the path."""
+    """The torque limits cannot move (or hold) the arm along the path.
+
+    Args:
+        message: the message.
+        s_m: the path end where it happens.
+        q_rad: the joint angles there, if known.
+        failure: "hold", "start" or "stop" (what the limits cannot do at rest there).
+        row: 0-based row (joint) whose torque at rest is farthest outside its bounds.
+        holding: that row's torque at rest (its c), N*m.
+        bounds: its (lo, hi) there, N*m.
+    """
+
+    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 failure: str | None = None, row: int | None = None,
+                 holding: float | None = None, bounds: tuple[float, float] | None = None) -> None:
+        super().__init__(message, s_m=s_m, q_rad=q_rad)
+        self.failure, self.row, self.holding, self.bounds = failure, row, holding, bounds
 
 
 class SolverError(InfeasibleError):

@@ -225,7 +225,7 @@ def solve_time_optimal(
 
 def _name_joint(exc: TorqueInfeasibleError, robot: RobotModel, path: JointPath):
     """The phase plane's path-end error, with the joint, its torques and q in the message."""
-    row = getattr(exc, "row", None)
+    row = exc.row
     if row is None or not 0 <= row < robot.nq:
         return exc
     s = exc.s_m
@@ -239,7 +239,7 @@ def _name_joint(exc: TorqueInfeasibleError, robot: RobotModel, path: JointPath):
     err = TorqueInfeasibleError(
         f"the torque limits {problem} at the path {what} (s = {s:.4f} m, "
         f"q = {fmt_q(path.q(s))}): {why}, so {consequence.format(verb=what)}; raise "
-        f"torque_limits.limits or move the path"
+        f"the torque limits or move the path",
+        s_m=s, q_rad=path.q(s), failure=exc.failure, row=row, holding=need, bounds=exc.bounds,
     )
-    err.s_m, err.failure, err.row, err.holding, err.bounds = s, exc.failure, row, need, exc.bounds
     return err

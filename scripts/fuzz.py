@@ -387,8 +387,12 @@ def _check_solution(solution) -> str | None:
         return f"duration {solution.report.duration_s}"
     if solution.solver == "bobrow" and solution.report.max_torque_ratio > 1.001 + 1e-9:
         return f"torque ratio {solution.report.max_torque_ratio}"
-    if solution.report.max_path_error_m > 1e-6:
-        return f"path error {solution.report.max_path_error_m} m"
+    velocity = solution.report.max_velocity_ratio
+    if solution.solver == "bobrow" and velocity is not None and velocity > 1.001 + 1e-9:
+        return f"velocity ratio {velocity}"
+    path_error = solution.report.max_path_error_m  # None on a joint-waypoint path
+    if path_error is not None and path_error > 1e-6:
+        return f"path error {path_error} m"
     sample = solution.trajectory.sample(np.linspace(0.0, solution.report.duration_s, 7))
     for name in ("s", "sd", "sdd", "q", "qd", "qdd", "tau"):
         if not np.all(np.isfinite(getattr(sample, name))):

@@ -349,7 +349,7 @@ def test_torque_infeasible_error_callable_limit(robot, reference_paths):
 def test_solver_error_stiff_phase_plane(capsys, tmp_path):
     refused(capsys, tmp_path, EXIT_INFEASIBLE,
             r"the acceleration curve from s = 0\.0000 m crawls: 200000 evaluations reached only .*"
-            r"huge torque_limits\.coefficient.*change the limits", coefficient="1e6")
+            r"huge velocity coefficient k of the torque limits.*change the limits", coefficient="1e6")
 
 
 def test_needs_multiple_switching_error(capsys, tmp_path):

@@ -216,12 +216,13 @@ def standard_guards(
 
 
 def _refuse(guard: Guard, s: float, q: np.ndarray) -> None:
-    """Raise the guard's error with the failing s (m) and q (rad) attached as attributes."""
+    """Raise the guard's error, with the failing s (m) and q (rad) as its context."""
     try:
         guard.refuse(s, q)
     except RedundantTocError as exc:
-        exc.s_m, exc.q_rad = s, tuple(np.asarray(q, dtype=float).tolist())
-        raise
+        if exc.s_m is not None:
+            raise
+        raise type(exc)(str(exc), s_m=s, q_rad=q) from None
 
 
 def integrate_rates(

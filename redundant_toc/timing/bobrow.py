@@ -124,10 +124,9 @@ def _rest_error(plane: PhasePlane, s: float, what: str, failure: str) -> TorqueI
     verb = "start" if what == "start" else "end"
     err = TorqueInfeasibleError(
         f"the torque limits {problem} at the path {what} (s = {s:.4f} m): {detail}, so "
-        f"{consequence.format(verb=verb)}; raise the limits"
+        f"{consequence.format(verb=verb)}; raise the limits",
+        s_m=s, failure=failure, row=j, holding=float(c[j]), bounds=(float(lo[j]), float(hi[j])),
     )
-    err.s_m, err.failure, err.row = s, failure, j
-    err.holding, err.bounds = float(c[j]), (float(lo[j]), float(hi[j]))
     return err
 
 def _check_rest_ends(plane: PhasePlane) -> None:
@@ -340,7 +339,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
                 f"the profile meets the maximum velocity curve at s = {s_hit:.4f} m, "
                 f"sd = {sd_hit:.4f} m/s, and no switch point beyond it lets it continue "
                 f"({len(candidates)} candidates on the MVC); the path may be infeasible or need a "
-                f"finer grid (solver.grid_points)"
+                f"finer grid (grid_points)"
             )
         tried.append((f"deceleration to {point.kind} switch s = {point.s_m:.4f} m", dec))
         profile.cut(s_dec)

@@ -129,8 +129,8 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
         raise SolverError(
             f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
             f"{crawl.y[0]:.4f} m at sd = {crawl.y[1]:.3g} m/s (the phase plane is "
-            f"stiff there: typically a huge torque_limits.coefficient or limits barely above "
-            f"what the path needs); change the limits"
+            f"stiff there: typically a huge velocity coefficient k of the torque limits or "
+            f"limits barely above what the path needs); change the limits"
         ) from None
     if sol.t.size < 2:  # failed on the first step: no dense output to build a curve from
         raise SolverError(f"{where} cannot be integrated: {sol.message}; check the torque limits")
