@@ -28,6 +28,7 @@ from .errors import (
     PathGeometryError,
     ProblemFileError,
     SolverError,
+    TorqueInfeasibleError,
     WorkspaceError,
     fmt_q,
 )
@@ -443,6 +444,11 @@ def solve(
     except ConstraintError as exc:
         hint = ' (set [torque_limits] kind = "constant")' if solver == "toppra" else ""
         raise ProblemFileError(f"{problem.source or 'problem'}: {exc}{hint}") from None
+    except TorqueInfeasibleError as exc:  # the problem-file layer names the key to change
+        raise TorqueInfeasibleError(
+            f"{exc} (torque_limits.limits)", s_m=exc.s_m, q_rad=exc.q_rad, failure=exc.failure,
+            row=exc.row, holding=exc.holding, bounds=exc.bounds,
+        ) from None
     solve_time = result.solve_time_s
     dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
     trajectory = result.trajectory

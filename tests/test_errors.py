@@ -314,7 +314,7 @@ def test_torque_infeasible_error_gravity(capsys, tmp_path):
             r"cannot hold the arm at rest at the path start \(s = 0\.0000 m, q = \(0\.1200, 0\.4060, "
             r"0\.6590\) rad\): joint1 needs -423\.7 N\*m to hold the arm there \(gravity\), outside "
             r"its limits \[-50, 50\] N\*m, so no motion along the path can start there; raise "
-            r"torque_limits\.limits", urdf="vertical_arm.urdf", axes="xz", direction="[1.0, 0.0]",
+            r"the torque limits or move the path \(torque_limits\.limits\)", urdf="vertical_arm.urdf", axes="xz", direction="[1.0, 0.0]",
             length="0.05")
 
 
