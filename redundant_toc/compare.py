@@ -54,12 +54,12 @@ def constant_parts(parts: Parts) -> Parts:
 def run_bobrow(parts: Parts, grid_points: int, repeats: int = 5,
                options: BobrowOptions = BobrowOptions()) -> SolverRun:
     """Median time of path dynamics + phase-plane solve on ``grid_points`` points."""
-    path, robot, limits = parts.joint_path, parts.robot, parts.limits
+    path, robot, constraints = parts.joint_path, parts.robot, parts.constraints
     times, duration = [], float("nan")
     for _ in range(repeats):
         t0 = time.perf_counter()
         dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, grid_points))
-        duration = solve_bobrow(PhasePlane(limits.rows(dyn)), options).duration_s
+        duration = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options).duration_s
         times.append(time.perf_counter() - t0)
     return SolverRun(duration, statistics.median(times), grid_points, repeats)
 
@@ -68,7 +68,7 @@ def run_toppra(parts: Parts, grid_points: int, repeats: int = 5) -> SolverRun:
     """Median time of toppra (constraint evaluation + solve) on ``grid_points`` points."""
     times, duration = [], float("nan")
     for _ in range(repeats):
-        res = solve_toppra(parts.robot, parts.joint_path, parts.limits, grid_points)
+        res = solve_toppra(parts.robot, parts.joint_path, parts.constraints, grid_points)
         times.append(res.solve_time_s)
         duration = res.duration_s
     return SolverRun(duration, statistics.median(times), grid_points, repeats)
@@ -92,7 +92,7 @@ def compare(
     theirs = run_toppra(parts, toppra_grid, repeats)
     return {
         "name": problem.name,
-        "limits": parts.limits.describe(),
+        "limits": "; ".join(c.describe() for c in parts.constraints),
         "bobrow": ours.to_dict(),
         "toppra": theirs.to_dict(),
         "duration_rel_diff": abs(ours.duration_s - theirs.duration_s) / theirs.duration_s,

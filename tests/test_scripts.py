@@ -18,6 +18,8 @@ RUNS = {
     "phase_plane_figures.py": ["--examples", "multi_arc", "--out", "{tmp}"],
     "integrator_comparison.py": ["--examples", "example1", "--grid-points", "100", "--repeats", "1"],
     "fuzz.py": ["--cases", "20", "--seed", "3", "--json", "{tmp}/fuzz.json"],
+    "velocity_limits.py": ["--examples", "joint_waypoints", "--grid-points", "200",
+                           "--toppra-grids", "300"],
     "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
                             "--grid-points", "200"],
 }
