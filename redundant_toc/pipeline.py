@@ -90,6 +90,7 @@ class Parts:
     resolution_method: str = "pseudoinverse"
     avoidance: Optional[AvoidanceResult] = None
     velocity_limits: Optional[JointVelocityLimits] = None
+    load_time_s: float = 0.0
 
     @property
     def constraints(self) -> tuple[Constraint, ...]:
@@ -199,11 +200,13 @@ def build(problem: Problem) -> Parts:
         RedundantTocError: the URDF, joint angles, start point or path are refused.
     """
     where = problem.source or "problem"
+    t_load = time.perf_counter()
     robot = RobotModel(
         resolve_urdf(problem.urdf, problem.folder), problem.tip_frame, problem.task_axes
     )
+    load_time = time.perf_counter() - t_load
     if problem.path.kind == JOINT_WAYPOINTS:
-        return _build_joint_path(problem, robot)
+        return replace(_build_joint_path(problem, robot), load_time_s=load_time)
     q0 = np.asarray(problem.joint_angles, dtype=float)
     if q0.shape != (robot.nq,):
         raise ProblemFileError(
@@ -249,6 +252,7 @@ def build(problem: Problem) -> Parts:
         resolution_method=problem.resolution_method,
         avoidance=avoidance,
         velocity_limits=velocity_limits,
+        load_time_s=load_time,
     )
 
 
@@ -358,6 +362,9 @@ class Report:
     path_parameter_unit: str
     solve_time_s: float
     resolve_time_s: float
+    load_time_s: float
+    check_time_s: float
+    total_time_s: float
     path: str
     resolution_method: str = "pseudoinverse"
     min_clearance_m: Optional[float] = None
@@ -421,6 +428,7 @@ def solve(
     Raises:
         RedundantTocError: the problem is refused or cannot be solved.
     """
+    t_start = time.perf_counter()
     solver = solver or problem.solver
     if solver not in SOLVERS:
         raise ProblemFileError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
@@ -487,6 +495,9 @@ def solve(
         path_parameter_unit="m" if parts.task_path is not None else "rad",
         solve_time_s=solve_time,
         resolve_time_s=parts.resolve_time_s,
+        load_time_s=parts.load_time_s,
+        check_time_s=result.check_time_s,
+        total_time_s=time.perf_counter() - t_start,
         path=describe_path(parts),
         resolution_method=parts.resolution_method,
         grid_points_requested=grid_points,

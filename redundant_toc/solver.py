@@ -27,6 +27,7 @@ from .errors import (
 )
 from .model.robot import RobotModel
 from .paths.joint import JointPath
+from .progress import progress_bar
 from .timing.bobrow import REST_FAILURES, solve_bobrow
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions, PhasePlaneSolution, Switch
@@ -183,9 +184,18 @@ def solve_time_optimal(
     """
     constraints = _constraint_list(constraints)
     n = int(grid_points)
+    with progress_bar(max_refinements + 1, "time-optimal solve", "pass") as bar:
+        return _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio,
+                       max_refinements, bar, int(grid_points))
+
+
+def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_refinements,
+            bar, requested) -> TimeOptimalResult:
+    """The refinement loop of :func:`solve_time_optimal`, one ``bar`` step a pass."""
     solve_time = check_time = 0.0
     worst = ""
     for _ in range(max_refinements + 1):
+        bar.set_postfix_str(f"{n} grid points", refresh=False)
         t0 = time.perf_counter()
         dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, n))
         try:
@@ -210,9 +220,10 @@ def solve_time_optimal(
         check_time += time.perf_counter() - t1
         if ratio <= max_ratio:
             return TimeOptimalResult(
-                profile, dyn, trajectory, check, constraints, "bobrow", int(grid_points), n,
+                profile, dyn, trajectory, check, constraints, "bobrow", requested, n,
                 solve_time, check_time,
             )
+        bar.update(1)
         worst = max(check.ratios, key=lambda k: float(check.ratios[k].max()))
         if 2 * n > MAX_GRID_POINTS:
             break

@@ -24,7 +24,6 @@ is searched (the other omitted betas are set to 0).
 from __future__ import annotations
 
 import itertools
-import sys
 import time
 from dataclasses import dataclass, replace
 from typing import Optional, Sequence
@@ -35,6 +34,7 @@ from scipy.stats import qmc
 from ..errors import ObstacleError, RedundantTocError
 from ..obstacles.clearance import clearance_on_grid
 from ..obstacles.obstacle import Obstacle
+from ..progress import progress_bar
 from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
 from .pseudoinverse import ResolutionOptions
 
@@ -83,31 +83,6 @@ class TuningResult:
             "searched": [list(x) for x in self.searched],
             "wall_time_s": self.wall_time_s,
         }
-
-
-class _Progress:
-    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
-
-    def __init__(self, total: int, enabled: Optional[bool]) -> None:
-        self.total = total
-        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
-
-    def update(self, done: int, best: float) -> None:
-        if not self.enabled:
-            return
-        width = 30
-        fill = int(width * done / max(self.total, 1))
-        best_text = f"{best:.4f} m" if best > _FAILED + 1.0 else "none yet"
-        sys.stderr.write(
-            f"\rfinding obstacle constants [{'#' * fill}{'.' * (width - fill)}] "
-            f"{done}/{self.total}, best clearance {best_text}"
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
 
 
 class _Space:
@@ -252,7 +227,7 @@ def tune_obstacle_constants(
         rate = np.gradient(q, s_grid, axis=0)
         return float(clear.min()) - TIE_BREAK_M * float(np.sqrt(np.mean(np.sum(rate**2, axis=1))))
 
-    bar = _Progress(budget, progress)
+    bar = progress_bar(budget, "obstacle constants", "path", progress)
     best_x, best = None, -np.inf
     done = 0
 
@@ -262,7 +237,9 @@ def tune_obstacle_constants(
         done += 1
         if value > best:
             best_x, best = np.asarray(x, dtype=float), value
-        bar.update(done, best)
+            if best > _FAILED + 1.0:
+                bar.set_postfix_str(f"best clearance {best:.4f} m", refresh=False)
+        bar.update(1)
         return value
 
     try:
