@@ -13,10 +13,12 @@ import sys
 from dataclasses import replace
 from typing import Optional, Sequence
 
+from . import __version__
 from .errors import EXIT_INTERNAL, OptionError, RedundantTocError
 from .io.output import write_json
 from .io.problem import SOLVERS, load_problem
 from .io.resources import examples_dir
+from .progress import set_quiet
 
 
 def _fmt_vec(v, digits: int = 4) -> str:
@@ -25,6 +27,17 @@ def _fmt_vec(v, digits: int = 4) -> str:
 
 def _fmt_rate(rate_hz: float) -> str:
     return f"{rate_hz / 1e3:g} kHz" if rate_hz >= 1e3 else f"{rate_hz:.4g} Hz"
+
+
+def format_timing(report) -> list[str]:
+    """Each stage's wall time and the total, as a two-line table (ms)."""
+    stages = (("robot", report.load_time_s), ("joint path", report.resolve_time_s),
+              ("dynamics+solve", report.solve_time_s), ("check", report.check_time_s),
+              ("total", report.total_time_s))
+    widths = [max(len(name), 7) + 2 for name, _ in stages]
+    head = "".join(f"{name:>{w}}" for (name, _), w in zip(stages, widths))
+    values = "".join(f"{1e3 * value:>{w}.1f}" for (_, value), w in zip(stages, widths))
+    return [f"  wall time (ms)  {head}", f"                  {values}"]
 
 
 def format_report(report) -> str:
@@ -70,8 +83,7 @@ def format_report(report) -> str:
     if report.max_velocity_ratio is not None:
         lines.append(f"  max velocity ratio {report.max_velocity_ratio:.6f} (largest |qd_i| / v_i)")
     lines += [
-        f"  solve time        {report.solve_time_s * 1e3:.1f} ms (dynamics + time-optimal solve; "
-        f"joint path {report.resolve_time_s * 1e3:.1f} ms)",
+        *format_timing(report),
     ]
     from .obstacles.clearance import format_clearance
 
@@ -308,9 +320,24 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_examples(args) -> int:
-    for path in sorted(examples_dir().glob("*.toml")):
-        print(f"{path.stem:20s} {path}")
+    paths = sorted(examples_dir().glob("*.toml"))
+    width = max((len(p.stem) for p in paths), default=0) + 2
+    for path in paths:
+        print(f"{path.stem:{width}s}{_description(path)}")
+    print(f"\n({len(paths)} examples in {examples_dir()}; solve one with: redundant-toc solve NAME)")
     return 0
+
+
+def _description(path) -> str:
+    """The ``description`` (else ``name``) of a shipped example, for the listing."""
+    from .io.problem import tomllib  # tomllib, or tomli before Python 3.11
+
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return "(unreadable)"
+    text = data.get("description") or data.get("name") or ""
+    return str(text).replace("\n", " ")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -318,9 +345,13 @@ def build_parser() -> argparse.ArgumentParser:
         prog="redundant-toc",
         description="Time-optimal motion of a redundant arm along a Cartesian path.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    # every command takes --quiet (no progress bars), before or after its own arguments
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--quiet", action="store_true",
+                        help="no progress bars (they are drawn on a terminal only anyway)")
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser(
-        "demo",
+    demo = sub.add_parser("demo", parents=[common],
         help="solve the reference example 1, check it against toppra, simulate it, write the "
         "figures and the HTML replay",
     )
@@ -328,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="output folder for the figures and the replay "
                       f"(default ./{DEMO_OUTPUT_DIR})")
     demo.set_defaults(run=_cmd_demo)
-    solve = sub.add_parser("solve", help="solve a problem file")
+    solve = sub.add_parser("solve", parents=[common], help="solve a problem file")
     solve.add_argument("problem", help="problem file (TOML) or a shipped example name")
     solve.add_argument("--json", metavar="OUT.json", help="write the summary as JSON")
     solve.add_argument("--solver", choices=SOLVERS, help="override [solver] method")
@@ -340,14 +371,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help=f"samples per second of --trajectory (default {TRAJECTORY_RATE_HZ:g}; "
                        "the last sample is at t_f)")
     solve.set_defaults(run=_cmd_solve)
-    comp = sub.add_parser("compare", help="time ours against toppra on the same joint path")
+    comp = sub.add_parser("compare", parents=[common], help="time ours against toppra on the same joint path")
     comp.add_argument("problem", help="problem file (TOML) or a shipped example name")
     comp.add_argument("--json", metavar="OUT.json", help="write the comparison as JSON")
     comp.add_argument("--bobrow-grid", type=int, default=200, help="our grid size (default 200)")
     comp.add_argument("--toppra-grid", type=int, default=2000, help="toppra's grid (default 2000)")
     comp.add_argument("--repeats", type=int, default=5, help="repeats per solver (default 5)")
     comp.set_defaults(run=_cmd_compare)
-    sim = sub.add_parser("simulate", help="drive a simulated arm with the planned torques "
+    sim = sub.add_parser("simulate", parents=[common], help="drive a simulated arm with the planned torques "
                          "(open loop and with feedback) and measure how it follows the plan")
     sim.add_argument("problem", help="problem file (TOML) or a shipped example name")
     sim.add_argument("--json", metavar="OUT.json", help="write the figures as JSON")
@@ -359,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
                      help="start every joint this far from q0, rad (default 0)")
     sim.set_defaults(run=_cmd_simulate)
-    plot = sub.add_parser("plot", help="write the strobe, phase plane, joint and torque figures "
+    plot = sub.add_parser("plot", parents=[common], help="write the strobe, phase plane, joint and torque figures "
                           "(PNG and SVG)")
     plot.add_argument("problem", help="problem file (TOML) or a shipped example name")
     plot.add_argument("--out", metavar="DIR", required=True, help="output folder")
@@ -367,7 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--no-simulation", action="store_true",
                       help="skip the simulation and its tracking figure")
     plot.set_defaults(run=_cmd_plot)
-    rep = sub.add_parser("replay", help="replay the motion in meshcat: a live viewer on "
+    rep = sub.add_parser("replay", parents=[common], help="replay the motion in meshcat: a live viewer on "
                          "127.0.0.1 or a standalone HTML file")
     rep.add_argument("problem", help="problem file (TOML) or a shipped example name")
     rep.add_argument("--serve", action="store_true", help="start a live viewer on 127.0.0.1")
@@ -378,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="stop the live viewer after this long (default: at Ctrl-C)")
     rep.add_argument("--grid-points", type=int, help="override [solver] grid_points")
     rep.set_defaults(run=_cmd_replay)
-    examples = sub.add_parser("examples", help="list the shipped example problem files")
+    examples = sub.add_parser("examples", parents=[common], help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
     return parser
 
@@ -387,6 +418,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``redundant-toc``; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    set_quiet(getattr(args, "quiet", False))
     try:
         return args.run(args)
     except RedundantTocError as exc:
