@@ -1,4 +1,4 @@
-r"""Bobrow's phase-plane time-optimal parameterization (SPEC section 6; Bobrow et al. 1985).
+r"""Bobrow's phase-plane time-optimal parameterization (docs/theory.md §8; Bobrow et al. 1985).
 
 Single switching [Section 4.4]: integrate sdd = g(s, sd) (full acceleration) forward in time
 from (0, 0), and sdd = f(s, sd) (full deceleration) backward in time from (s_f, 0); where the two
@@ -29,6 +29,17 @@ import numpy as np
 
 from ..errors import NeedsMultipleSwitchingError, SolverError, TorqueInfeasibleError
 from .curves import BridgeCurve, integrate_curve, integrate_slide
+from .events import (
+    EV_END,
+    EV_LEAVE,
+    EV_MVC,
+    EV_PROFILE,
+    EV_STALL,
+    EV_START,
+    EV_STUCK,
+    EV_UNDER,
+    EV_VLC,
+)
 from .phase_plane import PhasePlane
 from .result import (
     BobrowOptions,
@@ -77,8 +88,8 @@ class _Profile:
                 return min(y[1] - sd_reach, 0.0) - (y[0] - reach)
             return y[1] - self.sd_at(max(y[0], 0.0))
 
-        event.terminal = True
-        event.direction = 1
+        event.terminal, event.direction, event.code = True, 1, EV_PROFILE
+        event.profile = self
         return event
 
 def _mvc_event(plane: PhasePlane, s_start: float):
@@ -90,8 +101,7 @@ def _mvc_event(plane: PhasePlane, s_start: float):
             return 1.0
         return plane.margin_at(y[0], max(y[1], 0.0))
 
-    event.terminal = True
-    event.direction = -1
+    event.terminal, event.direction, event.code = True, -1, EV_MVC
     return event
 
 
@@ -152,14 +162,12 @@ def _accelerate(plane, s0: float, sd0: float, options):
     def reach_end(tau, y):
         return y[0] - s_f
 
-    reach_end.terminal = True
-    reach_end.direction = 1
+    reach_end.terminal, reach_end.direction, reach_end.code = True, 1, EV_END
 
     def stall(tau, y):
         return y[1] if tau > 0.0 else 1.0
 
-    stall.terminal = True
-    stall.direction = -1
+    stall.terminal, stall.direction, stall.code = True, -1, EV_STALL
     events = [reach_end, _mvc_event(plane, s0), stall]
     if plane.has_velocity_limits:
         events.append(_vlc_event(plane, s0))
@@ -184,15 +192,24 @@ def _slide(plane, s0: float, options):
     Returns:
         (curve, stop) with stop "end" (reached s_f), "leave" (sliding needs more acceleration than
         g: the profile drops below the VLC on full acceleration) or "stuck" (sliding needs more
-        deceleration than f, or the torque MVC dips below the VLC: a switch point lies ahead).
+        deceleration than f, or the torque MVC dips below the VLC: a switch point lies ahead);
+        curve is None when the slide is not admissible from its start.
     """
     s_f = plane.length
     skip = 1e-9 * s_f
+    # where sliding is not admissible right away, a step of the integration could jump over the
+    # short stretch that says so: decide it here, at the start
+    v0, p0 = plane.vlc_at(s0 + 2.0 * skip)
+    f0, g0, _ = plane.limits_at(s0 + 2.0 * skip, v0 * (1.0 - 1e-9))
+    if f0 - p0 > 0.0 or plane.margin_at(s0 + 2.0 * skip, v0) < 0.0:
+        return None, "stuck"
+    if p0 - g0 > 0.0:
+        return None, "leave"
 
     def reach_end(tau, y):
         return y[0] - s_f
 
-    reach_end.terminal, reach_end.direction = True, 1
+    reach_end.terminal, reach_end.direction, reach_end.code = True, 1, EV_END
 
     def leave(tau, y):  # > 0: the VLC climbs faster than full acceleration allows
         if y[0] - s0 < skip:
@@ -200,7 +217,7 @@ def _slide(plane, s0: float, options):
         v, p = plane.vlc_at(y[0])
         return p - plane.limits_at(y[0], v * (1.0 - 1e-9))[1]
 
-    leave.terminal, leave.direction = True, 1
+    leave.terminal, leave.direction, leave.code = True, 1, EV_LEAVE
 
     def stuck(tau, y):  # > 0: the VLC falls faster than full deceleration allows
         if y[0] - s0 < skip:
@@ -208,7 +225,7 @@ def _slide(plane, s0: float, options):
         v, p = plane.vlc_at(y[0])
         return plane.limits_at(y[0], v * (1.0 - 1e-9))[0] - p
 
-    stuck.terminal, stuck.direction = True, 1
+    stuck.terminal, stuck.direction, stuck.code = True, 1, EV_STUCK
 
     def under_mvc(tau, y):  # < 0: the torque MVC is below the VLC
         if y[0] - s0 < skip:
@@ -216,7 +233,7 @@ def _slide(plane, s0: float, options):
         v, _ = plane.vlc_at(y[0])
         return plane.margin_at(y[0], v)
 
-    under_mvc.terminal, under_mvc.direction = True, -1
+    under_mvc.terminal, under_mvc.direction, under_mvc.code = True, -1, EV_UNDER
     run = integrate_slide(plane, s0, (reach_end, leave, stuck, under_mvc), options)
     if not run.finished:
         raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m did not "
@@ -240,9 +257,11 @@ def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label
     for _ in range(10_000):
         if slide_first:
             curve, stop = _slide(plane, s, options)
-            tried.append((f"velocity limit from s = {s:.4f} m", curve))
-            s_end = curve.s_range[1]
-            profile.pieces.append(_Piece(curve, s, s_end, kind))
+            s_end = s
+            if curve is not None:  # None: not admissible from its very start
+                tried.append((f"velocity limit from s = {s:.4f} m", curve))
+                s_end = curve.s_range[1]
+                profile.pieces.append(_Piece(curve, s, s_end, kind))
             if stop != "leave":
                 return stop == "end"
             s, sd = s_end, float(plane.vlc(s_end)[0]) * (1.0 - 1e-9)
@@ -268,8 +287,8 @@ def _vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None)
             return 1.0
         return plane.vlc_at(y[0])[0] - y[1]
 
-    event.terminal = True
-    event.direction = -1
+    event.terminal, event.direction, event.code = True, -1, EV_VLC
+    event.ahead_of = -np.inf if ahead_of is None else float(ahead_of)
     return event
 
 
@@ -283,8 +302,7 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
     def reach_start(tau, y):
         return y[0]
 
-    reach_start.terminal = True
-    reach_start.direction = -1
+    reach_start.terminal, reach_start.direction, reach_start.code = True, -1, EV_START
     events = [reach_start, _mvc_event(plane, s0), profile.crossing_event()]
     if plane.has_velocity_limits:
         events.append(_vlc_event(plane, s0, ahead_of=profile.reach))

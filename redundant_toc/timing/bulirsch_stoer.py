@@ -1,6 +1,6 @@
 r"""The source's integrator for phase-plane curves: Bulirsch-Stoer extrapolation of inverse Euler.
 
-SPEC section 6, [4.13]. The curve is integrated in the path parameter. With the curve's own
+docs/theory.md §9.2, [4.13]. The curve is integrated in the path parameter. With the curve's own
 direction sigma = sign * (s - s0) >= 0 (sign = +1: forward in time, s increasing; -1: backward in
 time, s decreasing) and acc = sign * sdd (sdd = g for ``accel="max"``, f for ``"min"``), the state
 (sd, tau) obeys
@@ -51,7 +51,7 @@ tau ~ sqrt(2 sigma / a0) with the next order included. Where a curve slows to a 
 length), the stop is closed with constant deceleration and the curve ends there at sd = 0.
 
 Cost: away from rest the steps are long, but near each rest end sd ~ sqrt(sigma) and the steps
-can only grow by a fixed ratio: on SPEC example 1 about 60 of a curve's 75 steps lie within 5 %
+can only grow by a fixed ratio: on example 1 about 60 of a curve's 75 steps lie within 5 %
 of the path length from its rest end, and take three quarters of the right-hand-side
 evaluations (``scripts/integrator_comparison.py`` compares the integrators).
 

@@ -111,7 +111,13 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
     """
     if options.integrator == "bulirsch_stoer":
         return integrate_curve_bs(plane, y0, sign, accel, events, options)
-    if options.integrator != "dop853":
+    if options.integrator == "compiled" and compiled_applies(plane, events):
+        mode = MODE_MAX if accel == "max" else MODE_MIN
+        curve = "acceleration" if accel == "max" else "deceleration"
+        return _run_compiled(plane, y0, mode, sign, events, options,
+                             f"the {curve} curve from s = {y0[0]:.4f} m",
+                             lambda sol: PhaseCurve(sol, sign, accel))
+    if options.integrator not in ("dop853", "compiled"):
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
     def rhs(tau, y):
@@ -169,11 +175,16 @@ def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions
     Each event is ``event(tau, y)`` as in :func:`integrate_curve`, with y = (s, sd).
     """
 
+    v0 = float(plane.vlc(s0)[0])
+    if options.integrator == "compiled" and compiled_applies(plane, events):
+        return _run_compiled(plane, [s0, v0], MODE_SLIDE, +1, events, options,
+                             f"sliding along the velocity limits from s = {s0:.4f} m",
+                             lambda sol: SlideCurve(sol, plane))
+
     def rhs(tau, y):
         v, p = plane.vlc_at(y[0])
         return (v, p)
 
-    v0 = float(plane.vlc(s0)[0])
     try:
         sol = integrate_budgeted(
             rhs, (0.0, options.max_duration_s), [s0, v0], options.rtol, options.atol, events,
@@ -193,3 +204,147 @@ def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions
         for t, y in zip(sol.t_events, sol.y_events)
     )
     return CurveRun(SlideCurve(sol, plane), hits, sol.status == 1, sol.message)
+
+
+# ------------------------------------------------------------------ the compiled backend
+MODE_MAX, MODE_MIN, MODE_SLIDE = 0, 1, 2  # as in .compiled
+
+
+def compiled_applies(plane: PhasePlane, events) -> bool:
+    """True when the compiled integrator can run these events on this plane: affine rows (no
+    Python bounds function), every event one of the coded ones, and a profile (for a crossing)
+    made of compiled curves, slides and bridges only."""
+    if not plane.affine or not all(hasattr(ev, "code") for ev in events):
+        return False
+    for ev in events:
+        profile = getattr(ev, "profile", None)
+        if profile is not None and not all(
+            isinstance(p.curve, BridgeCurve) or getattr(p.curve, "raw", None) is not None
+            for p in profile.pieces
+        ):
+            return False
+    return True
+
+
+class DenseSolution:
+    """The dense output of a compiled curve, callable like scipy's ``OdeSolution``.
+
+    Args:
+        ts: (K+1,) step times; ys: (K+1, 2) states; Fs: (K, 7, 2) DOP853 interpolant
+            coefficients of each step on its full length hs (K,).
+    """
+
+    def __init__(self, ts, ys, Fs, hs) -> None:
+        self.ts, self.ys, self.Fs, self.hs = ts, ys, Fs, hs
+
+    def __call__(self, t):
+        scalar = np.ndim(t) == 0
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = np.clip(np.searchsorted(self.ts, t, side="left") - 1, 0, self.hs.shape[0] - 1)
+        x = ((t - self.ts[k]) / self.hs[k])[:, None]
+        F = self.Fs[k]  # (K, 7, 2)
+        y = np.zeros((t.shape[0], 2))
+        for i in range(F.shape[1]):
+            y += F[:, F.shape[1] - 1 - i]
+            y *= x if i % 2 == 0 else (1.0 - x)
+        y += self.ys[k]
+        return y[0] if scalar else y.T
+
+
+class _Solved:
+    """What PhaseCurve reads from a solve_ivp result: the dense output and the step times."""
+
+    def __init__(self, dense: DenseSolution) -> None:
+        self.sol = dense
+        self.t = dense.ts
+
+
+def _profile_arrays(profile):
+    """The profile's pieces as flat arrays for the compiled crossing event."""
+    pieces = profile.pieces
+    n = len(pieces)
+    kind = np.zeros(n, dtype=np.int64)
+    lo = np.array([p.s_lo for p in pieces], dtype=float)
+    hi = np.array([p.s_hi for p in pieces], dtype=float)
+    off = np.zeros(n, dtype=np.int64)
+    length = np.zeros(n, dtype=np.int64)
+    bridge = np.zeros((n, 3))
+    ts, ys, Fs, hs = [], [], [], []
+    at = 0
+    for i, piece in enumerate(pieces):
+        curve = piece.curve
+        if isinstance(curve, BridgeCurve):
+            kind[i] = 2
+            bridge[i] = (curve.s0, curve.sd0, curve.sdd)
+            continue
+        kind[i] = 1 if curve.accel == "slide" else 0
+        c_ts, c_ys, c_Fs, c_hs = curve.raw
+        steps = c_hs.shape[0]
+        off[i], length[i] = at, steps
+        ts.append(c_ts)
+        ys.append(c_ys)
+        Fs.append(np.concatenate((c_Fs, np.zeros((1, 7, 2)))))  # pad: one index for all four
+        hs.append(np.concatenate((c_hs, [1.0])))
+        at += steps + 1
+    if not ts:
+        ts, ys, Fs, hs = [np.zeros(1)], [np.zeros((1, 2))], [np.zeros((1, 7, 2))], [np.ones(1)]
+    return (kind, lo, hi, off, length, bridge, np.concatenate(ts), np.concatenate(ys),
+            np.concatenate(Fs), np.concatenate(hs))
+
+
+_EMPTY_PROFILE = None
+
+
+def _run_compiled(plane: PhasePlane, y0, mode: int, sign: int, events, options: BobrowOptions,
+                  where: str, make_curve) -> CurveRun:
+    """One curve through :func:`.compiled.integrate`, wrapped as a :class:`CurveRun`."""
+    from . import compiled as cc
+
+    global _EMPTY_PROFILE
+    codes = np.array([ev.code for ev in events], dtype=np.int64)
+    ahead_of = next((ev.ahead_of for ev in events if hasattr(ev, "ahead_of")), -np.inf)
+    profile = next((ev.profile for ev in events if getattr(ev, "profile", None) is not None),
+                   None)
+    if profile is not None:
+        parr = _profile_arrays(profile)
+        reach = profile.reach
+        sd_reach = profile.sd_at(reach)
+    else:
+        if _EMPTY_PROFILE is None:
+            _EMPTY_PROFILE = (np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1),
+                              np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+                              np.zeros((1, 3)), np.zeros(1), np.zeros((1, 2)),
+                              np.zeros((1, 7, 2)), np.ones(1))
+        parr, reach, sd_reach = _EMPTY_PROFILE, 0.0, 0.0
+    vcoef, mv = (plane._vcoef, plane.mv) if plane.has_velocity_limits else (_NO_VCOEF, 0)
+    status, fired, ts, ys, Fs, hs, nfev = cc.integrate(
+        mode, sign, np.asarray(y0, dtype=float), float(options.max_duration_s),
+        float(options.rtol), float(options.atol), int(options.max_evaluations), codes,
+        float(y0[0]), 1e-9 * plane.length, plane.length, float(ahead_of),
+        plane._coef, plane.s_grid, plane.m, plane._a_eps, vcoef, mv, *parr,
+        float(reach), float(sd_reach), cc.A, cc.B, cc.C, cc.E3, cc.E5, cc.D, cc.A_EXTRA,
+        cc.C_EXTRA,
+    )
+    if status == 2:
+        raise SolverError(
+            f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
+            f"{ys[-1, 0]:.4f} m at sd = {ys[-1, 1]:.3g} m/s (the phase plane is stiff there: "
+            f"typically a huge velocity coefficient k of the torque limits or limits barely "
+            f"above what the path needs); change the limits"
+        )
+    if hs.shape[0] == 0:
+        raise SolverError(f"{where} cannot be integrated: the first step failed; check the "
+                          f"limits")
+    curve = make_curve(_Solved(DenseSolution(ts, ys, Fs, hs)))
+    curve.raw = (ts, ys, Fs, hs)
+    hits = tuple(
+        (float(ts[-1]), (float(ys[-1, 0]), float(ys[-1, 1]))) if i == fired else None
+        for i in range(len(events))
+    )
+    message = {1: "A termination event occurred.", 0: "The solver successfully reached the "
+               "end of the integration interval.", -1: "Required step size is less than "
+               "spacing between numbers."}[int(status)]
+    return CurveRun(curve, hits, status == 1, message)
+
+
+_NO_VCOEF = np.zeros((1, 4, 3))

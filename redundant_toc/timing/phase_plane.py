@@ -6,7 +6,7 @@ This module knows nothing of robots. A path constraint is a set of m rows, each
     lo_j \le a_j(s)\,\ddot s + b_j(s)\,\dot s^2 + e_j(s)\,\dot s + c_j(s) \le hi_j(s),
 
 given on a grid of s and interpolated between grid points by not-a-knot cubic splines. Torque
-limits give such rows (SPEC section 5): constant limits have e = 0; the source's velocity-dependent
+limits give such rows (docs/theory.md §6): constant limits have e = 0; the source's velocity-dependent
 limits tau_max = k qd + T, tau_min = k qd - T become e = -k q' with lo = -T, hi = T. A general
 callable bound instead supplies ``bounds_fn(s, sd) -> (lo, hi)``.
 

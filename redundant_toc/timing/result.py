@@ -97,7 +97,7 @@ class BobrowOptions:
     atol: float = 1e-12
     max_duration_s: float = 1e4
     max_evaluations: int = 200_000
-    integrator: str = "dop853"
+    integrator: str = "compiled"
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-r"""Switch points on the maximum velocity curve, for multiple switching (SPEC section 6, [Section 4.7]).
+r"""Switch points on the maximum velocity curve, for multiple switching (docs/theory.md §8.3, [Section 4.7]).
 
 On the MVC the admissible interval shrinks to one value, f = g = alpha(s), so an integral curve
 through an MVC point has slope alpha / sd. With m(s) the MVC's slope, let

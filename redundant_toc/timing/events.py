@@ -1,0 +1,21 @@
+"""Codes of the phase-plane events, shared by the Python events of :mod:`.bobrow` and the
+compiled integrator (:mod:`.compiled`), which evaluates the same functions in compiled code.
+
+Each event is a value that changes sign, with the direction in which the sign change counts:
+
+| code | value | direction |
+|---|---|---|
+| ``EV_END`` | s - s_f | up |
+| ``EV_START`` | s | down |
+| ``EV_MVC`` | margin g - f at (s, sd) (or the zero-inertia slack) | down |
+| ``EV_STALL`` | sd, after the start | down |
+| ``EV_VLC`` | sd_v(s) - sd, ahead of the profile | down |
+| ``EV_LEAVE`` | p - g(s, sd_v), sliding | up |
+| ``EV_STUCK`` | f(s, sd_v) - p, sliding | up |
+| ``EV_UNDER`` | margin at (s, sd_v), sliding | down |
+| ``EV_PROFILE`` | sd - profile(s) | up |
+"""
+
+EV_END, EV_START, EV_MVC, EV_STALL, EV_VLC, EV_LEAVE, EV_STUCK, EV_UNDER, EV_PROFILE = range(9)
+#: +1: the event counts where its value turns from - to +; -1: from + to -
+DIRECTION = (1, -1, -1, -1, -1, 1, 1, -1, 1)
