@@ -186,24 +186,21 @@ def _curve_sd_at(ts, ys, Fs, hs, s):
         return ys[k, 1]
     # bisection on x in [0, x_end]: s(x) is monotonic within a step
     x_end = (ts[k + 1] - ts[k]) / hs[k]
+    sgn = 1.0 if increasing else -1.0
+    if sgn * (s0 - s) >= 0.0:
+        return ys[k, 1]
+    if sgn * (_dense_eval(Fs[k], ys[k], x_end, 0) - s) <= 0.0:
+        return _dense_eval(Fs[k], ys[k], x_end, 1)
     a, b = 0.0, x_end
-    fa = s0 - s
-    x = x_end * (s - s0) / (s1 - s0)
-    if x < 0.0:
-        x = 0.0
-    if x > x_end:
-        x = x_end
-    for _ in range(60):
-        fx = _dense_eval(Fs[k], ys[k], x, 0) - s
-        if fx == 0.0:
-            break
-        if (fx < 0.0) == (fa < 0.0):
-            a, fa = x, fx
+    for _ in range(64):
+        x = 0.5 * (a + b)
+        if sgn * (_dense_eval(Fs[k], ys[k], x, 0) - s) < 0.0:
+            a = x
         else:
             b = x
-        if b - a < 1e-15:
+        if b - a <= 1e-16:
             break
-        x = 0.5 * (a + b)
+    x = 0.5 * (a + b)
     return _dense_eval(Fs[k], ys[k], x, 1)
 
 
@@ -549,3 +546,134 @@ def _brent(code, t0, t1, h, F, y_old, s_start, skip, s_f, ahead_of, coef, knots,
             b += tol if mid > 0.0 else -tol
         fb = value(b)
     return b
+
+
+# ------------------------------------------------------------------ the MVC and f, g on arrays
+@njit(cache=True)
+def _first_positive_root(P2, P1, P0):
+    """Smallest x > 0 where P2 x^2 + P1 x + P0 turns negative (inf if never; 0 if P0 < 0)."""
+    if P0 < 0.0:
+        return 0.0
+    scale = max(abs(P2) + abs(P1) + abs(P0), 1e-300)
+    if abs(P2) > 1e-14 * scale:
+        disc = P1 * P1 - 4.0 * P2 * P0
+        if disc <= 0.0 and P2 > 0.0:
+            return math.inf  # a double root with P2 > 0 only touches zero
+        if disc < 0.0:
+            return math.inf
+        sq = math.sqrt(disc)
+        qv = -0.5 * (P1 + (sq if P1 >= 0.0 else -sq))
+        x1 = qv / P2
+        x2 = P0 / qv if qv != 0.0 else math.inf
+        out = math.inf
+        if x1 > 0.0:
+            out = x1
+        if x2 > 0.0 and x2 < out:
+            out = x2
+        return out
+    if P1 < 0.0:
+        return -P0 / P1
+    return math.inf
+
+
+@njit(cache=True)
+def _mvc(coef, knots, m, eps, s, sd_cap):
+    """The MVC at s for affine rows: PhasePlane.mvc's closed form, one s."""
+    k = _interval(knots, s)
+    d = s - knots[k]
+    c = coef[k]
+    vals = np.empty(6 * m)
+    for col in range(6 * m):
+        vals[col] = ((c[0, col] * d + c[1, col]) * d + c[2, col]) * d + c[3, col]
+    best = math.inf
+    for j in range(m):  # lower end of row j
+        aj = vals[j]
+        if abs(aj) <= eps:
+            continue
+        bj, ej, cj = vals[m + j], vals[2 * m + j], vals[3 * m + j]
+        beta_j = vals[4 * m + j] if aj > 0.0 else vals[5 * m + j]
+        inv_j = 1.0 / aj
+        for kk in range(m):  # upper end of row kk
+            ak = vals[kk]
+            if abs(ak) <= eps:
+                continue
+            bk, ek, ck = vals[m + kk], vals[2 * m + kk], vals[3 * m + kk]
+            gamma_k = vals[5 * m + kk] if ak > 0.0 else vals[4 * m + kk]
+            inv_k = 1.0 / ak
+            root = _first_positive_root(-bk * inv_k + bj * inv_j, -ek * inv_k + ej * inv_j,
+                                        (gamma_k - ck) * inv_k - (beta_j - cj) * inv_j)
+            if root < best:
+                best = root
+    for j in range(m):  # zero-inertia rows: lo <= b sd^2 + e sd + c <= hi
+        if abs(vals[j]) > eps:
+            continue
+        b, e, cc = vals[m + j], vals[2 * m + j], vals[3 * m + j]
+        lo, hi = vals[4 * m + j], vals[5 * m + j]
+        best = min(best, _first_positive_root(-b, -e, hi - cc), _first_positive_root(b, e, cc - lo))
+    return min(best, sd_cap)
+
+
+@njit(cache=True)
+def mvc_many(coef, knots, m, eps, s, sd_cap):
+    """The MVC at every s (K,)."""
+    out = np.empty(s.shape[0])
+    for i in range(s.shape[0]):
+        out[i] = _mvc(coef, knots, m, eps, s[i], sd_cap)
+    return out
+
+
+@njit(cache=True)
+def limits_many(coef, knots, m, eps, s, sd):
+    """f, g, z at every (s, sd) (K,)."""
+    n = s.shape[0]
+    f = np.empty(n)
+    g = np.empty(n)
+    z = np.empty(n)
+    for i in range(n):
+        f[i], g[i], z[i] = _limits(coef, knots, m, eps, s[i], sd[i])
+    return f, g, z
+
+
+@njit(cache=True)
+def curve_lookup(ts, ys, Fs, hs, s_arr):
+    """Curve time tau and speed sd where a compiled curve passes each s (K,)."""
+    n = s_arr.shape[0]
+    tau = np.empty(n)
+    sd = np.empty(n)
+    k_max = ts.shape[0] - 2
+    increasing = ys[k_max + 1, 0] >= ys[0, 0]
+    for i in range(n):
+        s = s_arr[i]
+        lo, hi = 0, k_max
+        while lo < hi:
+            mid = (lo + hi) // 2
+            s_end = ys[mid + 1, 0]
+            if (s_end < s) if increasing else (s_end > s):
+                lo = mid + 1
+            else:
+                hi = mid
+        k = lo
+        x_end = (ts[k + 1] - ts[k]) / hs[k]
+        sgn = 1.0 if increasing else -1.0
+        ga = sgn * (ys[k, 0] - s)  # g(x) = sgn (s(x) - s) grows along the step
+        if ga >= 0.0:  # at or before the step's start (the curve's start: clipped)
+            tau[i], sd[i] = ts[k], ys[k, 1]
+            continue
+        gb = sgn * (_dense_eval(Fs[k], ys[k], x_end, 0) - s)
+        if gb <= 0.0:  # at or beyond the step's end
+            tau[i] = ts[k + 1]
+            sd[i] = _dense_eval(Fs[k], ys[k], x_end, 1)
+            continue
+        a, b = 0.0, x_end
+        for _ in range(64):
+            x = 0.5 * (a + b)
+            if sgn * (_dense_eval(Fs[k], ys[k], x, 0) - s) < 0.0:
+                a = x
+            else:
+                b = x
+            if b - a <= 1e-16:
+                break
+        x = 0.5 * (a + b)
+        tau[i] = ts[k] + x * hs[k]
+        sd[i] = _dense_eval(Fs[k], ys[k], x, 1)
+    return tau, sd

@@ -31,10 +31,11 @@ class PhaseCurve:
         self.sign = sign
         self.accel = accel
         self.tau_end = float(sol.t[-1])
-        taus = [sol.t]
-        for t0, t1 in zip(sol.t[:-1], sol.t[1:]):
-            taus.append(np.linspace(t0, t1, 6)[1:-1])
-        self._tau_tab = np.sort(np.concatenate(taus))
+        #: (ts, ys, Fs, hs) of a compiled curve (its lookups then run compiled), else None
+        self.raw = None
+        t = np.asarray(sol.t, dtype=float)
+        inner = t[:-1, None] + np.diff(t)[:, None] * np.linspace(0.0, 1.0, 6)[None, 1:-1]
+        self._tau_tab = np.sort(np.concatenate((t, inner.ravel())))
         y = self.sol(self._tau_tab)
         self._s_tab = y[0]
         self._sd_tab = y[1]
@@ -50,6 +51,10 @@ class PhaseCurve:
     def tau_at(self, s) -> np.ndarray:
         """Curve time at which it passes s (K,) (s within the curve's range)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        if self.raw is not None:
+            from .compiled import curve_lookup
+
+            return curve_lookup(*self.raw, s)[0]
         s_tab = self._s_tab if self.sign > 0 else self._s_tab[::-1]
         tau_tab = self._tau_tab if self.sign > 0 else self._tau_tab[::-1]
         k = np.clip(np.searchsorted(s_tab, s), 1, s_tab.size - 1)
@@ -68,6 +73,10 @@ class PhaseCurve:
 
     def sd_at(self, s) -> np.ndarray:
         """Speed sd (K,) of the curve at path positions s (K,)."""
+        if self.raw is not None:
+            from .compiled import curve_lookup
+
+            return curve_lookup(*self.raw, np.atleast_1d(np.asarray(s, dtype=float)))[1]
         return self.sol(self.tau_at(s))[1]
 
     def points(self) -> np.ndarray:

@@ -46,6 +46,26 @@ from ..errors import ConstraintError
 ZERO_INERTIA_RTOL = 1e-9
 
 
+_COMPILED = None
+
+
+def compiled_available() -> bool:
+    """True when numba is installed (the compiled f, g and MVC are then used for affine rows)."""
+    return _compiled() is not None
+
+
+def _compiled():
+    global _COMPILED
+    if _COMPILED is None:
+        try:
+            from . import compiled
+        except ImportError:  # numba missing: numpy everywhere
+            _COMPILED = False
+        else:
+            _COMPILED = compiled
+    return _COMPILED or None
+
+
 #: the VLC is reported as at most this speed where no first-order row binds (finite, for events)
 VLC_CAP = 1e12
 
@@ -222,6 +242,10 @@ class PhasePlane:
             f (K,), g (K,) in m/s^2, and z (K,) >= 0 where every zero-inertia row holds
             (z is the smallest slack of those rows; +inf where there are none).
         """
+        if self.affine and compiled_available():
+            s = np.atleast_1d(np.asarray(s, dtype=float))
+            sd = np.broadcast_to(np.asarray(sd, dtype=float), s.shape).astype(float)
+            return _compiled().limits_many(self._coef, self.s_grid, self.m, self._a_eps, s, sd)
         low, up, slack = self.row_ends(s, sd)
         return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
 
@@ -280,6 +304,9 @@ class PhasePlane:
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if not self.affine:
             return self._mvc_numeric(s, sd_cap)
+        if compiled_available():
+            return _compiled().mvc_many(self._coef, self.s_grid, self.m, self._a_eps, s,
+                                        float(sd_cap))
         a, b, e, c, lo, hi = self.coefficients(s)
         small = np.abs(a) <= self._a_eps
         a_safe = np.where(small, 1.0, a)

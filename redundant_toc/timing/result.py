@@ -88,7 +88,9 @@ class BobrowOptions:
         max_evaluations: a curve whose integration needs more right-hand-side evaluations than
             this is given up (SolverError) instead of crawling on (the shipped examples need a
             few thousand in all; a stiff problem, e.g. a huge velocity coefficient, millions).
-        integrator: ``"dop853"`` (adaptive 8th-order Runge-Kutta in time, the default) or
+        integrator: ``"compiled"`` (the default: scipy's DOP853 run in compiled code with the
+            events, :mod:`.compiled`; planes with a Python bounds function fall back to scipy),
+            ``"dop853"`` (scipy's ``solve_ivp``, adaptive 8th-order Runge-Kutta in time) or
             ``"bulirsch_stoer"`` (the source's rational extrapolation of the inverse-Euler step
             [4.13], for comparison).
     """
