@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  Reference arm of redundant_toc (SPEC section 2; Pang 1991, Table 3.1).
+  Reference arm of redundant_toc (docs/theory.md §2; Pang 1991, Table 3.1).
 
   Plane and axes: the arm moves in the horizontal x-y plane of the world frame. All three joints
   are revolute about +z (parallel vertical axes), so gravity (-z) exerts no torque about them.
@@ -11,7 +11,7 @@
 
   Units: SI throughout. Lengths in m, masses in kg, inertias in kg*m^2, angles in rad, efforts in
   N*m. Joint ranges: |q1| <= 180 deg, |q2| <= 120 deg, |q3| <= 120 deg. Effort limits
-  (50, 30, 10) N*m are the reference torque limits T of SPEC section 5. The velocity attribute is
+  (50, 30, 10) N*m are the reference torque limits T of docs/theory.md §2. The velocity attribute is
   required by the URDF format; it is not a constraint of the reference problem.
 
   Link data (length l, mass m, izz = m l^2 / 12):

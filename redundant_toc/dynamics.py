@@ -1,4 +1,4 @@
-r"""Dynamics along the joint path (SPEC section 4, [4.8.1-4.8.3]).
+r"""Dynamics along the joint path (docs/theory.md §5, [4.8.1-4.8.3]).
 
 With qd = q' sd and qdd = q' sdd + q'' sd^2, the equation of motion M qdd + h(q, qd) = tau becomes
 
@@ -13,39 +13,11 @@ q' in place of qd gives C(q, q') q').
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from .constraints.base import PathDynamics
 from .model.robot import RobotModel
 from .paths.joint import JointPath
-
-
-@dataclass(frozen=True)
-class PathDynamics:
-    """Path coefficients on a grid of s.
-
-    Attributes:
-        s: (N,) grid of the path parameter, m, increasing from 0 to the path length.
-        q: (N, n) joint angles, rad.
-        dq: (N, n) q'(s), rad/m.
-        ddq: (N, n) q''(s), rad/m^2.
-        a: (N, n) a(s) = M q', N*m*s^2/m (torque per unit sdd).
-        b: (N, n) b(s) = M q'' + C(q, q') q', N*m*s^2/m^2 (torque per unit sd^2).
-        c: (N, n) c(s) = g(q), N*m.
-    """
-
-    s: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-
-    @property
-    def grid_points(self) -> int:
-        return self.s.shape[0]
 
 
 def compute_path_dynamics(robot: RobotModel, path: JointPath, s: np.ndarray) -> PathDynamics:

@@ -13,14 +13,13 @@ from typing import Optional, Union
 
 import numpy as np
 
-from .constraints.base import Constraint
+from .constraints.base import Constraint, PathDynamics
 from .constraints.joint_limits import JointVelocityLimits
 from .constraints.torque import (
     ConstantTorqueLimits,
     TorqueLimits,
     VelocityDependentTorqueLimits,
 )
-from .dynamics import PathDynamics
 from .errors import (
     ConstraintError,
     JointLimitError,

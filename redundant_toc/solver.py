@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Optional, Sequence, Union
 
 import numpy as np
 
-from .constraints.base import Constraint
-from .dynamics import PathDynamics, compute_path_dynamics
+from .constraints.base import Constraint, PathDynamics
+from .dynamics import compute_path_dynamics
 from .errors import (
     ConstraintError,
     OptionError,

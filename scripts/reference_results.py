@@ -1,7 +1,7 @@
 """Durations and switch points of the reference examples, ours beside toppra.
 
-For SPEC examples 1 and 2 with both torque-limit kinds: our duration and switch (s, t), and, for
-constant limits, toppra's duration on the same joint path at several grid sizes.
+For examples 1 and 2 (docs/theory.md §12) with both torque-limit kinds: our duration and switch
+(s, t), and, for constant limits, toppra's duration on the same joint path at several grid sizes.
 
     python scripts/reference_results.py [--grid-points 1000] [--toppra-grids 1000 2000 8000]
 """

@@ -23,16 +23,60 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional, Sequence, Union
+from typing import Callable, Optional, Protocol, Sequence, Union
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-if TYPE_CHECKING:  # typing only: the rows do not depend on how the path was made
-    from ..dynamics import PathDynamics
-    from ..trajectory import TrajectorySample
+from ..errors import ConstraintError
 
 BoundsFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class PathDynamics:
+    """Path coefficients on a grid of s.
+
+    Attributes:
+        s: (N,) grid of the path parameter, m, increasing from 0 to the path length.
+        q: (N, n) joint angles, rad.
+        dq: (N, n) q'(s), rad/m.
+        ddq: (N, n) q''(s), rad/m^2.
+        a: (N, n) a(s) = M q', N*m*s^2/m (torque per unit sdd).
+        b: (N, n) b(s) = M q'' + C(q, q') q', N*m*s^2/m^2 (torque per unit sd^2).
+        c: (N, n) c(s) = g(q), N*m.
+    """
+
+    s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+    @property
+    def grid_points(self) -> int:
+        return self.s.shape[0]
+
+
+class Sampled(Protocol):
+    """What a constraint measures: a trajectory at K instants (a
+    :class:`~redundant_toc.trajectory.TrajectorySample`).
+
+    Attributes:
+        s, sd, sdd: (K,) path position, speed, acceleration.
+        q, qd, qdd: (K, n) joint angles, rates, accelerations (rad, rad/s, rad/s^2).
+        tau: (K, n) joint torques, N*m.
+    """
+
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -101,14 +145,14 @@ class Constraint(ABC):
     order: int = 2
 
     @abstractmethod
-    def rows(self, dyn: "PathDynamics") -> Rows:
+    def rows(self, dyn: PathDynamics) -> Rows:
         """Phase-plane rows of the constraint on the grid ``dyn.s``."""
 
     @abstractmethod
     def describe(self) -> str:
         """One line with units, for reports."""
 
-    def ratio(self, sample: "TrajectorySample", dyn: "PathDynamics") -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: Optional[PathDynamics]) -> np.ndarray:
         r"""How close a sampled trajectory comes to the bounds, (K, m): 1 at a bound, > 1 beyond.
 
         The default is the rows' value v against [lo, hi] as |v - mid| / half-width, with the rows
@@ -133,17 +177,23 @@ class Constraint(ABC):
     def toppra_constraint(self, robot, path):
         """This constraint as a toppra constraint object, for the independent check.
 
-        The default hands toppra the rows on toppra's own grid (through
-        :func:`redundant_toc.timing.toppra_adapter.rows_constraint`); the package's constraints
-        give toppra its own classes instead (``JointTorqueConstraint`` with Pinocchio's RNEA,
-        ``JointVelocityConstraint``).
+        The default, None, asks the toppra boundary to hand toppra the rows on toppra's own
+        grid (:func:`redundant_toc.timing.toppra_adapter.rows_constraint`); the package's
+        constraints give toppra its own classes instead (``JointTorqueConstraint`` with
+        Pinocchio's RNEA, ``JointVelocityConstraint``, ``JointAccelerationConstraint``).
 
         Raises:
-            SolverError: rows that toppra cannot take (linear in sd, not in sd^2).
+            ConstraintError: a constraint toppra cannot take (see :func:`not_for_toppra`).
         """
-        from ..timing.toppra_adapter import rows_constraint
+        return None
 
-        return rows_constraint(self, robot, path)
+
+def not_for_toppra(constraint: Constraint, why: str) -> ConstraintError:
+    """The error for a constraint toppra cannot take (its constraints are linear in sd^2)."""
+    return ConstraintError(
+        f"toppra takes only constraints linear in sd^2; the {constraint.kind} constraint "
+        f"({constraint.describe()}) {why}: use constant limits or the bobrow solver"
+    )
 
 
 def interval_ratio(value, lo, hi) -> np.ndarray:
@@ -182,9 +232,11 @@ def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
                 spline = CubicSpline(s, np.hstack((r.lo, r.hi)), axis=0)
                 parts.append(_affine_bounds(spline, r.m))
 
-        def bounds_fn(s_q, sd_q):
+        def combined(s_q, sd_q):
             got = [p(s_q, sd_q) for p in parts]
             return np.hstack([g[0] for g in got]), np.hstack([g[1] for g in got])
+
+        bounds_fn = combined
 
     return ConstraintRows(s=s, a=a, b=b, e=e, c=c, lo=lo, hi=hi, bounds_fn=bounds_fn)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintRows, VelocityRows, interval_ratio
+from .base import Constraint, ConstraintRows, VelocityRows
 
 
 def positive_limits(values, what: str, unit: str, n: int | None = None) -> np.ndarray:

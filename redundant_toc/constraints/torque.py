@@ -23,7 +23,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintRows, interval_ratio
+from .base import Constraint, ConstraintRows, interval_ratio, not_for_toppra
 
 
 def _positive_vector(values, n: int | None, what: str) -> np.ndarray:
@@ -66,8 +66,6 @@ class TorqueLimits(Constraint):
         Raises:
             ConstraintError: always, for limits that depend on qd.
         """
-        from ..timing.toppra_adapter import not_for_toppra
-
         raise not_for_toppra(self, "depends on qd = q' sd, linear in sd")
 
 

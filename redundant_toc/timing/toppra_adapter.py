@@ -17,8 +17,8 @@ from typing import Sequence, Union
 
 import numpy as np
 
-from ..constraints.base import Constraint, VelocityRows
-from ..errors import ConstraintError, SolverError
+from ..constraints.base import Constraint, VelocityRows, not_for_toppra
+from ..errors import SolverError
 from ..model.robot import RobotModel
 from ..paths.joint import JointPath
 from .result import Switch, SwitchKind
@@ -121,7 +121,10 @@ def solve_toppra(
         constraints = (constraints,)
     toppra = _toppra()
     start = time.perf_counter()
-    tp_constraints = [c.toppra_constraint(robot, path) for c in constraints]
+    tp_constraints = []
+    for c in constraints:
+        own = c.toppra_constraint(robot, path)
+        tp_constraints.append(rows_constraint(c, robot, path) if own is None else own)
     tp_path = path.to_toppra() if hasattr(path, "to_toppra") else make_toppra_path(path)
     grid = np.linspace(0.0, path.length, int(grid_points))
     algo = toppra.algorithm.TOPPRA(
@@ -144,14 +147,6 @@ def solve_toppra(
         Switch(float(grid[k]), float(sd[k]), float(t[k]), SwitchKind.CROSSING) for k in turns
     )
     return ToppraResult(float(t[-1]), elapsed, grid.shape[0], grid, sd, t, switches)
-
-
-def not_for_toppra(constraint: Constraint, why: str) -> ConstraintError:
-    """The error for a constraint toppra cannot take."""
-    return ConstraintError(
-        f"toppra takes only constraints linear in sd^2; the {constraint.kind} constraint "
-        f"({constraint.describe()}) {why}: use constant limits or the bobrow solver"
-    )
 
 
 def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath):
