@@ -1,9 +1,19 @@
-r"""Ours against toppra on the same joint path and the same RNEA, in one process.
+r"""Ours against toppra on the same joint path and constraints, in one process, each at its best.
 
-Both solvers get the problem's joint path and constant torque limits (velocity-dependent limits
-are replaced by constant +/-T, since toppra cannot take them). Each solve is repeated and the
-median wall time is reported; the time includes evaluating the path dynamics (RNEA on the grid)
-for both solvers.
+toppra is called the way its own users call it: the joint path as a ``toppra.SplineInterpolator``
+(fitted once, outside the timing, to enough samples of our joint path that the fit changes
+toppra's duration by less than :data:`FIT_TOLERANCE`; a joint-waypoint path is given as the very
+spline it is), Pinocchio's ``rnea`` passed directly to its ``JointTorqueConstraint``, its own
+``JointVelocityConstraint``, the interpolation discretization and the ``ParametrizeConstAccel``
+parametrizer. Its time is that of building the constraints, the algorithm and
+``compute_parameterization`` (its own path and RNEA evaluations included).
+
+Ours is timed on the same footing: the path dynamics (three RNEA calls a grid point), the phase
+plane and the solve. Evaluating our joint path on the grid (q, q', q'' of a pseudoinverse
+resolution: an integration with dense output) is timed apart and reported beside, as toppra's
+spline fit is. The floor of both is the three RNEA calls a grid point, timed alone.
+
+Velocity-dependent torque limits are replaced by constant +/-T, which toppra can take.
 """
 
 from __future__ import annotations
@@ -14,25 +24,40 @@ from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
+import pinocchio as pin
 
 from .constraints.torque import ConstantTorqueLimits
-from .dynamics import compute_path_dynamics
+from .dynamics import dynamics_from_samples
 from .io.problem import Problem
 from .pipeline import Parts, build
 from .timing.bobrow import solve_bobrow
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions
-from .timing.toppra_adapter import solve_toppra
+
+#: the spline fit may change toppra's duration by at most this (relative)
+FIT_TOLERANCE = 1e-6
+#: toppra's grid on which the fit is checked
+FIT_GRID = 2000
 
 
 @dataclass(frozen=True)
 class SolverRun:
-    """One solver's figures: duration (s), median solve time (s), grid size, repeats."""
+    """One solver's figures.
+
+    Attributes:
+        duration_s: the duration found, s.
+        solve_time_s: median wall time of one solve (see the module docstring), s.
+        grid_points: grid size.
+        repeats: solves timed.
+        path_time_s: ours: median time of evaluating the joint path on the grid, s (not in
+            ``solve_time_s``); toppra: None (its path evaluations are inside its time).
+    """
 
     duration_s: float
     solve_time_s: float
     grid_points: int
     repeats: int
+    path_time_s: Optional[float] = None
 
     def to_dict(self) -> dict:
         return {
@@ -40,6 +65,7 @@ class SolverRun:
             "solve_time_s": self.solve_time_s,
             "grid_points": self.grid_points,
             "repeats": self.repeats,
+            "path_time_s": self.path_time_s,
         }
 
 
@@ -51,27 +77,116 @@ def constant_parts(parts: Parts) -> Parts:
     return replace(parts, limits=ConstantTorqueLimits(limits.T))
 
 
-def run_bobrow(parts: Parts, grid_points: int, repeats: int = 5,
-               options: BobrowOptions = BobrowOptions()) -> SolverRun:
-    """Median time of path dynamics + phase-plane solve on ``grid_points`` points."""
-    path, robot, constraints = parts.joint_path, parts.robot, parts.constraints
-    times, duration = [], float("nan")
+def _median_time(fn, repeats: int):
+    times, out = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, grid_points))
-        duration = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options).duration_s
+        out = fn()
         times.append(time.perf_counter() - t0)
-    return SolverRun(duration, statistics.median(times), grid_points, repeats)
+    return statistics.median(times), out
 
 
-def run_toppra(parts: Parts, grid_points: int, repeats: int = 5) -> SolverRun:
-    """Median time of toppra (constraint evaluation + solve) on ``grid_points`` points."""
-    times, duration = [], float("nan")
-    for _ in range(repeats):
-        res = solve_toppra(parts.robot, parts.joint_path, parts.constraints, grid_points)
-        times.append(res.solve_time_s)
-        duration = res.duration_s
-    return SolverRun(duration, statistics.median(times), grid_points, repeats)
+def run_bobrow(parts: Parts, grid_points: int, repeats: int = 5,
+               options: BobrowOptions = BobrowOptions()) -> SolverRun:
+    """Median time of path dynamics + phase plane + solve on ``grid_points`` points; the joint
+    path's evaluation on the grid timed apart."""
+    path, robot, constraints = parts.joint_path, parts.robot, parts.constraints
+    s = np.linspace(0.0, path.length, grid_points)
+    path_time, (q, dq, ddq) = _median_time(lambda: path.derivatives(s), repeats)
+
+    def solve():
+        dyn = dynamics_from_samples(robot, s, q, dq, ddq)
+        return solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options).duration_s
+
+    solve_time, duration = _median_time(solve, repeats)
+    return SolverRun(duration, solve_time, grid_points, repeats, path_time)
+
+
+def floor_time(parts: Parts, grid_points: int, repeats: int = 5) -> float:
+    """Median time of the three RNEA calls a grid point that any solver needs, s."""
+    path, robot = parts.joint_path, parts.robot
+    q, dq, ddq = path.derivatives(np.linspace(0.0, path.length, grid_points))
+    model, data, rnea = robot.model, robot.data, pin.rnea
+    zero = np.zeros(robot.nq)
+
+    def three():
+        for k in range(grid_points):
+            rnea(model, data, q[k], zero, zero)
+            rnea(model, data, q[k], zero, dq[k])
+            rnea(model, data, q[k], dq[k], ddq[k])
+
+    return _median_time(three, repeats)[0]
+
+
+def toppra_constraints(parts: Parts) -> list:
+    """toppra's own constraint objects for the parts' constraints (direct RNEA)."""
+    return [c.toppra_constraint(parts.robot, parts.joint_path) for c in parts.constraints]
+
+
+def toppra_path(parts: Parts):
+    """The joint path as toppra's users give it: a ``SplineInterpolator``.
+
+    A joint-waypoint path is its own spline. Any other joint path is sampled uniformly on
+    250, 500, 1000, ... points until the fit changes toppra's duration on :data:`FIT_GRID`
+    points by less than :data:`FIT_TOLERANCE` against toppra on the exact path.
+
+    Returns:
+        (the interpolator, the number of samples fitted (None for a waypoint path), the fit's
+        relative effect on toppra's duration).
+    """
+    import toppra
+
+    from .timing.toppra_adapter import make_toppra_path
+
+    path = parts.joint_path
+    if hasattr(path, "to_toppra"):
+        return path.to_toppra(), None, 0.0
+    exact = _solve_toppra_direct(parts, make_toppra_path(path), FIT_GRID)
+    effect = np.inf
+    samples = 250
+    while samples <= 64_000:
+        ss = np.linspace(0.0, path.length, samples)
+        spline = toppra.SplineInterpolator(ss, path.q(ss))
+        effect = abs(_solve_toppra_direct(parts, spline, FIT_GRID) - exact) / exact
+        if effect < FIT_TOLERANCE:
+            return spline, samples, effect
+        samples *= 2
+    return spline, samples // 2, effect
+
+
+def _solve_toppra_direct(parts: Parts, tp_path, grid_points: int) -> float:
+    """toppra as its users call it; returns the duration (s)."""
+    import toppra
+    import toppra.algorithm
+
+    grid = np.linspace(0.0, parts.joint_path.length, grid_points)
+    algo = toppra.algorithm.TOPPRA(toppra_constraints(parts), tp_path, gridpoints=grid,
+                                   parametrizer="ParametrizeConstAccel")
+    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+    if sd is None:
+        return float("nan")
+    ds = np.diff(grid)
+    return float(np.sum(2.0 * ds / (sd[:-1] + sd[1:])))
+
+
+def run_toppra(parts: Parts, grid_points: int, repeats: int = 5, tp_path=None) -> SolverRun:
+    """Median time of toppra at its best (constraints built, algorithm built and solved)."""
+    import toppra
+
+    toppra.setup_logging("WARNING")
+    tp_path = tp_path if tp_path is not None else toppra_path(parts)[0]
+    solve_time, duration = _median_time(
+        lambda: _solve_toppra_direct(parts, tp_path, grid_points), repeats)
+    return SolverRun(duration, solve_time, grid_points, repeats)
+
+
+def toppra_settings() -> str:
+    """toppra's version and the settings used, for reports."""
+    import toppra
+
+    return (f"toppra {toppra.__version__}: TOPPRA, SplineInterpolator path, "
+            f"JointTorqueConstraint(pinocchio.rnea, Interpolation), JointVelocityConstraint, "
+            f"ParametrizeConstAccel, default solver wrapper")
 
 
 def compare(
@@ -84,17 +199,35 @@ def compare(
     """Both solvers on the problem's joint path with constant limits.
 
     Returns:
-        ``{"name", "limits", "bobrow": {...}, "toppra": {...}, "duration_rel_diff",
-        "time_ratio"}`` where time_ratio = bobrow time / toppra time.
+        ``{"name", "limits", "toppra_settings", "toppra_fit_samples", "floor_s", "bobrow": {...},
+        "toppra": {...}, "duration_rel_diff", "time_ratio"}`` where time_ratio = bobrow time /
+        toppra time.
     """
     parts = constant_parts(parts or build(problem))
+    tp_path, samples, _ = toppra_path(parts)
     ours = run_bobrow(parts, bobrow_grid, repeats)
-    theirs = run_toppra(parts, toppra_grid, repeats)
+    theirs = run_toppra(parts, toppra_grid, repeats, tp_path)
     return {
         "name": problem.name,
         "limits": "; ".join(c.describe() for c in parts.constraints),
+        "toppra_settings": toppra_settings(),
+        "toppra_fit_samples": samples,
+        "floor_s": floor_time(parts, bobrow_grid, repeats),
         "bobrow": ours.to_dict(),
         "toppra": theirs.to_dict(),
         "duration_rel_diff": abs(ours.duration_s - theirs.duration_s) / theirs.duration_s,
         "time_ratio": ours.solve_time_s / theirs.solve_time_s,
     }
+
+
+__all__ = [
+    "FIT_TOLERANCE",
+    "SolverRun",
+    "compare",
+    "constant_parts",
+    "floor_time",
+    "run_bobrow",
+    "run_toppra",
+    "toppra_path",
+    "toppra_settings",
+]

@@ -14,6 +14,7 @@ q' in place of qd gives C(q, q') q').
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from .constraints.base import PathDynamics
 from .model.robot import RobotModel
@@ -24,8 +25,27 @@ def compute_path_dynamics(robot: RobotModel, path: JointPath, s: np.ndarray) -> 
     """Evaluate q, q', q'' and the coefficients a, b, c of ``path`` at the grid ``s`` (N,) in m."""
     s = np.asarray(s, dtype=float)
     q, dq, ddq = path.derivatives(s)
-    zero = np.zeros_like(q)
-    c = np.array([robot.gravity(qi) for qi in q])
-    a = robot.rnea_many(q, zero, dq) - c
-    b = robot.rnea_many(q, dq, ddq) - c
-    return PathDynamics(s=s, q=q, dq=dq, ddq=ddq, a=a, b=b, c=c)
+    return dynamics_from_samples(robot, s, q, dq, ddq)
+
+
+def dynamics_from_samples(robot: RobotModel, s, q, dq, ddq) -> PathDynamics:
+    """The coefficients a, b, c from the path already evaluated on the grid: three RNEA calls a
+    point (the floor of any time-optimal solver on this path).
+
+    Args:
+        robot: the arm.
+        s: (N,) grid.   q, dq, ddq: (N, n) q, q', q'' on it.
+    """
+    rnea, model, data = pin.rnea, robot.model, robot.data
+    N, n = q.shape
+    zero = np.zeros(n)
+    c = np.empty((N, n))
+    a = np.empty((N, n))
+    b = np.empty((N, n))
+    for k in range(N):
+        qk = q[k]
+        ck = rnea(model, data, qk, zero, zero)
+        c[k] = ck
+        a[k] = rnea(model, data, qk, zero, dq[k]) - ck
+        b[k] = rnea(model, data, qk, dq[k], ddq[k]) - ck
+    return PathDynamics(s=np.asarray(s, dtype=float), q=q, dq=dq, ddq=ddq, a=a, b=b, c=c)

@@ -111,7 +111,7 @@ class ConstantTorqueLimits(TorqueLimits):
         import toppra.constraint as tc
 
         return tc.JointTorqueConstraint(
-            robot.rnea,
+            robot.rnea_direct,
             np.column_stack((self.tau_min, self.tau_max)),
             np.zeros(self.tau_max.shape[0]),
             discretization_scheme=tc.DiscretizationType.Interpolation,

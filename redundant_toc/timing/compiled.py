@@ -677,3 +677,34 @@ def curve_lookup(ts, ys, Fs, hs, s_arr):
         tau[i] = ts[k] + x * hs[k]
         sd[i] = _dense_eval(Fs[k], ys[k], x, 1)
     return tau, sd
+
+
+@njit(cache=True)
+def vlc_many(vcoef, knots, mv, s):
+    """sd_v and p = sd_v sd_v' at every s (K,)."""
+    n = s.shape[0]
+    v = np.empty(n)
+    p = np.empty(n)
+    for i in range(n):
+        v[i], p[i] = _vlc(vcoef, knots, mv, s[i])
+    return v, p
+
+
+@njit(cache=True)
+def mvc_terms_many(coef, knots, m, eps, s, h, length, sd_cap):
+    """MVC v, its slope (central differences of width 2h, clipped to the path) and alpha =
+    (f + g)/2 just below it, at every s (K,): switch_points.mvc_slope_terms in one pass."""
+    n = s.shape[0]
+    v = np.empty(n)
+    slope = np.empty(n)
+    alpha = np.empty(n)
+    for i in range(n):
+        x = s[i]
+        hi = min(x + h, length)
+        lo = max(x - h, 0.0)
+        v[i] = _mvc(coef, knots, m, eps, x, sd_cap)
+        slope[i] = (_mvc(coef, knots, m, eps, hi, sd_cap)
+                    - _mvc(coef, knots, m, eps, lo, sd_cap)) / (hi - lo)
+        f, g, _ = _limits(coef, knots, m, eps, x, v[i] * (1.0 - 1e-9))
+        alpha[i] = 0.5 * (f + g)
+    return v, slope, alpha

@@ -145,6 +145,8 @@ class PhasePlane:
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if self.velocity is None:
             return np.full(s.shape, VLC_CAP), np.zeros(s.shape)
+        if compiled_available():
+            return _compiled().vlc_many(self._vcoef, self.s_grid, self.mv, s)
         m = self.mv
         vals = self._vspline(s)
         der = self._vspline(s, 1)

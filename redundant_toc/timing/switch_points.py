@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .phase_plane import PhasePlane
+from .phase_plane import PhasePlane, compiled_available
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,12 @@ SINGULAR_GAP = 1e-6
 
 def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float):
     """MVC speed v, its slope m (central differences of width 2h) and alpha at s (K,)."""
+    if plane.affine and compiled_available():
+        from .compiled import mvc_terms_many
+
+        return mvc_terms_many(plane._coef, plane.s_grid, plane.m, plane._a_eps,
+                              np.atleast_1d(np.asarray(s, dtype=float)), float(h),
+                              plane.length, 1e3)
     v = plane.mvc(s)
     vp = plane.mvc(np.minimum(s + h, plane.length))
     vm = plane.mvc(np.maximum(s - h, 0.0))
