@@ -78,7 +78,10 @@ def constant_parts(parts: Parts) -> Parts:
 
 
 def _median_time(fn, repeats: int):
-    times, out = [], None
+    """Median wall time of ``fn()`` over ``repeats`` calls after one untimed warm-up call (it
+    loads compiled code and fills caches, for both solvers alike), and its last result."""
+    out = fn()
+    times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         out = fn()
@@ -182,9 +185,9 @@ def run_toppra(parts: Parts, grid_points: int, repeats: int = 5, tp_path=None) -
 
 def toppra_settings() -> str:
     """toppra's version and the settings used, for reports."""
-    import toppra
+    from importlib.metadata import version
 
-    return (f"toppra {toppra.__version__}: TOPPRA, SplineInterpolator path, "
+    return (f"toppra {version('toppra')}: TOPPRA, SplineInterpolator path, "
             f"JointTorqueConstraint(pinocchio.rnea, Interpolation), JointVelocityConstraint, "
             f"ParametrizeConstAccel, default solver wrapper")
 

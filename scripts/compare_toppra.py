@@ -1,11 +1,17 @@
-"""Speed at equal accuracy: ours against toppra on the same joint path and the same RNEA.
+"""Speed against toppra at its best, on the same joint path and constraints, in one process.
 
-    python scripts/compare_toppra.py [--examples ...] [--target 1e-4] [--repeats 5]
+    python scripts/compare_toppra.py [--examples ...] [--repeats 7] [--equal-grid 200]
 
-For each example (constant limits +/-T): the reference duration is ours on 10000 grid points;
-each solver's grid is the smallest in its ladder whose duration is within ``--target`` (relative)
-of the reference; both are then timed at that grid (median of ``--repeats`` runs in this process,
-path dynamics included for both).
+toppra gets what its own users give it (redundant_toc.compare): a SplineInterpolator fitted once,
+outside the timing, to our joint path (checked to change its duration by < 1e-6), Pinocchio's
+rnea passed directly, its own JointVelocityConstraint; constant torque limits +/-T. Ours is timed
+on the same footing: path dynamics (three RNEA calls a grid point) + phase plane + solve; the
+evaluation of our joint path on the grid is reported beside. The floor is the three RNEA calls a
+grid point alone. All times are medians of --repeats runs in this process.
+
+Tables: (1) the equal grid (--equal-grid points): floor, ours, toppra, the ratios; (2) equal
+accuracy: each solver at the smallest grid of its ladder within 1e-4 and within 1e-6 of the
+converged duration (ours on --reference-grid points), and the time ratio there.
 """
 
 from __future__ import annotations
@@ -14,19 +20,27 @@ import argparse
 import os
 import platform
 
-from redundant_toc.compare import constant_parts, run_bobrow, run_toppra
+from redundant_toc.compare import (
+    constant_parts,
+    floor_time,
+    run_bobrow,
+    run_toppra,
+    toppra_path,
+    toppra_settings,
+)
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
 
-EXAMPLES = ["example1", "example2", "multi_arc", "multi_line", "multi_circle"]
-OURS_LADDER = [10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 1000]
-TOPPRA_LADDER = [100, 200, 500, 1000, 1500, 2000, 3000, 4000, 6000, 8000, 12000, 16000, 24000]
+EXAMPLES = ["example1", "example2", "multi_arc", "multi_line", "multi_circle",
+            "example1_velocity", "joint_waypoints"]
+OURS_LADDER = [10, 15, 20, 30, 50, 70, 100, 150, 200, 300, 500, 1000, 2000]
+TOPPRA_LADDER = [100, 200, 500, 1000, 2000, 4000, 8000, 16000, 32000]
 
 
 def first_within(run, ladder, ref, target):
+    """The smallest grid of ``ladder`` whose duration is within ``target`` of ``ref``."""
     for n in ladder:
-        r = run(n)
-        if abs(r.duration_s - ref) / ref <= target:
+        if abs(run(n).duration_s - ref) / ref <= target:
             return n
     return None
 
@@ -34,41 +48,52 @@ def first_within(run, ladder, ref, target):
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--examples", nargs="+", default=EXAMPLES)
-    parser.add_argument("--target", type=float, default=1e-4)
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--same-grid", type=int, nargs="*", default=[1000],
-                        help="also time both solvers on these equal grids")
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--equal-grid", type=int, default=200)
+    parser.add_argument("--targets", type=float, nargs="+", default=[1e-4, 1e-6])
+    parser.add_argument("--reference-grid", type=int, default=10000)
+    parser.add_argument("--toppra-ladder", type=int, nargs="+", default=TOPPRA_LADDER)
     args = parser.parse_args(argv)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}; target {args.target:g}, median of {args.repeats}")
-    print("| example | ours grid | ours time (ms) | toppra grid | toppra time (ms) | ours / toppra |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}; medians of {args.repeats}; {toppra_settings()}")
+    rows, ladders = [], []
     for name in args.examples:
         problem = load_problem(name)
         parts = constant_parts(build(problem))
-        ref = run_bobrow(parts, 10000, 1).duration_s
-        n_ours = first_within(lambda n: run_bobrow(parts, n, 1), OURS_LADDER, ref, args.target)
-        n_top = first_within(lambda n: run_toppra(parts, n, 1), TOPPRA_LADDER, ref, args.target)
-        a = run_bobrow(parts, n_ours, args.repeats)
-        if n_top is None:
-            print(f"| {problem.name} | {n_ours} | {a.solve_time_s * 1e3:.1f} | > {TOPPRA_LADDER[-1]} | - | - |")
-            continue
-        b = run_toppra(parts, n_top, args.repeats)
-        print(f"| {problem.name} | {n_ours} | {a.solve_time_s * 1e3:.1f} | {n_top} | "
-              f"{b.solve_time_s * 1e3:.1f} | {a.solve_time_s / b.solve_time_s:.3f} |")
-    if not args.same_grid:
-        return
-    print("\nequal grids: | example | grid | ours error | ours time (ms) | toppra error | toppra time (ms) |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for name in args.examples:
-        problem = load_problem(name)
-        parts = constant_parts(build(problem))
-        ref = run_bobrow(parts, 10000, 1).duration_s
-        for n in args.same_grid:
-            a, b = run_bobrow(parts, n, args.repeats), run_toppra(parts, n, args.repeats)
-            print(f"| {problem.name} | {n} | {abs(a.duration_s - ref) / ref:.1e} | "
-                  f"{a.solve_time_s * 1e3:.1f} | {abs(b.duration_s - ref) / ref:.1e} | "
-                  f"{b.solve_time_s * 1e3:.1f} |")
+        tp_path, samples, effect = toppra_path(parts)
+        n = args.equal_grid
+        floor = floor_time(parts, n, args.repeats)
+        ours = run_bobrow(parts, n, args.repeats)
+        theirs = run_toppra(parts, n, args.repeats, tp_path)
+        fit = "its own spline" if samples is None else f"{samples} samples ({effect:.0e})"
+        rows.append((name, floor, ours, theirs, fit))
+        ref = run_bobrow(parts, args.reference_grid, 1).duration_s
+        for target in args.targets:
+            n_ours = first_within(lambda k: run_bobrow(parts, k, 1), OURS_LADDER, ref, target)
+            n_top = first_within(lambda k: run_toppra(parts, k, 1, tp_path),
+                                 args.toppra_ladder, ref, target)
+            a = run_bobrow(parts, n_ours, args.repeats) if n_ours else None
+            b = run_toppra(parts, n_top, args.repeats, tp_path) if n_top else None
+            ladders.append((name, target, n_ours, a, n_top, b))
+
+    print(f"\nequal grid ({args.equal_grid} points), times in ms:\n")
+    print("| example | floor (3 RNEA/point) | ours | ours / floor | toppra | ours / toppra | "
+          "our joint path on the grid | toppra's path fit |")
+    print("|---|---:|---:|---:|---:|---:|---:|---|")
+    for name, floor, ours, theirs, fit in rows:
+        print(f"| {name} | {floor * 1e3:.2f} | {ours.solve_time_s * 1e3:.2f} | "
+              f"{ours.solve_time_s / floor:.1f} | {theirs.solve_time_s * 1e3:.2f} | "
+              f"{ours.solve_time_s / theirs.solve_time_s:.2f} | {ours.path_time_s * 1e3:.1f} | "
+              f"{fit} |")
+    print(f"\nequal accuracy (reference: ours on {args.reference_grid} points), times in ms:\n")
+    print("| example | target | ours grid | ours | toppra grid | toppra | ours / toppra |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for name, target, n_ours, a, n_top, b in ladders:
+        ours_cells = f"{n_ours} | {a.solve_time_s * 1e3:.2f}" if a else "- | -"
+        top_cells = (f"{n_top} | {b.solve_time_s * 1e3:.1f}" if b
+                     else f"> {args.toppra_ladder[-1]} | -")
+        ratio = f"{a.solve_time_s / b.solve_time_s:.4f}" if a and b else "-"
+        print(f"| {name} | {target:g} | {ours_cells} | {top_cells} | {ratio} |")
 
 
 if __name__ == "__main__":
