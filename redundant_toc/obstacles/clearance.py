@@ -1,4 +1,4 @@
-r"""Clearance between the links and the obstacles (SPEC section 7).
+r"""Clearance between the links and the obstacles (docs/theory.md §4.1).
 
 The clearance of link j from obstacle k is the distance from the link *segment* (joint j to joint
 j + 1, the last joint to the tip; not only its end points) to the obstacle's centre, minus the
@@ -22,7 +22,6 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from ..errors import CollisionError, fmt_q
 from .obstacle import Obstacle
@@ -208,6 +207,7 @@ def compute_clearance(
             )
 
         lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
+        from scipy.optimize import minimize_scalar  # imported here: only this step needs it
         res = minimize_scalar(link_clearance, bounds=(lo, hi), method="bounded",
                               options={"xatol": 1e-8})
         if res.fun < best:
@@ -253,6 +253,7 @@ def time_at(profile, s_m: float) -> float:
         return 0.0
     if gap(T) <= 0.0:
         return T
+    from scipy.optimize import brentq  # imported here: only this step needs it
     return float(brentq(gap, 0.0, T, xtol=1e-10))
 
 

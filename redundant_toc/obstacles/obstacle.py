@@ -1,4 +1,4 @@
-r"""Obstacles in the task plane (SPEC section 7) and the checks on where they are.
+r"""Obstacles in the task plane (docs/theory.md §4) and the checks on where they are.
 
 An obstacle is a circle (a point when its radius is 0) in the task coordinates: (x, y) for the
 planar reference arm (a sphere for a 3-D task). The inverse-kinematic function
@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import ObstacleError, ObstacleSpecError, fmt_q
 
@@ -88,7 +87,7 @@ class Obstacle:
                 raise ObstacleSpecError(
                     f"obstacle power a_{zero[0]} = 0: s^0 = 1 has no gradient, so "
                     f"[J; grad F] is singular; use a_i > 1 for a push that fades with distance "
-                    f"or 0 < a_i < 1 for a stronger one (SPEC section 7)"
+                    f"or 0 < a_i < 1 for a stronger one (docs/theory.md §4.3)"
                 )
             set_(self, "powers", a)
         if self.weights is not None and self.powers is not None:
@@ -132,6 +131,8 @@ def check_obstacle_sizes(obstacles: Sequence[Obstacle], links: int, task_dim: in
 
 def path_distance(task_path, center: np.ndarray, samples: int = 2001) -> tuple[float, float]:
     """Smallest distance (m) from the task path to ``center`` and the s (m) where it occurs."""
+    from scipy.optimize import minimize_scalar
+
     s = np.linspace(0.0, task_path.length, samples)
     dist = np.linalg.norm(task_path.position(s) - center, axis=1)
     k = int(np.argmin(dist))

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import ObstacleError, fmt_q
 from .clearance import obstacle_arrays, segment_clearances
@@ -144,6 +143,7 @@ def scan_self_motion(
                     return _OUTSIDE
                 return -float(clearance(qt).min())
 
+            from scipy.optimize import minimize_scalar  # imported here: only this step needs it
             res = minimize_scalar(neg, bounds=(-step, step), method="bounded",
                                   options={"xatol": 1e-6})
             if res.fun < _OUTSIDE and -res.fun > top:

@@ -1,4 +1,4 @@
-r"""Finding the constants of the inverse-kinematic function for the user (SPEC section 7).
+r"""Finding the constants of the inverse-kinematic function for the user (docs/theory.md §4.5).
 
 The weights alpha, powers a and (beta1, beta2) that an obstacle table omits are searched for the
 largest minimum clearance (over links, obstacles and the path) of the inverse-function joint path
@@ -29,7 +29,6 @@ from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.stats import qmc
 
 from ..errors import ObstacleError, RedundantTocError
 from ..obstacles.clearance import clearance_on_grid
@@ -251,6 +250,7 @@ def tune_obstacle_constants(
         )
         seeds = [space.encode_rule(p) for p in patterns][: budget // 2]
         global_count = max(budget * 3 // 5 - len(seeds), 0)
+        from scipy.stats import qmc  # imported here: only this step needs it
         sobol = qmc.Sobol(d=space.dim, scramble=True, seed=seed)
         samples = sobol.random_base2(int(np.ceil(np.log2(max(global_count, 1)))))[:global_count]
         for x in itertools.chain(seeds, samples):
