@@ -1,4 +1,4 @@
-r"""Verification by simulation (SPEC section 8; the source's Ch. 6).
+r"""Verification by simulation (docs/theory.md §11; the source's Ch. 6).
 
 Drive a simulated arm with the planned torques and compare its motion with the plan:
 
@@ -23,6 +23,29 @@ piecewise between switch times; inside a piece the torque is smooth and an adapt
 integrator (scipy's DOP853 by default, tight tolerances) is accurate. Within a piece the plan is
 always evaluated on that piece's own side of the switch (the left limit at the piece's end).
 
+**Torque saturation.** The physical arm cannot exceed its torque limits, so the commanded torque
+(plan, plus the feedback correction) is clipped at the bounds of the trajectory's torque
+constraint evaluated at the *simulated* state, ``trajectory.torque_limits.bounds(q, qd)`` (they
+depend on qd for velocity-dependent limits). Open loop the command is the plan's torque, within
+its bounds by construction (up to the plan's check tolerance, 0.1 % of the half-width), so the
+clipping changes it by at most that much. Each run reports how long it saturated (the command
+beyond a bound by more than :data:`SATURATION_RTOL` of the half-width, measured on the recorded
+samples) and the largest excess of the unsaturated command over a bound, per joint. A
+time-optimal plan keeps some joint at a bound at every instant, so it leaves no margin for a
+correction in that direction: from a perturbed start that joint saturates for most of the motion
+and the computed-torque feedback, deprived of the correction it asks for, can end farther from the
+path than open loop. ``SimulationOptions(saturate=False)`` shows what the law does with unlimited
+torque.
+
+**Bounded work.** The cost is about half a millisecond per right-hand-side evaluation (the plan is
+sampled at every one), and feedback needs about a thousand (a slow motion) to six thousand (the
+reference examples) evaluations per second of motion; unbounded, a valid 1212 s motion ran
+past ten minutes. A motion longer than :data:`MAX_DURATION_S` (120 s) is refused before
+integrating (:class:`~.errors.OptionError`, exit code 2), and a run that needs more than
+:data:`MAX_EVALUATIONS` evaluations (a long fast motion, or a stiff feedback such as a very high
+omega_n) is stopped with the same error, so one ``simulate`` (two runs) stays within a few
+minutes (a 110 s motion: 52 s). Both caps are fields of :class:`SimulationOptions`.
+
 Notation: t in s; q (K, n) rad, qd rad/s, tau N*m; task points (K, m) m.
 """
 
@@ -35,8 +58,19 @@ from typing import Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .errors import SolverError
+from .errors import OptionError, SolverError
 from .trajectory import Trajectory
+
+#: longest motion simulated, s (a documented cap on the work: about 0.5 ms per evaluation)
+MAX_DURATION_S = 120.0
+
+#: right-hand-side evaluations one run may take before it is stopped
+MAX_EVALUATIONS = 300_000
+
+#: a command beyond a bound by more than this fraction of the bound's half-width counts as
+#: saturated (the plan's own check tolerance, so the open-loop clipping of a bang-bang plan
+#: does not count)
+SATURATION_RTOL = 1e-3
 
 
 class SimulationMode(str, enum.Enum):
@@ -81,9 +115,15 @@ class SimulationOptions:
         atol: absolute tolerance, in rad and rad/s.
         output_rate_hz: rate of the recorded samples, Hz (switch times and the end are added).
         gains: feedback gains (feedback mode only).
-        initial_offset_rad: (n,) added to q0 at the start of the simulated motion, rad (empty:
-            none). A perturbation shows what the feedback does: open loop the error persists
-            and grows, with feedback it decays at the rate omega_n.
+        initial_offset_rad: (n,) or (1,) added to q0 at the start of the simulated motion, rad
+            (empty: none). A perturbation shows what the feedback does: open loop the error
+            persists and grows; with unlimited torque the feedback removes it at the rate
+            omega_n, within the torque limits it saturates (see the module docstring).
+        saturate: clip the command at the torque bounds at the simulated state (the physical
+            arm); False applies it unclipped, an arm without torque limits, to study the law
+            itself (the saturation figures are still measured).
+        max_duration_s: longest motion simulated, s; a longer one is refused.
+        max_evaluations: right-hand-side evaluations one run may take; beyond, it is stopped.
     """
 
     method: str = "DOP853"
@@ -92,6 +132,36 @@ class SimulationOptions:
     output_rate_hz: float = 1000.0
     gains: FeedbackGains = field(default_factory=FeedbackGains)
     initial_offset_rad: tuple[float, ...] = ()
+    saturate: bool = True
+    max_duration_s: float = MAX_DURATION_S
+    max_evaluations: int = MAX_EVALUATIONS
+
+
+@dataclass(frozen=True)
+class TorqueSaturation:
+    """How long and how far a run's commanded torque went beyond its bounds.
+
+    Attributes:
+        saturated_time_s: time during which some joint's command was beyond a bound by more
+            than :data:`SATURATION_RTOL` of its half-width (trapezoid on the recorded samples), s.
+        saturated_fraction: ``saturated_time_s`` over the motion's duration.
+        max_excess_nm: (n,) per joint, the largest excess of the unsaturated command over a
+            bound, N*m (0 where it never went beyond).
+        clipped: whether the command was clipped at the bounds (``SimulationOptions.saturate``).
+    """
+
+    saturated_time_s: float
+    saturated_fraction: float
+    max_excess_nm: tuple[float, ...]
+    clipped: bool = True
+
+    def to_dict(self) -> dict:
+        return {
+            "clipped": self.clipped,
+            "saturated_time_s": self.saturated_time_s,
+            "saturated_fraction": self.saturated_fraction,
+            "max_excess_nm": list(self.max_excess_nm),
+        }
 
 
 @dataclass(frozen=True)
@@ -102,8 +172,13 @@ class SimulationResult:
         mode: the torque law.
         t: (K,) sample times, s (uniform at the output rate, plus switch times and t_f).
         q, qd: (K, n) simulated joint angles (rad) and velocities (rad/s).
-        tau: (K, n) torques applied to the simulated arm at ``t``, N*m (in open loop exactly the
-            plan's; at a switch time the torque after the switch).
+        tau: (K, n) torques applied to the simulated arm at ``t``: the command clipped at the
+            bounds at the simulated state, N*m (at a switch time the torque after the switch).
+        tau_commanded: (K, n) the torque law's command before saturation, N*m (open loop
+            exactly the plan's).
+        tau_plan: (K, n) the plan's torque at ``t``, N*m.
+        tau_min, tau_max: (K, n) the torque bounds at the simulated (q, qd), N*m; None when the
+            trajectory has no torque constraint (then nothing is clipped).
         q_plan: (K, n) planned joint angles, rad.
         task_point_m: (K, m) simulated end-effector position fk(q), m.
         planned_point_m: (K, m) planned task point r(s(t)), m.
@@ -111,8 +186,11 @@ class SimulationResult:
         max_path_deviation_m: max over t of |fk(q(t)) - r(s(t))|, m.
         final_position_error_m: |fk(q(t_f)) - r(s_f)|, m.
         final_speed_rad_s: max over joints of |qd(t_f)|, rad/s (the plan ends at rest).
-        max_feedback_torque_nm: max over t and joints of |tau - tau_plan|, N*m (0 open loop).
+        max_feedback_torque_nm: max over t and joints of the commanded correction
+            |tau_commanded - tau_plan|, before saturation, N*m (0 open loop).
         evaluations: number of right-hand-side evaluations of the integrator.
+        saturation: how long and how far the command went beyond the bounds; None without a
+            torque constraint.
         gains: the feedback gains, or None in open loop.
     """
 
@@ -121,6 +199,10 @@ class SimulationResult:
     q: np.ndarray
     qd: np.ndarray
     tau: np.ndarray
+    tau_commanded: np.ndarray
+    tau_plan: np.ndarray
+    tau_min: Optional[np.ndarray]
+    tau_max: Optional[np.ndarray]
     q_plan: np.ndarray
     task_point_m: np.ndarray
     planned_point_m: np.ndarray
@@ -130,6 +212,7 @@ class SimulationResult:
     final_speed_rad_s: float
     max_feedback_torque_nm: float
     evaluations: int
+    saturation: Optional[TorqueSaturation] = None
     gains: Optional[FeedbackGains] = None
 
     @property
@@ -146,6 +229,7 @@ class SimulationResult:
             "final_speed_rad_s": self.final_speed_rad_s,
             "max_feedback_torque_nm": self.max_feedback_torque_nm,
             "evaluations": self.evaluations,
+            "torque_saturation": None if self.saturation is None else self.saturation.to_dict(),
         }
         if self.gains is not None:
             d["natural_frequency_rad_s"] = self.gains.natural_frequency_rad_s
@@ -164,7 +248,8 @@ class SimulationReport:
         method: integrator used.
         open_loop: the open-loop run.
         feedback: the feedback run.
-        initial_offset_rad: the perturbation of q0 both runs started from, rad (empty: none).
+        initial_offset_rad: the perturbation of q0 both runs started from, rad (empty: none;
+            written as null in the JSON).
     """
 
     name: str
@@ -181,7 +266,7 @@ class SimulationReport:
             "duration_s": self.duration_s,
             "switch_times_s": list(self.switch_times_s),
             "method": self.method,
-            "initial_offset_rad": list(self.initial_offset_rad),
+            "initial_offset_rad": list(self.initial_offset_rad) or None,
             SimulationMode.OPEN_LOOP.value: self.open_loop.summary(),
             SimulationMode.FEEDBACK.value: self.feedback.summary(),
         }
@@ -190,40 +275,114 @@ class SimulationReport:
 class TorqueLaw:
     r"""The torque applied to the simulated arm at time t and state (q, qd), (n,) in N*m.
 
-    Open loop it is the plan's torque, ``trajectory.sample(t).tau``; with feedback the
-    computed-torque term M(q)(K_p e + K_d e') is added. Both the integrator and the recorded
-    result call :meth:`torque`, so what the result reports is what drove the arm.
+    The command (:meth:`command`) is open loop the plan's torque, ``trajectory.sample(t).tau``;
+    with feedback the computed-torque term M(q)(K_p e + K_d e') is added. The applied torque
+    (:meth:`torque`) is the command clipped at the torque bounds at the simulated (q, qd). The
+    integrator calls :meth:`torque` and the recorded result :meth:`commands` (the same law on
+    many samples at once), so what the result reports is what drove the arm.
 
     Args:
         trajectory: the plan.
         mode: open loop or feedback.
         gains: feedback gains (ignored in open loop).
+        saturate: clip at the bounds (nothing to clip without a torque constraint).
     """
 
-    def __init__(self, trajectory: Trajectory, mode: SimulationMode, gains: FeedbackGains) -> None:
+    def __init__(
+        self, trajectory: Trajectory, mode: SimulationMode, gains: FeedbackGains,
+        saturate: bool = True,
+    ) -> None:
         self.trajectory = trajectory
         self.robot = trajectory.robot
         self.mode = SimulationMode(mode)
         self.gains = gains
+        self.limits = trajectory.torque_limits
+        self.saturate = saturate and self.limits is not None
 
-    def torque(
+    def command(
         self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: Optional[float] = None
     ) -> np.ndarray:
-        """Torque (n,) in N*m at time t (s) for the simulated state q (rad), qd (rad/s).
+        """Commanded torque (n,) in N*m, before saturation, at time t (s) and state q, qd.
 
         Args:
             t: time, s.
-            q, qd: simulated joint angles and velocities, (n,).
+            q, qd: simulated joint angles (rad) and velocities (rad/s), (n,).
             t_cap: the plan is sampled at min(t, t_cap): the integrator of a piece that ends at
                 a switch passes the time just before it, so it never sees the next piece's torque.
         """
         plan = self.trajectory.sample(t if t_cap is None else min(t, t_cap))
-        tau = plan.tau[0]
-        if self.mode is SimulationMode.OPEN_LOOP:
+        return self._law(plan.tau, plan.q, plan.qd, q[None, :], qd[None, :])[0]
+
+    def torque(
+        self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: Optional[float] = None
+    ) -> np.ndarray:
+        """Applied torque (n,) in N*m: :meth:`command` clipped at the bounds at (q, qd)."""
+        tau = self.command(t, q, qd, t_cap)
+        if not self.saturate:
             return tau
-        e = plan.q[0] - q
-        ed = plan.qd[0] - qd
-        return tau + self.robot.mass_matrix(q) @ (self.gains.kp * e + self.gains.kd * ed)
+        lo, hi = self.limits.bounds(q, qd)
+        return np.clip(tau, lo, hi)
+
+    def commands(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray):
+        """The law on K samples at once (the plan after a switch at a switch time).
+
+        Args:
+            t: (K,) times, s.
+            q, qd: (K, n) simulated joint angles (rad) and velocities (rad/s).
+
+        Returns:
+            (plan, command, lo, hi): the plan's :class:`~.trajectory.TrajectorySample` at t,
+            the (K, n) command before saturation, and the (K, n) bounds at (q, qd) in N*m
+            (None, None without a torque constraint).
+        """
+        plan = self.trajectory.sample(t)
+        command = self._law(plan.tau, plan.q, plan.qd, q, qd)
+        if self.limits is None:
+            return plan, command, None, None
+        lo, hi = self.limits.bounds(q, qd)
+        shape = command.shape
+        return plan, command, np.array(np.broadcast_to(lo, shape)), np.array(
+            np.broadcast_to(hi, shape))
+
+    def _law(self, tau_plan, q_plan, qd_plan, q, qd) -> np.ndarray:
+        """(K, n) command from the plan's tau, q, qd and the simulated q, qd, all (K, n)."""
+        if self.mode is SimulationMode.OPEN_LOOP:
+            return tau_plan
+        accel = self.gains.kp * (q_plan - q) + self.gains.kd * (qd_plan - qd)  # rad/s^2
+        return tau_plan + np.array(
+            [self.robot.mass_matrix(qk) @ ak for qk, ak in zip(q, accel)])
+
+
+def torque_saturation(
+    t: np.ndarray, command: np.ndarray, lo: np.ndarray, hi: np.ndarray, clipped: bool = True
+) -> TorqueSaturation:
+    """How long and how far the command (K, n) went beyond the bounds lo, hi (K, n), N*m.
+
+    Args:
+        t: (K,) sample times, s (increasing).
+        command: (K, n) torque before saturation, N*m.
+        lo, hi: (K, n) bounds, N*m.
+        clipped: whether the simulation clipped the command (recorded in the result).
+    """
+    excess = np.maximum(command - hi, lo - command).clip(min=0.0)  # N*m, 0 inside
+    tolerance = SATURATION_RTOL * 0.5 * (hi - lo)
+    saturated = np.any(excess > tolerance, axis=1).astype(float)
+    time_s = float(np.sum(np.diff(t) * 0.5 * (saturated[1:] + saturated[:-1])))
+    span = float(t[-1] - t[0])
+    return TorqueSaturation(
+        saturated_time_s=time_s,
+        saturated_fraction=time_s / span if span > 0.0 else 0.0,
+        max_excess_nm=tuple(float(x) for x in excess.max(axis=0)),
+        clipped=clipped,
+    )
+
+
+class _OverBudget(Exception):
+    """Raised inside the right-hand side when a run has used its evaluations."""
+
+    def __init__(self, t_s: float) -> None:
+        super().__init__(t_s)
+        self.t_s = float(t_s)
 
 
 def switch_times(trajectory: Trajectory) -> tuple[float, ...]:
@@ -270,12 +429,21 @@ def simulate(
         The simulated motion and its errors against the plan.
 
     Raises:
+        OptionError: the motion is longer than ``options.max_duration_s``, or the run needs more
+            than ``options.max_evaluations`` right-hand-side evaluations.
         SolverError: the integrator fails in a piece (message names the piece and time).
     """
     mode = SimulationMode(mode)
     robot = trajectory.robot
-    law = TorqueLaw(trajectory, mode, options.gains)
+    law = TorqueLaw(trajectory, mode, options.gains, options.saturate)
     t_f = trajectory.duration_s
+    if t_f > options.max_duration_s:
+        raise OptionError(
+            f"the motion lasts {t_f:.1f} s; the simulation covers motions up to "
+            f"{options.max_duration_s:g} s (SimulationOptions.max_duration_s; about 0.5 ms per "
+            f"evaluation, thousands per second of motion): simulate a shorter or faster motion, "
+            f"or skip the simulation (plot --no-simulation)"
+        )
     bounds = (0.0, *switch_times(trajectory), t_f)
     n = robot.nq
     q0 = np.array(trajectory.path.q_start, dtype=float)
@@ -284,7 +452,7 @@ def simulate(
         q0 = q0 + offset
     y = np.concatenate((q0, np.zeros(n)))  # at rest
     t_parts, y_parts = [], []
-    evaluations = 0
+    calls = 0  # right-hand-side evaluations so far, against options.max_evaluations
     pieces = len(bounds) - 1
     for k in range(pieces):
         t0, t1 = bounds[k], bounds[k + 1]
@@ -293,24 +461,35 @@ def simulate(
         t_cap = t1 if last else float(np.nextafter(t1, -np.inf))
 
         def rhs(t, x, t_cap=t_cap):
+            nonlocal calls
+            calls += 1
+            if calls > options.max_evaluations:
+                raise _OverBudget(t)
             q, qd = x[:n], x[n:]
             return np.concatenate((qd, robot.aba(q, qd, law.torque(t, q, qd, t_cap))))
 
-        sol = solve_ivp(
-            rhs,
-            (t0, t1),
-            y,
-            method=options.method,
-            rtol=options.rtol,
-            atol=options.atol,
-            dense_output=True,
-        )
+        try:
+            sol = solve_ivp(
+                rhs,
+                (t0, t1),
+                y,
+                method=options.method,
+                rtol=options.rtol,
+                atol=options.atol,
+                dense_output=True,
+            )
+        except _OverBudget as stop:
+            raise OptionError(
+                f"the {mode.value} simulation needed more than {options.max_evaluations} "
+                f"evaluations (SimulationOptions.max_evaluations) and was stopped at "
+                f"t = {stop.t_s:.4f} s of {t_f:.4f} s; a lower feedback natural frequency "
+                f"(--natural-frequency) or a shorter motion needs fewer"
+            ) from None
         if sol.status != 0:
             raise SolverError(
                 f"the simulation failed in piece {k + 1} of {pieces} (t = {t0:.6f} .. "
                 f"{t1:.6f} s) near t = {sol.t[-1]:.6f} s: {sol.message}"
             )
-        evaluations += int(sol.nfev)
         ts = _output_times(t0, t1, options.output_rate_hz, last)
         t_parts.append(ts)
         y_parts.append(sol.sol(ts).T)
@@ -318,8 +497,8 @@ def simulate(
     t = np.concatenate(t_parts)
     Y = np.vstack(y_parts)
     q, qd = Y[:, :n], Y[:, n:]
-    plan = trajectory.sample(t)
-    tau = np.array([law.torque(tk, qk, qdk) for tk, qk, qdk in zip(t, q, qd)])
+    plan, command, lo, hi = law.commands(t, q, qd)
+    tau = np.clip(command, lo, hi) if law.saturate else command
     task = robot.fk_many(q)
     planned = task_path.position(plan.s)
     deviation = np.linalg.norm(task - planned, axis=1)
@@ -329,6 +508,10 @@ def simulate(
         q=q,
         qd=qd,
         tau=tau,
+        tau_commanded=command,
+        tau_plan=plan.tau,
+        tau_min=lo,
+        tau_max=hi,
         q_plan=plan.q,
         task_point_m=task,
         planned_point_m=planned,
@@ -338,8 +521,9 @@ def simulate(
             np.linalg.norm(task[-1] - task_path.position(np.array([task_path.length]))[0])
         ),
         final_speed_rad_s=float(np.abs(qd[-1]).max()),
-        max_feedback_torque_nm=float(np.abs(tau - plan.tau).max()),
-        evaluations=evaluations,
+        max_feedback_torque_nm=float(np.abs(command - plan.tau).max()),
+        evaluations=calls,
+        saturation=None if lo is None else torque_saturation(t, command, lo, hi, law.saturate),
         gains=options.gains if mode is SimulationMode.FEEDBACK else None,
     )
 

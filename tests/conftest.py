@@ -19,7 +19,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "scripts"))
 EXAMPLES = REPO / "examples"
 
-#: SPEC section 9: (theta0 in rad, line direction), both lines 0.5 m long
+#: docs/theory.md §12: (theta0 in rad, line direction), both lines 0.5 m long
 REFERENCE_LINES = {
     "example1": ((0.12, 0.406, 0.659), (0.0, -1.0)),
     "example2": ((-0.1, 1.079, 1.89), (-1.0, 0.0)),

@@ -45,7 +45,7 @@ def extra_paths(robot):
 
 @pytest.mark.parametrize("example", ["example1", "example2"])
 def test_constant_limits_agree_with_toppra(robot, reference_paths, example):
-    """SPEC section 6: toppra on the same joint path agrees as its grid is refined."""
+    """docs/theory.md §10.3: toppra on the same joint path agrees as its grid is refined."""
     path = reference_paths[example]
     ours, _ = solve_on(robot, path, LIMITS["constant"])
     theirs = solve_toppra(robot, path, LIMITS["constant"], 2000)

@@ -172,7 +172,7 @@ def example_parts():
 @pytest.mark.parametrize("kind", LIMITS)
 @pytest.mark.parametrize("example", ["example1", "example2"])
 def test_examples_match_the_default_integrator(example_parts, example, kind):
-    """SPEC examples 1 and 2: same duration (1e-8 relative), same switch (1e-8 m), same motion."""
+    """Examples 1 and 2: same duration (1e-8 relative), same switch (1e-8 m), same motion."""
     parts = example_parts[example]
     path = parts.joint_path
     dyn = compute_path_dynamics(parts.robot, path, np.linspace(0.0, path.length, 400))

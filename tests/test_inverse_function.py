@@ -1,4 +1,4 @@
-"""The inverse-kinematic function (SPEC section 7): grad F and its path derivative against finite
+"""The inverse-kinematic function (docs/theory.md §4.3): grad F and its path derivative against finite
 differences, the joint path it defines, and example 3 against the source's figures and toppra."""
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
-Q0 = np.array([0.12, 0.406, 0.659])  # SPEC section 9, examples 1 and 3
+Q0 = np.array([0.12, 0.406, 0.659])  # docs/theory.md §12, examples 1 and 3
 SOURCE_OBSTACLE = Obstacle((0.6, -0.3), 0.0, (1.0, 1.0, -1.0), (1.0, 1.0, 1.0), (0.0, 0.0))
 
 
@@ -128,7 +128,7 @@ def test_conditioning_is_zero_when_grad_F_is_a_row_of_J(robot):
     assert conditioning(J, null) == pytest.approx(1.0)
 
 
-# ---------------------------------------------------------------- example 3 (SPEC section 9)
+# ---------------------------------------------------------------- example 3 (docs/theory.md §12)
 @pytest.fixture(scope="module")
 def example3():
     problem = load_problem(EXAMPLES / "example3.toml")
@@ -142,7 +142,7 @@ def example3():
 def test_example3_clearance_matches_the_source(example3, chain):
     pinv = example3["pseudoinverse"][1].avoidance.clearance
     inv = example3["inverse_function"][1].avoidance.clearance
-    # SPEC section 7: the pseudoinverse passes about 6 cm from the point, link 2 nearest
+    # docs/theory.md §4.6: the pseudoinverse passes about 6 cm from the point, link 2 nearest
     assert pinv.min_clearance_m < 0.07 and pinv.worst.link == "link2"
     # with alpha = (1, 1, -1), a = 1, beta = 0 every link stays at least 15 cm (about 20 cm) away
     assert inv.min_clearance_m >= 0.15
@@ -157,7 +157,7 @@ def test_example3_time_optimal_motion_is_faster_with_the_inverse_function(exampl
     pinv = solve(*example3["pseudoinverse"][:1], parts=example3["pseudoinverse"][1]).report
     inv = solve(*example3["inverse_function"][:1], parts=example3["inverse_function"][1]).report
     assert inv.max_path_error_m <= 1e-6 and pinv.max_path_error_m <= 1e-6
-    assert inv.duration_s < pinv.duration_s  # SPEC section 7, the source's section 5.3.1
+    assert inv.duration_s < pinv.duration_s  # docs/theory.md §4.6, the source's section 5.3.1
     assert inv.resolution_method == "inverse_function"
     assert inv.min_clearance_m >= 0.15 and len(inv.clearance_by_link_m) == 3
     assert "link2           0.2018 m to obstacle 1" in format_clearance(inv)

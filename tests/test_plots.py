@@ -20,7 +20,7 @@ EXPECTED_PX = {
     "phase_plane": (800, 800),
     "joints": (800, 700),
     "torques": (800, 800),
-    "tracking": (800, 500),
+    "tracking": (800, 900),
 }
 
 #: example 1 always; an obstacle example (example 3) when it is shipped
@@ -103,3 +103,130 @@ def test_missing_matplotlib_is_one_line_with_a_hint(tmp_path):
     assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1
     assert "pip install" in proc.stderr and "matplotlib" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+# --------------------------------------------------------------------- figure contents
+
+
+@pytest.fixture(scope="module")
+def plt():
+    from redundant_toc.viz.plots import _pyplot
+
+    return _pyplot()
+
+
+@pytest.fixture(scope="module")
+def velocity_solution():
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+
+    return solve(load_problem(EXAMPLES / "example1_velocity.toml"), grid_points=300)
+
+
+def _zoom_windows(fig):
+    """(xlim, ylim) of the zoom panels (every axes after the overview)."""
+    return [(ax.get_xlim(), ax.get_ylim()) for ax in fig.axes[1:]]
+
+
+def test_phase_plane_zooms_on_the_switch_points(plt, velocity_solution):
+    from redundant_toc.viz.plots import ZOOM_HALF_WIDTH, phase_plane_figure
+
+    sol = velocity_solution
+    switches = sol.profile.switches
+    assert len(switches) == 2  # onto the velocity limit, then the crossing
+    fig = phase_plane_figure(plt, sol)
+    try:
+        overview = fig.axes[0]
+        labels = [line.get_label() for line in overview.get_lines()]
+        assert "velocity-limit curve (VLC)" in labels
+        windows = _zoom_windows(fig)
+        assert len(windows) == 2  # the two switches are 0.34 m apart: one zoom each
+        length = sol.profile.plane.length
+        top = overview.get_ylim()[1]
+        for sw, ((x0, x1), (y0, y1)) in zip(sorted(switches, key=lambda w: w.s_m), windows):
+            assert x0 <= sw.s_m <= x1 and y0 <= sw.sd_m_per_s <= y1
+            assert x1 - x0 <= 2.0 * ZOOM_HALF_WIDTH * length + 1e-12  # a real zoom in s ...
+            assert y1 - y0 < 0.1 * top  # ... and in sd (the MVC is ~10 times the profile)
+        for ax in fig.axes[1:]:  # the VLC is drawn in the zooms too
+            assert any(line.get_linestyle() == "-." for line in ax.get_lines())
+    finally:
+        plt.close(fig)
+
+
+def test_phase_plane_zooms_cover_every_switch(plt):
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+    from redundant_toc.viz.plots import MAX_ZOOMS, phase_plane_figure
+
+    sol = solve(load_problem(EXAMPLES / "multi_circle.toml"), grid_points=300)
+    fig = phase_plane_figure(plt, sol)
+    try:
+        windows = _zoom_windows(fig)
+        assert 1 < len(windows) <= MAX_ZOOMS
+        for sw in sol.profile.switches:
+            assert any(x0 <= sw.s_m <= x1 and y0 <= sw.sd_m_per_s <= y1
+                       for (x0, x1), (y0, y1) in windows), sw
+        # no MVC-high panel any more: every zoom is lower than the overview
+        assert all(y1 - y0 < fig.axes[0].get_ylim()[1] for _, (y0, y1) in windows)
+    finally:
+        plt.close(fig)
+
+
+def test_phase_plane_without_switches_has_no_zoom(plt, velocity_solution):
+    from types import SimpleNamespace
+
+    from redundant_toc.viz.plots import phase_plane_figure
+
+    profile = velocity_solution.profile
+    bare = SimpleNamespace(duration_s=profile.duration_s, plane=profile.plane,
+                           curves=profile.curves, switches=(), sample=profile.sample)
+    fig = phase_plane_figure(plt, SimpleNamespace(
+        profile=bare, parts=velocity_solution.parts, solver="bobrow", grid_points=300))
+    try:
+        assert len(fig.axes) == 1
+    finally:
+        plt.close(fig)
+
+
+def test_torques_figure_without_torque_bounds(plt, velocity_solution):
+    """A trajectory with no torque constraint (here: velocity limits only) has no band."""
+    from types import SimpleNamespace
+
+    from redundant_toc.constraints.torque import TorqueLimits
+    from redundant_toc.trajectory import Trajectory
+    from redundant_toc.viz.plots import torques_figure
+
+    traj = velocity_solution.trajectory
+    others = [c for c in traj.constraints if not isinstance(c, TorqueLimits)]
+    bare = Trajectory(traj.robot, traj.path, others, traj.profile)
+    assert bare.sample([0.0]).tau_min is None
+    fig = torques_figure(plt, SimpleNamespace(trajectory=bare, parts=velocity_solution.parts))
+    try:
+        assert len(fig.axes) == traj.robot.nq
+        assert not any(ax.collections for ax in fig.axes)  # no fill_between band
+        assert "no torque constraint" in fig._suptitle.get_text()
+    finally:
+        plt.close(fig)
+
+
+def test_tracking_figure_shows_torques_against_the_bounds(plt):
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+    from redundant_toc.simulation import SimulationOptions, simulate_solution
+    from redundant_toc.viz.plots import tracking_figure
+
+    sol = solve(load_problem(EXAMPLES / "example2.toml"), grid_points=300)
+    sim = simulate_solution(sol, SimulationOptions(initial_offset_rad=(1e-3,)))
+    fig = tracking_figure(plt, sol, sim)
+    try:
+        assert len(fig.axes) == 1 + sol.parts.robot.nq
+        labels = {t.get_text() for legend in fig.legends for t in legend.get_texts()}
+        assert {"saturated", "feedback command (before saturation)",
+                "feedback torque applied"} <= labels
+        # the applied torque drawn on joint 1 stays inside the dashed bounds drawn there
+        ax = fig.axes[1]
+        applied = next(l for l in ax.get_lines() if l.get_label() == "feedback torque applied")
+        hi = next(l for l in ax.get_lines() if l.get_label().startswith("bounds"))
+        assert (applied.get_ydata() <= hi.get_ydata() + 1e-9).all()
+    finally:
+        plt.close(fig)

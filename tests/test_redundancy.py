@@ -1,4 +1,4 @@
-"""Pseudoinverse joint path: tracking, J q' = v, consistent q'' and the refusals (SPEC section 3)."""
+"""Pseudoinverse joint path: tracking, J q' = v, consistent q'' and the refusals (docs/theory.md §3)."""
 
 from __future__ import annotations
 

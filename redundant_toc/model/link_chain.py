@@ -1,4 +1,4 @@
-r"""The arm as a chain of link segments in task coordinates, for obstacle avoidance (SPEC section 7).
+r"""The arm as a chain of link segments in task coordinates, for obstacle avoidance (docs/theory.md §4).
 
 Link i (i = 1..n) runs from the origin of joint i to the origin of joint i + 1; the last link runs
 from the last joint to the end-effector frame. The *end point* of link i is p_i (the next joint's

@@ -1,4 +1,4 @@
-r"""Task paths by arc length: r(s), v(s) = dr/ds, w(s) = dv/ds (SPEC section 3, [4.4.1]).
+r"""Task paths by arc length: r(s), v(s) = dr/ds, w(s) = dv/ds (docs/theory.md §3.1, [4.4.1]).
 
 s is the arc length in m from 0 to ``length``; v is the unit tangent and w the curvature vector
 (1/m). Every method takes s as a float or an array of shape (N,) and returns (m,) or (N, m).

@@ -1,4 +1,4 @@
-r"""Obstacle avoidance by an inverse-kinematic function (SPEC section 7, Pang 1991 ch. 5).
+r"""Obstacle avoidance by an inverse-kinematic function (docs/theory.md §4.3, Pang 1991 ch. 5).
 
 With s_{k,i} = |p_i(q) - c_k| the distance from the end point of link i to the centre of obstacle
 k [5.2, 5.3], the function

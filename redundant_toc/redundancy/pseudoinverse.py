@@ -1,4 +1,4 @@
-r"""Redundancy resolution: from a task path r(s) to a joint path q(s) (SPEC section 3).
+r"""Redundancy resolution: from a task path r(s) to a joint path q(s) (docs/theory.md §3).
 
 Pseudoinverse resolution [4.11] with a closed-loop correction on the task error:
 
@@ -9,7 +9,7 @@ integrated with an adaptive 8th-order Runge-Kutta method (DOP853) with dense out
 |fk(q(s)) - r(s)| stays far below 1e-6 m (the source's first-order increments [4.11.4] drift).
 J^+ = J^T (J J^T)^{-1} (full row rank is guaranteed by the singularity guard).
 
-q''(s) is the derivative of the same q'(s) along the path (the consistent form, SPEC section 3):
+q''(s) is the derivative of the same q'(s) along the path (the consistent form, docs/theory.md §3.3):
 with u = v + K e, y = (J J^T)^{-1} u, q' = J^T y and J' = dJ/ds along q',
 
 .. math::

@@ -3,11 +3,13 @@ r"""Figures of a solved problem, as the source shows them [Fig. 4.4-4.9, Ch. 6].
 * ``strobe``: the arm drawn at equal time intervals along the path, with the path, the tip's
   trace and any obstacles (circle and centre point);
 * ``phase_plane``: the forward (full acceleration) and backward (full deceleration) curves, the
-  maximum velocity curve and the switch points, in the (s, sd) plane;
+  maximum velocity curve, the velocity-limit curve (with velocity limits) and the switch points,
+  in the (s, sd) plane, with zooms on the switch points;
 * ``joints``: joint angles and velocities against time;
 * ``torques``: each joint's torque against time between its (velocity-dependent) bounds;
 * ``tracking`` (when a simulation is given): the end effector's deviation from the planned task
-  point, open loop and with feedback.
+  point, open loop and with feedback, and the feedback run's commanded and applied torques
+  against the torque bounds at the simulated state.
 
 Every figure is written as PNG and SVG, atomically, with a fixed size in pixels
 (``FIGURE_SIZES_IN`` times ``DPI``). matplotlib is imported only here, with the Agg backend.
@@ -16,13 +18,15 @@ Every figure is written as PNG and SVG, atomically, with a fixed size in pixels
 from __future__ import annotations
 
 import re
+from itertools import pairwise
 from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
 from ..errors import RedundantTocError
-from ..io.output import write_atomic
+from ..io.output import staged_folder, write_atomic
+from ..timing.phase_plane import VLC_CAP
 
 #: resolution of the PNG files, dots per inch
 DPI = 100
@@ -33,7 +37,7 @@ FIGURE_SIZES_IN = {
     "phase_plane": (8.0, 8.0),
     "joints": (8.0, 7.0),
     "torques": (8.0, 8.0),
-    "tracking": (8.0, 5.0),
+    "tracking": (8.0, 9.0),
 }
 
 #: file formats written for every figure
@@ -46,10 +50,20 @@ STROBE_POSES = 13
 CURVE_RATE_HZ = 500.0
 
 #: marker of a switch point in the phase plane, by kind
-_SWITCH_MARKERS = {"crossing": "o", "tangent": "^", "discontinuity": "s", "singular": "D"}
+_SWITCH_MARKERS = {"crossing": "o", "tangent": "^", "discontinuity": "s", "singular": "D",
+                   "velocity_limit": "v", "velocity_limit_exit": "P"}
 
 #: s samples of the maximum velocity curve
 MVC_SAMPLES = 1500
+
+#: time samples of the profile in the phase plane, at least (fine enough for the zooms)
+PROFILE_SAMPLES = 4000
+
+#: half-width in s of a phase-plane zoom around a switch point, fraction of the path length
+ZOOM_HALF_WIDTH = 0.06
+
+#: most zoom panels under the phase plane (nearby switch points share one)
+MAX_ZOOMS = 4
 
 _JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
                  "tab:pink", "tab:gray")
@@ -139,64 +153,147 @@ def strobe_figure(plt, solution, poses: int = STROBE_POSES):
     return fig
 
 
-def phase_plane_figure(plt, solution):
-    """Forward/backward curves, the MVC and the switch points in the (s, sd) plane.
+def _zoom_groups(switches, half_width: float) -> list[list[int]]:
+    """Indices of the switches, grouped so that each group is one zoom window.
 
-    Top: the whole plane up to the MVC. Bottom: the same, scaled to the curves (the MVC is
-    usually several times higher than the time-optimal profile).
+    Switches whose windows (s +/- half_width) overlap share a window; beyond
+    :data:`MAX_ZOOMS` windows, the two neighbouring groups closest in s are merged until
+    :data:`MAX_ZOOMS` remain.
+    """
+    order = sorted(range(len(switches)), key=lambda k: switches[k].s_m)
+    groups: list[list[int]] = []
+    for k in order:
+        if groups and switches[k].s_m - switches[groups[-1][-1]].s_m < 2.0 * half_width:
+            groups[-1].append(k)
+        else:
+            groups.append([k])
+    while len(groups) > MAX_ZOOMS:
+        gaps = [switches[b[0]].s_m - switches[a[-1]].s_m for a, b in pairwise(groups)]
+        i = int(np.argmin(gaps))
+        groups[i : i + 2] = [groups[i] + groups[i + 1]]
+    return groups
+
+
+def _phase_plane_layers(ax, profile, limit_curves, curves, s_t, sd_t, legend: bool) -> None:
+    """Draw the MVC, the velocity-limit curve, the curves, the profile and the switch points.
+
+    Args:
+        limit_curves: (s, mvc, vlc) sampled (m, m/s, m/s; vlc NaN where no velocity limit
+            binds, or None without velocity limits), or None without a phase plane.
+    """
+    styles = {"max": ("tab:blue", "full-acceleration curve (forward)"),
+              "min": ("tab:red", "full-deceleration curve (backward)"),
+              "slide": ("tab:green", "slide along the velocity limit"),
+              "bridge": ("tab:gray", "bridge across a singular point")}
+    if limit_curves is not None:
+        s, mvc, vlc = limit_curves
+        ax.plot(s, mvc, "-", color="k", lw=1.8,
+                label="maximum velocity curve (MVC)" if legend else None)
+        if vlc is not None:  # above the curves: a slide lies on it
+            ax.plot(s, vlc, "-.", color="tab:purple", lw=1.3, zorder=4,
+                    label="velocity-limit curve (VLC)" if legend else None)
+    seen = set()
+    for _, curve in curves:
+        color, label = styles.get(curve.accel, ("tab:gray", str(curve.accel)))
+        pts = curve.points()
+        ax.plot(pts[:, 0], pts[:, 1], "-", color=color, lw=2.0, alpha=0.8,
+                label=label if legend and curve.accel not in seen else None)
+        seen.add(curve.accel)
+    ax.plot(s_t, sd_t, "--", color="0.1", lw=1.0,
+            label="time-optimal profile ṡ(s)" if legend else None)
+    kinds = set()
+    for sw in profile.switches:
+        kind = getattr(sw.kind, "value", str(sw.kind))
+        ax.plot(sw.s_m, sw.sd_m_per_s, _SWITCH_MARKERS.get(kind, "o"), color="gold", mec="k",
+                ms=9, zorder=5, label=f"switch ({kind})" if legend and kind not in kinds else None)
+        kinds.add(kind)
+    ax.grid(True, alpha=0.3)
+
+
+def _annotate_switch(ax, k: int, sw, below: bool, detailed: bool) -> None:
+    """Label switch k (0-based) below or above its marker; ``detailed`` adds s and sd."""
+    text = (f"{k + 1}: s = {sw.s_m:.4f} m, ṡ = {sw.sd_m_per_s:.4f} m/s, t = {sw.t_s:.4f} s"
+            if detailed else f"{k + 1}: t = {sw.t_s:.4f} s")
+    ax.annotate(text, (sw.s_m, sw.sd_m_per_s), xytext=(0, -14 if below else 14),
+                textcoords="offset points", fontsize=8, ha="center",
+                va="top" if below else "bottom", annotation_clip=True,
+                bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
+
+
+def phase_plane_figure(plt, solution):
+    """Forward/backward curves, the MVC, the velocity-limit curve and the switch points.
+
+    Top: the whole (s, sd) plane up to the MVC, with the velocity-limit curve when velocity
+    limits are given, and the zoom windows outlined. Bottom: one zoom per switch point (or per
+    group of nearby ones, at most :data:`MAX_ZOOMS`), a window of +/- :data:`ZOOM_HALF_WIDTH`
+    of the path length in s around it and the profile's range of speeds there in sd, where the
+    curves meet, leave or touch the MVC and the VLC. Without switch points there is no zoom.
     """
     profile = solution.profile
     name = solution.parts.problem.name
     fig = _figure(plt, "phase_plane")
-    axes = fig.subplots(2, 1, sharex=True, height_ratios=(1.0, 1.4))
     plane = getattr(profile, "plane", None)
-    t = np.linspace(0.0, profile.duration_s, int(profile.duration_s * CURVE_RATE_HZ) + 2)
+    count = max(int(profile.duration_s * CURVE_RATE_HZ) + 2, PROFILE_SAMPLES)
+    t = np.linspace(0.0, profile.duration_s, count)
     s_t, sd_t, _ = profile.sample(t)
     s_f = float(plane.length) if plane is not None else float(s_t.max())
     curves = list(getattr(profile, "curves", ()))
+    switches = list(profile.switches)
     top = max([float(sd_t.max())] + [float(c.points()[:, 1].max()) for _, c in curves])
-    styles = {"max": ("tab:blue", "full-acceleration curve (forward)"),
-              "min": ("tab:red", "full-deceleration curve (backward)"),
-              "bridge": ("tab:gray", "bridge across a singular point")}
-    mvc_top = top
-    for ax in axes:
-        if plane is not None:
-            s = np.linspace(0.0, s_f, MVC_SAMPLES)
-            mvc = plane.mvc(s)
-            mvc_top = float(np.max(mvc[np.isfinite(mvc)], initial=top))
-            ax.plot(s, mvc, "-", color="k", lw=1.8, label="maximum velocity curve (MVC)")
-        seen = set()
-        for _, curve in curves:
-            color, label = styles.get(curve.accel, ("tab:gray", str(curve.accel)))
-            pts = curve.points()
-            ax.plot(pts[:, 0], pts[:, 1], "-", color=color, lw=2.0, alpha=0.8,
-                    label=None if curve.accel in seen else label)
-            seen.add(curve.accel)
-        ax.plot(s_t, sd_t, "--", color="0.1", lw=1.0, label="time-optimal profile ṡ(s)")
-        kinds = set()
-        for sw in profile.switches:
-            kind = getattr(sw.kind, "value", str(sw.kind))
-            ax.plot(sw.s_m, sw.sd_m_per_s, _SWITCH_MARKERS.get(kind, "o"), color="gold",
-                    mec="k", ms=9, zorder=5, label=None if kind in kinds else f"switch ({kind})")
-            kinds.add(kind)
-        ax.grid(True, alpha=0.3)
-        ax.set_ylabel("path speed ṡ (m/s)")
-    axes[0].set_ylim(0.0, 1.05 * mvc_top)
-    axes[1].set_ylim(0.0, 1.25 * top)
-    axes[1].set_xlim(0.0, s_f)
-    many = len(profile.switches) > 1
-    for k, sw in enumerate(profile.switches):
-        text = (f"{k + 1}: t = {sw.t_s:.4f} s" if many else
-                f"s = {sw.s_m:.4f} m, ṡ = {sw.sd_m_per_s:.4f} m/s, t = {sw.t_s:.4f} s")
-        below = k % 2 == 0  # alternate below/above so that neighbours do not overlap
-        axes[1].annotate(text, (sw.s_m, sw.sd_m_per_s), xytext=(0, -14 if below else 14),
-                         textcoords="offset points", fontsize=8, ha="center",
-                         va="top" if below else "bottom",
-                         bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
-    axes[1].set_xlabel("path position s (m)")
-    axes[0].set_title(f"{name}: phase plane ({solution.solver}, {solution.grid_points} grid "
-                      f"points, t_f = {profile.duration_s:.4f} s)")
-    axes[0].legend(loc="upper right", fontsize=8, framealpha=0.9)
+    half = ZOOM_HALF_WIDTH * s_f
+    groups = _zoom_groups(switches, half) if switches else []
+    cols = 2 if len(groups) == 4 else max(len(groups), 1)
+    rows = -(-len(groups) // cols)
+    if groups:
+        grid = fig.add_gridspec(1 + rows, cols, height_ratios=(1.15, *([1.0] * rows)))
+        overview = fig.add_subplot(grid[0, :])
+        zooms = [fig.add_subplot(grid[1 + i // cols, i % cols]) for i in range(len(groups))]
+    else:
+        overview, zooms = fig.add_subplot(), []
+    limit_curves, mvc_top = None, top
+    if plane is not None:
+        s = np.linspace(0.0, s_f, MVC_SAMPLES)
+        mvc = plane.mvc(s)
+        vlc = None
+        if plane.has_velocity_limits:
+            vlc = plane.vlc(s)
+            vlc = np.where(vlc < VLC_CAP, vlc, np.nan)  # NaN where no velocity limit binds
+        limit_curves = (s, mvc, vlc)
+        mvc_top = float(np.max(mvc[np.isfinite(mvc)], initial=top))
+    _phase_plane_layers(overview, profile, limit_curves, curves, s_t, sd_t, legend=True)
+    overview.set_ylim(0.0, 1.05 * mvc_top)
+    overview.set_xlim(0.0, s_f)
+    overview.set_ylabel("path speed ṡ (m/s)")
+    overview.set_xlabel("path position s (m)")
+    for number, (ax, group) in enumerate(zip(zooms, groups), 1):
+        s_lo = max(0.0, min(switches[k].s_m for k in group) - half)
+        s_hi = min(s_f, max(switches[k].s_m for k in group) + half)
+        inside = (s_t >= s_lo) & (s_t <= s_hi)
+        speeds = np.concatenate((sd_t[inside], [switches[k].sd_m_per_s for k in group]))
+        lo, hi = float(speeds.min()), float(speeds.max())
+        pad = max(0.3 * (hi - lo), 0.04 * hi, 1e-6)
+        sd_lo, sd_hi = max(0.0, lo - pad), hi + pad
+        _phase_plane_layers(ax, profile, limit_curves, curves, s_t, sd_t, legend=False)
+        ax.set_xlim(s_lo, s_hi)
+        ax.set_ylim(sd_lo, sd_hi)
+        for i, k in enumerate(group):
+            _annotate_switch(ax, k, switches[k], below=i % 2 == 0, detailed=len(switches) == 1)
+        label = (f"switch {group[0] + 1}" if len(group) == 1 else
+                 "switches " + ", ".join(str(k + 1) for k in sorted(group)))
+        ax.set_title(f"zoom {number}: {label}", fontsize=9)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(plt.MaxNLocator(4))
+        ax.set_xlabel("s (m)", fontsize=8)
+        if (number - 1) % cols == 0:
+            ax.set_ylabel("ṡ (m/s)", fontsize=8)
+        overview.add_patch(plt.Rectangle((s_lo, sd_lo), s_hi - s_lo, sd_hi - sd_lo, fill=False,
+                                         ec="0.35", lw=0.9, ls=":", zorder=6))
+        overview.annotate(str(number), (s_lo, sd_hi), xytext=(2, 2), textcoords="offset points",
+                          fontsize=8, color="0.25")
+    overview.set_title(f"{name}: phase plane ({solution.solver}, {solution.grid_points} grid "
+                       f"points, t_f = {profile.duration_s:.4f} s)"
+                       + ("" if groups else "; no switch point"), fontsize=10)
+    overview.legend(loc="best", fontsize=7, framealpha=0.9)
     return fig
 
 
@@ -224,7 +321,7 @@ def joints_figure(plt, solution):
 
 
 def torques_figure(plt, solution):
-    """Each joint's torque between its bounds tau_min(q, qd), tau_max(q, qd)."""
+    """Each joint's torque between its bounds tau_min(q, qd), tau_max(q, qd) (if any)."""
     traj = solution.trajectory
     robot = solution.parts.robot
     sample = traj.resample(CURVE_RATE_HZ)
@@ -232,11 +329,9 @@ def torques_figure(plt, solution):
     axes = np.atleast_1d(fig.subplots(robot.nq, 1, sharex=True))
     for j, ax in enumerate(axes):
         c = _color(j)
-        ax.fill_between(sample.t, sample.tau_min[:, j], sample.tau_max[:, j], color=c,
-                        alpha=0.12, lw=0)
-        ax.plot(sample.t, sample.tau_max[:, j], "--", color="k", lw=1.0,
-                label="bounds τ_min(q, q̇), τ_max(q, q̇)" if j == 0 else None)
-        ax.plot(sample.t, sample.tau_min[:, j], "--", color="k", lw=1.0)
+        if sample.tau_min is not None:  # no torque constraint: no band
+            _bounds_band(ax, sample.t, sample.tau_min[:, j], sample.tau_max[:, j], c,
+                         "bounds τ_min(q, q̇), τ_max(q, q̇)" if j == 0 else None)
         ax.plot(sample.t, sample.tau[:, j], "-", color=c, lw=1.8,
                 label=f"planned torque τ{j + 1} ({robot.joints.names[j]})")
         _switch_lines(ax, traj.switches, label=j == 0)
@@ -244,8 +339,10 @@ def torques_figure(plt, solution):
         ax.margins(y=0.12)
         ax.set_ylabel(f"τ{j + 1} (N·m)")
     axes[-1].set_xlabel("time t (s)")
-    fig.suptitle(f"{solution.parts.problem.name}: joint torques and their bounds\n"
-                 f"{solution.parts.limits.describe()}", fontsize=10)
+    limits = traj.torque_limits
+    fig.suptitle(f"{solution.parts.problem.name}: joint torques"
+                 + (f" and their bounds\n{limits.describe()}" if limits is not None
+                    else "\nno torque constraint"), fontsize=10)
     handles, labels = [], []
     for ax in axes:
         h, l = ax.get_legend_handles_labels()
@@ -255,26 +352,82 @@ def torques_figure(plt, solution):
     return fig
 
 
+def _bounds_band(ax, t, lo, hi, color, label) -> None:
+    """Shade the torque bounds lo(t), hi(t) (N*m) and draw them dashed."""
+    ax.fill_between(t, lo, hi, color=color, alpha=0.12, lw=0)
+    ax.plot(t, hi, "--", color="k", lw=1.0, label=label)
+    ax.plot(t, lo, "--", color="k", lw=1.0)
+
+
+def _spans(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) times of the runs of True in ``mask`` (K,) over the samples t (K,)."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(int), [0]))))
+    return [(float(t[a]), float(t[min(b, t.size - 1)])) for a, b in zip(edges[::2], edges[1::2])]
+
+
 def tracking_figure(plt, solution, simulation):
-    """End-effector deviation from the planned point, open loop and with feedback."""
+    """End-effector deviation from the plan, and the feedback run's torques against the bounds.
+
+    Top: |fk(q_sim) - r(s)| open loop and with feedback. Below, one panel per joint: the
+    feedback run's command before saturation, the torque applied (clipped at the bounds at the
+    simulated state), the bounds there and the plan's torque; the spans where the command went
+    beyond a bound (by more than the saturation tolerance) are shaded.
+    """
+    from ..simulation import SATURATION_RTOL
+
+    robot = solution.parts.robot
     fig = _figure(plt, "tracking")
-    ax = fig.add_subplot()
+    n = robot.nq
+    axes = fig.subplots(1 + n, 1, sharex=True, height_ratios=(1.6, *([1.0] * n)))
+    ax = axes[0]
     floor = 1e-15  # m: keeps exact zeros visible on the log axis
     for run, color in ((simulation.open_loop, "tab:red"), (simulation.feedback, "tab:blue")):
         label = ("open loop" if run.gains is None else
                  f"feedback (ω_n = {run.gains.natural_frequency_rad_s:g} rad/s, "
                  f"ζ = {run.gains.damping_ratio:g})")
+        sat = run.saturation
+        saturated = "" if sat is None else f", saturated {sat.saturated_time_s:.3f} s"
         ax.semilogy(run.t, np.maximum(run.path_deviation_m, floor), color=color, lw=1.4,
-                    label=f"{label}: max {run.max_path_deviation_m:.2e} m")
+                    label=f"{label}: max {run.max_path_deviation_m:.2e} m{saturated}")
     _switch_lines(ax, solution.trajectory.switches)
     ax.grid(True, which="both", alpha=0.3)
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("|fk(q_sim(t)) − r(s(t))| (m)")
+    ax.set_ylabel("|fk(q_sim) − r(s)| (m)", fontsize=9)
+    ax.legend(loc="best", fontsize=7)
+    run = simulation.feedback
+    for j, ax in enumerate(axes[1:]):
+        c = _color(j)
+        if run.tau_min is not None:
+            lo, hi = run.tau_min[:, j], run.tau_max[:, j]
+            _bounds_band(ax, run.t, lo, hi, c,
+                         "bounds at the simulated (q, q̇)" if j == 0 else None)
+            excess = np.maximum(run.tau_commanded[:, j] - hi, lo - run.tau_commanded[:, j])
+            beyond = excess > SATURATION_RTOL * 0.5 * (hi - lo)
+            for k, (a, b) in enumerate(_spans(run.t, beyond)):
+                ax.axvspan(a, b, color="tab:red", alpha=0.15, lw=0,
+                           label="saturated" if j == 0 and k == 0 else None)
+            # keep the bounds readable: a command far outside is cut off (its excess is named)
+            span = float(hi.max() - lo.min())
+            ax.set_ylim(float(lo.min()) - 0.6 * span, float(hi.max()) + 0.6 * span)
+            worst = float(excess.max(initial=0.0))
+            ax.text(0.995, 0.04, f"largest excess {max(worst, 0.0):.3g} N·m", fontsize=7,
+                    ha="right", va="bottom", transform=ax.transAxes, color="0.25")
+        ax.plot(run.t, run.tau_plan[:, j], "-", color="0.55", lw=1.0,
+                label="planned τ (open-loop command)" if j == 0 else None)
+        ax.plot(run.t, run.tau_commanded[:, j], ":", color=c, lw=1.4,
+                label="feedback command (before saturation)" if j == 0 else None)
+        ax.plot(run.t, run.tau[:, j], "-", color=c, lw=1.6,
+                label="feedback torque applied" if j == 0 else None)
+        _switch_lines(ax, solution.trajectory.switches, label=False)
+        ax.grid(True, alpha=0.3)
+        ax.set_ylabel(f"τ{j + 1} (N·m)", fontsize=9)
+        ax.tick_params(labelsize=8)
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7)
+    axes[-1].set_xlabel("time t (s)")
     offset = getattr(simulation, "initial_offset_rad", ())
     what = f", q0 perturbed by {list(offset)} rad" if len(offset) else ""
-    ax.set_title(f"{solution.parts.problem.name}: simulated end effector against the plan "
-                 f"(ABA, {simulation.method}){what}", fontsize=10)
-    ax.legend(loc="best", fontsize=8)
+    axes[0].set_title(f"{solution.parts.problem.name}: simulated arm against the plan "
+                      f"(ABA, {simulation.method}){what}", fontsize=10)
     return fig
 
 
@@ -288,31 +441,20 @@ def save_figure(fig, out_dir: Path, stem: str, formats: Sequence[str] = FORMATS)
     return written
 
 
-def plot_solution(
-    solution,
-    out_dir: str | Path,
-    simulation=None,
-    formats: Sequence[str] = FORMATS,
-    prefix: Optional[str] = None,
-) -> list[Path]:
-    """Write every figure of a solved problem into ``out_dir``.
+def _literal_text(fig, values: Sequence[str]) -> None:
+    """Draw every text of ``fig`` that quotes one of ``values`` (user text: the problem's name)
+    as written: no mathtext (``$...$``) and no LaTeX, which would misdraw or refuse it."""
+    from matplotlib.text import Text
 
-    Args:
-        solution: a :class:`~.pipeline.Solution`.
-        out_dir: output folder (created if missing).
-        simulation: a :class:`~.simulation.SimulationReport` for the tracking figure, or None.
-        formats: file formats, e.g. ("png", "svg").
-        prefix: file name prefix (default: the problem file's stem).
+    values = [v for v in values if v]
+    for text in fig.findobj(Text):
+        if any(v in text.get_text() for v in values):
+            text.set_parse_math(False)
+            text.set_usetex(False)
 
-    Returns:
-        The files written, ``<prefix>_<figure>.<format>``.
 
-    Raises:
-        RedundantTocError: matplotlib is not installed.
-    """
-    plt = _pyplot()
-    out_dir = Path(out_dir)
-    prefix = prefix or file_prefix(solution.parts.problem)
+def _figure_makers(plt, solution, simulation) -> list:
+    """(figure name, function that draws it) for every figure of a solved problem."""
     makers = [
         ("strobe", lambda: strobe_figure(plt, solution)),
         ("phase_plane", lambda: phase_plane_figure(plt, solution)),
@@ -321,11 +463,63 @@ def plot_solution(
     ]
     if simulation is not None:
         makers.append(("tracking", lambda: tracking_figure(plt, solution, simulation)))
+    return makers
+
+
+def figure_files(problem, simulation: bool, formats: Sequence[str] = FORMATS,
+                 prefix: Optional[str] = None) -> list[str]:
+    """Names of the files :func:`plot_solution` writes for ``problem`` (checked before a run).
+
+    Args:
+        problem: the :class:`~.io.problem.Problem`.
+        simulation: whether a simulation (the tracking figure) is given.
+        formats: file formats.
+        prefix: file name prefix (default: :func:`file_prefix`).
+    """
+    prefix = prefix or file_prefix(problem)
+    makers = _figure_makers(None, None, True if simulation else None)
+    return [f"{prefix}_{name}.{fmt}" for name, _ in makers for fmt in formats]
+
+
+def plot_solution(
+    solution,
+    out_dir: str | Path,
+    simulation=None,
+    formats: Sequence[str] = FORMATS,
+    prefix: Optional[str] = None,
+) -> list[Path]:
+    """Write every figure of a solved problem into ``out_dir``, all or nothing.
+
+    The figures are drawn into a hidden temporary folder and moved into ``out_dir`` together
+    at the end (:func:`~redundant_toc.io.output.staged_folder`): a failure (a full disk, a
+    folder in the way) or an interruption leaves ``out_dir`` as it was. Texts that quote the
+    problem's name are drawn literally (no mathtext).
+
+    Args:
+        solution: a :class:`~.pipeline.Solution`.
+        out_dir: output folder (created, with missing parents, if missing).
+        simulation: a :class:`~.simulation.SimulationReport` for the tracking figure, or None.
+        formats: file formats, e.g. ("png", "svg").
+        prefix: file name prefix (default: the problem file's stem).
+
+    Returns:
+        The files written, ``out_dir/<prefix>_<figure>.<format>``.
+
+    Raises:
+        RedundantTocError: matplotlib is not installed.
+        OutputError: a file cannot be written; nothing is left in ``out_dir`` then.
+    """
+    plt = _pyplot()
+    out_dir = Path(out_dir)
+    prefix = prefix or file_prefix(solution.parts.problem)
     written: list[Path] = []
-    for name, make in makers:
-        fig = make()
-        try:
-            written += save_figure(fig, out_dir, f"{prefix}_{name}", formats)
-        finally:
-            plt.close(fig)
+    with staged_folder(out_dir) as stage:
+        for name, make in _figure_makers(plt, solution, simulation):
+            fig = make()
+            try:
+                _literal_text(fig, [solution.parts.problem.name])
+                save_figure(fig, stage, f"{prefix}_{name}", formats)
+            finally:
+                plt.close(fig)
+            written += [out_dir / f"{prefix}_{name}.{fmt}" for fmt in formats]
     return written
