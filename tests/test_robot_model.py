@@ -1,4 +1,4 @@
-"""Pinocchio on the reference URDF against SPEC section 2's closed forms and finite differences."""
+"""Pinocchio on the reference URDF against the closed forms of docs/theory.md §2 and finite differences."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ MASS = (30.0, 25.0, 20.0)
 
 
 def _mass_matrix_terms():
-    """SPEC section 2, [3.9, 3.11], as M = M0 + c2 P2 + c3 P3 + c23 P23 (constant matrices)."""
+    """docs/theory.md §2, [3.9, 3.11], as M = M0 + c2 P2 + c3 P3 + c23 P23 (constant matrices)."""
     (l1, l2, l3), (m1, m2, m3) = L, MASS
     a1 = m3 * l3**2 / 3
     a2 = a1 + m2 * l2**2 / 3
@@ -49,7 +49,7 @@ def closed_form_mass_matrix_derivative(q: np.ndarray) -> np.ndarray:
 
 
 def christoffel_torques(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    r"""C(q, qd) qd with c_ijk = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) (SPEC section 2)."""
+    r"""C(q, qd) qd with c_ijk = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) (docs/theory.md §2)."""
     dM = closed_form_mass_matrix_derivative(q)
     n = q.shape[0]
     c = np.empty((n, n, n))

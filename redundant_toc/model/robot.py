@@ -12,17 +12,34 @@ m = number of task axes.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import os
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import UrdfError
+from ..errors import UrdfError, fmt_q
 from ..io.resources import resolve_urdf
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: relative slack of the inertia checks (principal moments >= 0, triangle inequality), of the
+#: tensor's trace: a thin rod (ixx = 0, iyy = izz) sits exactly on both bounds
+INERTIA_RTOL = 1e-9
+
+#: M(q) counts as positive definite when its smallest eigenvalue exceeds this fraction of its
+#: largest (a singular M from rounding sits near 1e-16; the reference arm's ratio is about 1e-2)
+MASS_MATRIX_RTOL = 1e-10
+
+#: configurations at which M(q) is checked after loading: the middle of the joint ranges and
+#: this many seeded draws inside them
+MASS_MATRIX_DRAWS = 4
 
 
 @dataclass(frozen=True)
@@ -45,10 +62,12 @@ class JointInfo:
 
 
 def validate_urdf(path: Path) -> None:
-    """Parse and validate a URDF with yourdfpy.
+    """Parse and validate a URDF: strict XML, the link inertias (:func:`check_link_inertias`),
+    then yourdfpy's parser and validation.
 
     Raises:
-        UrdfError: the file does not parse as URDF or fails yourdfpy's validation.
+        UrdfError: the file does not parse as URDF, has an impossible link inertia, or fails
+            yourdfpy's validation.
     """
     import xml.etree.ElementTree as ElementTree
 
@@ -60,6 +79,7 @@ def validate_urdf(path: Path) -> None:
         raise UrdfError(f"URDF {path} does not parse as XML: {exc}; fix the markup") from None
     except OSError as exc:
         raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
+    check_link_inertias(path)  # before yourdfpy, whose messages do not name the link
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
@@ -73,6 +93,115 @@ def validate_urdf(path: Path) -> None:
         )
 
 
+@contextlib.contextmanager
+def captured_stderr_fd() -> Iterator[list[str]]:
+    """Send file descriptor 2 (where urdfdom's C++ code prints) into a temporary file.
+
+    Yields a list that holds the captured lines once the block has ended; Python's own
+    ``sys.stderr`` is flushed first so nothing of ours lands in the capture.
+    """
+    lines: list[str] = []
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no fd 2 at all (a daemon): nothing to capture
+        yield lines
+        return
+    with tempfile.TemporaryFile() as tmp:
+        try:
+            os.dup2(tmp.fileno(), 2)
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode("utf-8", "replace")
+            lines.extend(line.strip() for line in text.splitlines() if line.strip())
+
+
+def _urdfdom_errors(lines: list[str]) -> str:
+    """urdfdom's error lines folded into one sentence (its "at line N in file.cpp" dropped)."""
+    errors = [line.removeprefix("Error:").strip() for line in lines
+              if line.startswith("Error:")]
+    return "; ".join(errors)
+
+
+def _float_attr(element, name: str, where: str, unit: str) -> float:
+    text = element.get(name)
+    shown = f"<{element.tag} {name}={text!r}>" if text is not None else f"<{element.tag}>"
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise UrdfError(f"{where}: {shown} is not a number; give one in {unit}") from None
+    if not np.isfinite(value):
+        raise UrdfError(f"{where}: {shown} is not finite; give a finite number in {unit}")
+    return value
+
+
+def check_link_inertias(path: Path) -> None:
+    r"""Refuse link inertias no rigid body can have, naming the link.
+
+    Each ``<inertial>`` needs a finite mass >= 0 kg and a finite rotational inertia about its
+    centre of mass whose principal moments I1 <= I2 <= I3 are >= 0 and satisfy the triangle
+    inequality I1 + I2 >= I3 (both within ``INERTIA_RTOL`` of the trace: a thin rod, (0, I, I),
+    is on both bounds). urdfdom does not check these, and turns a ``nan`` mass into a massless
+    link.
+
+    Raises:
+        UrdfError: naming the link, the value and what to change.
+    """
+    from xml.etree import ElementTree
+
+    root = ElementTree.parse(str(path)).getroot()
+    for link in root.iter("link"):
+        name = link.get("name", "?")
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"URDF {path}: link {name!r}"
+        mass_el = inertial.find("mass")
+        if mass_el is None:
+            raise UrdfError(f"{where} has an <inertial> without <mass>; add <mass value=...> (kg)")
+        mass = _float_attr(mass_el, "value", where, "kg")
+        if mass < 0.0:
+            raise UrdfError(f"{where} has a negative mass ({mass:g} kg); a mass must be >= 0 kg")
+        tensor_el = inertial.find("inertia")
+        if tensor_el is None:
+            continue  # urdfdom reads a missing tensor as zero: a point mass
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        ixx, ixy, ixz, iyy, iyz, izz = (
+            _float_attr(tensor_el, k, where, "kg*m^2") for k in keys)
+        tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        moments = np.linalg.eigvalsh(tensor)  # ascending
+        slack = INERTIA_RTOL * max(float(np.abs(moments).sum()), 1e-300)
+        shown = ", ".join(f"{m:.6g}" for m in moments)
+        if moments[0] < -slack:
+            raise UrdfError(
+                f"{where}: its inertia tensor has a negative principal moment (principal "
+                f"moments {shown} kg*m^2); a rigid body's are all >= 0: fix ixx ... izz"
+            )
+        if moments[0] + moments[1] < moments[2] - slack:
+            raise UrdfError(
+                f"{where}: its inertia tensor breaks the triangle inequality (principal "
+                f"moments {shown} kg*m^2: {moments[0]:.6g} + {moments[1]:.6g} < "
+                f"{moments[2]:.6g}), which no rigid body does; fix ixx ... izz"
+            )
+
+
+def _joint_children(path: Path) -> dict[str, str]:
+    """The child link of every URDF joint, by joint name."""
+    from xml.etree import ElementTree
+
+    root = ElementTree.parse(str(path)).getroot()
+    out = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is not None:
+            out[joint.get("name", "?")] = child.get("link", "?")
+    return out
+
+
 class RobotModel:
     """A fixed-base serial arm loaded from a URDF, with its task-space kinematics.
 
@@ -82,8 +211,9 @@ class RobotModel:
         task_axes: world axes (0 = x, 1 = y, 2 = z) that the task constrains.
 
     Raises:
-        UrdfError: the URDF is missing, malformed, has no ``tip_frame``, or has joints that are
-            not single-degree-of-freedom (revolute/prismatic) ones.
+        UrdfError: the URDF is missing, malformed, has no ``tip_frame``, has joints that are
+            not single-degree-of-freedom (revolute/prismatic) ones, or describes an arm no
+            physical one can be (:meth:`check_physical`).
     """
 
     def __init__(
@@ -94,10 +224,21 @@ class RobotModel:
     ) -> None:
         self.urdf_path = resolve_urdf(urdf)
         validate_urdf(self.urdf_path)
-        try:
-            self.model = pin.buildModelFromUrdf(str(self.urdf_path))
-        except Exception as exc:
-            raise UrdfError(f"Pinocchio cannot build {self.urdf_path}: {exc}") from None
+        # urdfdom prints its own complaints on fd 2 (C++ std::cerr): fold them into our message
+        build_error = None
+        with captured_stderr_fd() as printed:
+            try:
+                self.model = pin.buildModelFromUrdf(str(self.urdf_path))
+            except Exception as exc:
+                build_error = str(exc)
+        said = _urdfdom_errors(printed)
+        if build_error is not None:
+            raise UrdfError(
+                f"Pinocchio cannot build {self.urdf_path}: {build_error}"
+                + (f" (urdfdom: {said})" if said else "")
+            )
+        if said:  # built, but urdfdom dropped something it could not parse
+            raise UrdfError(f"URDF {self.urdf_path}: urdfdom cannot read all of it: {said}")
         if self.model.nq != self.model.nv:
             raise UrdfError(
                 f"{self.urdf_path}: only revolute/prismatic joints are supported "
@@ -124,6 +265,69 @@ class RobotModel:
             effort_nm=np.array(self.model.effortLimit, dtype=float),
             velocity_rad_s=np.array(self.model.velocityLimit, dtype=float),
         )
+        self.check_physical()
+
+    def check_physical(self) -> None:
+        r"""Refuse an arm whose dynamics no physical arm has, naming the link.
+
+        Every body a joint moves (its child link with the links fixed to it) needs a mass
+        > 0 kg, and M(q) must be positive definite (smallest eigenvalue above
+        ``MASS_MATRIX_RTOL`` times the largest) at the middle of the joint ranges and at
+        ``MASS_MATRIX_DRAWS`` seeded configurations inside them (ranges clipped to +/-pi rad
+        or +/-1 m where they are unbounded). Link tensors are checked by
+        :func:`check_link_inertias` before Pinocchio reads the file.
+
+        Raises:
+            UrdfError: a massless moving body, or M(q) not positive definite somewhere.
+        """
+        children = _joint_children(self.urdf_path)
+        for j in range(1, self.model.njoints):
+            mass = float(self.model.inertias[j].mass)
+            joint = self.model.names[j]
+            if not mass > 0.0:
+                link = children.get(joint, "?")
+                raise UrdfError(
+                    f"URDF {self.urdf_path}: link {link!r}, moved by {joint}, has no mass "
+                    f"({mass:g} kg with the links fixed to it); every link a joint moves needs "
+                    f"a mass > 0 kg: give it an <inertial> with a positive <mass>"
+                )
+        for q in self._inertia_check_configurations():
+            self.check_mass_matrix(q)
+
+    def _inertia_check_configurations(self) -> list[np.ndarray]:
+        lower, upper = self.joints.lower_rad, self.joints.upper_rad
+        bound = np.array([np.pi if self.model.joints[j].shortname().startswith("JointModelR")
+                          else 1.0 for j in range(1, self.model.njoints)])
+        lo = np.where(np.isfinite(lower), lower, -bound)
+        hi = np.where(np.isfinite(upper), upper, bound)
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        rng = np.random.default_rng(0)
+        return [0.5 * (lo + hi)] + [rng.uniform(lo, hi) for _ in range(MASS_MATRIX_DRAWS)]
+
+    def check_mass_matrix(self, q: np.ndarray) -> None:
+        """Refuse an M(q) (kg*m^2) that is not positive definite at q (n,), rad.
+
+        Raises:
+            UrdfError: naming q, the smallest eigenvalue and the joint (and its child link)
+                that dominates the eigenvector.
+        """
+        q = np.asarray(q, dtype=float)
+        M = self.mass_matrix(q)
+        if not np.all(np.isfinite(M)):
+            raise UrdfError(f"URDF {self.urdf_path}: M(q) is not finite at q = {fmt_q(q)}")
+        values, vectors = np.linalg.eigh(M)
+        if values[0] > MASS_MATRIX_RTOL * max(values[-1], 0.0):
+            return
+        k = int(np.argmax(np.abs(vectors[:, 0])))
+        joint = self.joints.names[k]
+        link = _joint_children(self.urdf_path).get(joint, "?")
+        raise UrdfError(
+            f"URDF {self.urdf_path}: the joint-space inertia M(q) is not positive definite at "
+            f"q = {fmt_q(q)} (eigenvalues {values[0]:.3g} ... {values[-1]:.3g} kg*m^2; the "
+            f"weakest direction is mostly {joint}): a joint motion that moves no mass or inertia "
+            f"makes the dynamics singular; check the <inertial> of {link!r} and of the links "
+            f"beyond it"
+        )
 
     # ----------------------------------------------------------------- sizes and geometry
     @property
@@ -147,17 +351,24 @@ class RobotModel:
         return np.array(oMj.translation)[list(self.task_axes)]
 
     def reach_radius(self) -> float:
-        r"""Upper bound of the tip's distance from the first joint, in m.
+        r"""Upper bound of the tip's distance from the first joint's origin, in m.
 
-        The sum of the offsets between consecutive joints along the chain to the tip frame and
-        of the tip frame's offset from its joint; for a planar arm with joint axes normal to the
-        plane it is exactly the stretched-out reach.
+        The sum of the offsets between consecutive joints along the chain to the tip frame, of
+        the tip frame's offset from its joint, and of the largest travel max(|lower|, |upper|)
+        of every prismatic joint on the chain (a joint moves after its placement, so its travel
+        adds to the chain; inf for an unbounded one). For a planar arm of revolute joints with
+        axes normal to the plane it is exactly the stretched-out reach.
         """
         frame = self.model.frames[self.tip_id]
         total = float(np.linalg.norm(frame.placement.translation))
         joint = frame.parentJoint
-        while self.model.parents[joint] > 0:
-            total += float(np.linalg.norm(self.model.jointPlacements[joint].translation))
+        while joint > 0:
+            if not self.model.joints[joint].shortname().startswith("JointModelR"):
+                i = self.model.joints[joint].idx_q
+                total += max(abs(float(self.joints.lower_rad[i])),
+                             abs(float(self.joints.upper_rad[i])))
+            if self.model.parents[joint] > 0:
+                total += float(np.linalg.norm(self.model.jointPlacements[joint].translation))
             joint = self.model.parents[joint]
         return total
 
@@ -229,6 +440,12 @@ class RobotModel:
                 np.asarray(qdd, dtype=float),
             )
         )
+
+    @property
+    def rnea_direct(self):
+        """Pinocchio's ``rnea(model, data, q, qd, qdd)`` bound to this arm, without conversions:
+        what a toppra user passes to ``JointTorqueConstraint`` (arrays (n,) in, (n,) out)."""
+        return functools.partial(pin.rnea, self.model, self.data)
 
     def rnea_many(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Inverse dynamics over N samples: arrays (N, n) in, (N, n) N*m out."""

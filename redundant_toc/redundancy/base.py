@@ -71,7 +71,8 @@ MAX_RATE_EVALUATIONS = 100_000
 def reach_annulus(robot: RobotModel) -> tuple[float, float]:
     r"""Inner and outer radius (m) of the shell around the base that the tip can reach.
 
-    The outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out). The inner one
+    The outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out, with the
+    largest travel of every prismatic joint from its URDF range). The inner one
     is a guaranteed lower bound of the tip's closest approach to the first joint. For any chain
     of rigid offsets L_i it is max(0, 2 max L_i - sum L_i) (0 for the reference arm: 0.5 m <
     0.43 m + 0.35 m). With the joint ranges it is larger (0.095 m for the reference arm; the true
