@@ -1,21 +1,48 @@
 """Command line: ``redundant-toc demo | solve | compare | simulate | plot | replay | examples``.
 
 Bad input never shows a traceback: a :class:`RedundantTocError` is printed as one line
-(``error: ...``) and the process exits with the error's code (2 bad input, 3 infeasible); any
-other exception is an internal error (one line, exit code 4).
+(``error: ...``) and the process exits with the error's code (2 bad input, 3 infeasible); an
+operating-system error on an input or output is bad input too (exit code 2, with the path); any
+other exception is an internal error (one line, exit code 4). Every message goes through
+:func:`one_line`: control characters and newlines escaped, very long messages cut.
+
+Output options are checked before any work (:mod:`redundant_toc.io.output`): a target that is
+not a regular file, that is an input of the run (the problem file, its URDF), or whose folder
+cannot be written is refused with exit code 2 before the problem is solved. ``--json -`` writes
+the JSON to standard output (the human summary then goes to standard error). SIGTERM and SIGHUP
+are turned into an exception so that temporary files, staged folders and the live viewer's
+server are cleaned up; the exit code is then 128 + the signal number.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
+import re
+import signal
 import sys
+import threading
 from dataclasses import replace
-from typing import Optional, Sequence
+from pathlib import Path
+from typing import Callable, Optional, Sequence
 
 from . import __version__
-from .errors import EXIT_INTERNAL, OptionError, RedundantTocError
-from .io.output import write_json
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    OptionError,
+    OutputError,
+    RedundantTocError,
+)
+from .io.output import (
+    OutputTarget,
+    check_distinct,
+    check_output_file,
+    check_output_folder,
+    write_json,
+)
 from .io.problem import SOLVERS, load_problem
 from .io.resources import examples_dir
 from .progress import set_quiet
@@ -27,6 +54,118 @@ def _fmt_vec(v, digits: int = 4) -> str:
 
 def _fmt_rate(rate_hz: float) -> str:
     return f"{rate_hz / 1e3:g} kHz" if rate_hz >= 1e3 else f"{rate_hz:.4g} Hz"
+
+
+# ------------------------------------------------------------------ messages and user text
+#: longest message printed whole, characters; a longer one keeps its start and its end
+MESSAGE_CHARS = 1000
+#: longest user value (a name, a path) printed whole in a summary, characters
+SHOWN_CHARS = 200
+
+#: characters that would break a line or reach the terminal as controls: C0 and C1 controls,
+#: DEL, line and paragraph separators, zero-width and bidirectional controls, and the surrogates
+#: that stand for undecodable bytes of a file name
+_UNPRINTABLE = re.compile("[\x00-\x1f\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069"
+                          "\ud800-\udfff]")
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _escape(match: re.Match) -> str:
+    ch = match.group()
+    code = ord(ch)
+    if ch in _ESCAPES:
+        return _ESCAPES[ch]
+    if 0xDC80 <= code <= 0xDCFF:  # a byte that was not UTF-8 (surrogateescape)
+        return f"\\x{code - 0xDC00:02x}"
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def one_line(text, limit: int = MESSAGE_CHARS) -> str:
+    """``text`` as one printable line.
+
+    Newlines, carriage returns and tabs become ``\\n``, ``\\r``, ``\\t``; other control
+    characters (terminal escape sequences among them), bidirectional controls and undecodable
+    bytes become ``\\xNN`` or ``\\uNNNN``. Beyond ``limit`` characters the middle is cut and
+    replaced by ``…(N characters cut)…``.
+    """
+    text = _UNPRINTABLE.sub(_escape, str(text))
+    if len(text) > limit:
+        tail = limit // 4
+        head = limit - tail
+        text = f"{text[:head]}…({len(text) - head - tail} characters cut)…{text[-tail:]}"
+    return text
+
+
+def _text(value) -> str:
+    """A user value (a problem's name, a path) for a summary line: one line, at most
+    :data:`SHOWN_CHARS` characters."""
+    text = one_line(value, limit=10 * SHOWN_CHARS)
+    if len(text) > SHOWN_CHARS:
+        text = f"{text[:SHOWN_CHARS]}…({len(str(value))} characters)"
+    return text
+
+
+def _os_error(exc: OSError) -> str:
+    """An operating-system error as a message: what failed, on which path."""
+    why = exc.strerror or type(exc).__name__
+    if exc.filename is None:
+        return why
+    name = exc.filename
+    if isinstance(name, bytes):
+        name = os.fsdecode(name)
+    return f"{name}: {why}" + (f" -> {exc.filename2}" if exc.filename2 is not None else "")
+
+
+# ------------------------------------------------------------------ output options
+def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Optional[Path]]]:
+    """The run's input files: the problem file and, once it is read, its URDF."""
+    found: list[tuple[str, Optional[Path]]] = [("the problem file", problem_path)]
+    if problem is not None:
+        from .io.resources import resolve_urdf
+
+        found.append(("the URDF", resolve_urdf(problem.urdf, problem.folder)))
+    return found
+
+
+def _checked_problem(problem_arg, check: Callable):
+    """Read a problem file with the run's outputs checked first.
+
+    ``check(inputs, problem)`` checks the output options and returns what it checked; it runs
+    before the file is read (``problem`` None: the target against the problem file) and again
+    after (against the URDF too, and with the names of the files a folder option will get).
+
+    Returns:
+        (problem, what ``check`` returned).
+
+    Raises:
+        RedundantTocError: the problem file or an output is refused.
+    """
+    from .io.problem import resolve_problem_path
+
+    path = resolve_problem_path(problem_arg)
+    check(_inputs(path), None)  # a bad output path costs nothing: the file is not even read
+    problem = load_problem(path)
+    return problem, check(_inputs(path, problem), problem)
+
+
+def _file_options(args, inputs, options) -> dict[str, Optional[OutputTarget]]:
+    """Check the file options ``(attribute, option, stdout allowed)`` that ``args`` sets."""
+    targets = {}
+    for attr, option, stdout in options:
+        given = getattr(args, attr)
+        targets[attr] = (None if given is None else
+                         check_output_file(given, option, inputs, stdout=stdout))
+    check_distinct(list(targets.values()))
+    return targets
+
+
+def _summary_stream(target: Optional[OutputTarget]):
+    """Where the human summary goes: standard error when the JSON goes to standard output."""
+    return sys.stderr if target is not None and target.is_stdout else sys.stdout
+
+
+def _wrote(target: OutputTarget, extra: str = "", label: str = "  wrote             ") -> str:
+    return f"{label}{_text(target.given)}{extra}{one_line(target.note())}"
 
 
 def format_timing(report) -> list[str]:
@@ -43,7 +182,7 @@ def format_timing(report) -> list[str]:
 def format_report(report) -> str:
     """The human summary of a solved problem."""
     lines = [
-        f"{report.name}: {report.path}",
+        f"{_text(report.name)}: {report.path}",
         f"  solver            {report.solver} on {report.grid_points} grid points"
         + (
             f" (refined from {report.grid_points_requested} to keep the torques within bounds)"
@@ -99,7 +238,6 @@ TRAJECTORY_RATE_HZ = 1000.0
 
 def _cmd_solve(args) -> int:
     from .io.trajectory_file import check_trajectory_output, write_trajectory
-    from .pipeline import solve
 
     _grid("--grid-points", args.grid_points)
     rate_hz = TRAJECTORY_RATE_HZ if args.rate is None else args.rate
@@ -107,23 +245,46 @@ def _cmd_solve(args) -> int:
         check_trajectory_output(args.trajectory, rate_hz)
     elif args.rate is not None:
         raise OptionError("--rate applies only with --trajectory OUT.csv|OUT.npz")
-    problem = load_problem(args.problem)
+    problem, out = _checked_problem(args.problem, lambda inputs, _: _file_options(
+        args, inputs, [("json", "--json", True), ("trajectory", "--trajectory", False)]))
+    from .pipeline import solve
+
     solution = solve(problem, solver=args.solver, grid_points=args.grid_points)
-    print(format_report(solution.report))
-    if args.json:
-        write_json(args.json, solution.report.to_dict())
-        print(f"  wrote             {args.json}")
-    if args.trajectory:
-        rows = write_trajectory(solution.trajectory, args.trajectory, rate_hz)
-        print(f"  wrote             {args.trajectory} ({rows} samples at {rate_hz:g} Hz)")
+    say = _summary_stream(out["json"])
+    print(format_report(solution.report), file=say)
+    if out["json"] is not None:
+        write_json(out["json"].path or "-", solution.report.to_dict())
+        if not out["json"].is_stdout:
+            print(_wrote(out["json"]), file=say)
+    if out["trajectory"] is not None:
+        rows = write_trajectory(solution.trajectory, out["trajectory"].given, rate_hz)
+        print(_wrote(out["trajectory"], f" ({rows} samples at {rate_hz:g} Hz)"), file=say)
     return 0
+
+
+def _folder_option(option: str, given, simulation: bool, replay: bool = False) -> Callable:
+    """The check of a ``--out DIR`` option: the folder, and every file it will get."""
+
+    def check(inputs, problem):
+        files = []
+        if problem is not None:
+            from .viz.plots import figure_files, file_prefix
+
+            files = figure_files(problem, simulation)
+            if replay:
+                files.append(f"{file_prefix(problem)}_replay.html")
+        return check_output_folder(given, option, inputs, files)
+
+    return check
 
 
 def _cmd_demo(args) -> int:
     from .compare import constant_parts
+
+    problem, out = _checked_problem(examples_dir() / "example1.toml",
+                                    _folder_option("--out", args.out, True, replay=True))
     from .pipeline import build, solve
 
-    problem = load_problem(examples_dir() / "example1.toml")
     parts = build(problem)
     solution = solve(problem, parts=parts)
     print(format_report(solution.report))
@@ -137,7 +298,7 @@ def _cmd_demo(args) -> int:
         f"  check (constant limits +/-T): bobrow {ours.report.duration_s:.6f} s, "
         f"toppra (2000 points) {theirs.report.duration_s:.6f} s, difference {rel * 100:.3f} %"
     )
-    _write_outputs(solution, args.out)
+    _write_outputs(solution, out)
     return 0
 
 
@@ -145,22 +306,26 @@ def _cmd_demo(args) -> int:
 DEMO_OUTPUT_DIR = "redundant_toc_output"
 
 
-def _write_outputs(solution, out_dir) -> None:
-    """Simulate, plot and export the HTML replay of a solution into ``out_dir`` (demo)."""
-    from pathlib import Path
-
+def _write_outputs(solution, target: OutputTarget) -> None:
+    """Simulate, plot and export the HTML replay of a solution into a checked ``--out`` folder
+    (demo), all or nothing."""
+    from .io.output import staged_folder
     from .simulation import simulate_solution
     from .viz.plots import file_prefix, plot_solution
     from .viz.replay import export_html
 
     simulation = simulate_solution(solution)
     print(format_simulation(simulation))
-    out = Path(out_dir)
-    files = plot_solution(solution, out, simulation)
-    html = export_html(solution, out / f"{file_prefix(solution.parts.problem)}_replay.html")
+    out = Path(target.given)
+    name = f"{file_prefix(solution.parts.problem)}_replay.html"
+    with staged_folder(out) as stage:
+        files = plot_solution(solution, stage, simulation)
+        export_html(solution, stage / name)
+    html = out / name
     print(f"  wrote             {len(files) // 2} figures (PNG and SVG) and the replay into "
-          f"{out.resolve()}/")
-    print(f"  replay            open {html.resolve().as_uri()} in a browser (plays offline)")
+          f"{_text(out.resolve())}/{one_line(target.note())}")
+    print(f"  replay            open {_text(html.resolve().as_uri())} in a browser (plays "
+          f"offline)")
 
 
 def format_simulation(report) -> str:
@@ -183,8 +348,16 @@ def format_simulation(report) -> str:
         f"  feedback law      tau = tau_plan + M(q)(Kp e + Kd de), omega_n = "
         f"{gains.natural_frequency_rad_s:g} rad/s, zeta = {gains.damping_ratio:g} "
         f"(Kp = {gains.kp:g} 1/s^2, Kd = {gains.kd:g} 1/s); largest correction "
-        f"{report.feedback.max_feedback_torque_nm:.2e} N*m"
+        f"{report.feedback.max_feedback_torque_nm:.2e} N*m (commanded)"
     )
+    lines.append("  torque saturation clipped at the bounds at the simulated (q, qd); "
+                 "time beyond a bound, largest excess of the command per joint")
+    for label, run in (("open loop", report.open_loop), ("feedback", report.feedback)):
+        sat = run.saturation
+        text = ("n/a (no torque constraint)" if sat is None else
+                f"{sat.saturated_time_s:.3f} s ({100.0 * sat.saturated_fraction:.1f} % of t_f), "
+                "excess (" + ", ".join(f"{x:.3g}" for x in sat.max_excess_nm) + ") N*m")
+        lines.append(f"    {label:14s}  {text}")
     return "\n".join(lines)
 
 
@@ -203,12 +376,17 @@ def _grid(flag: str, value: Optional[int]) -> None:
         raise OptionError(f"{flag} must be in [{lo}, {hi}]; got {value}")
 
 
-def _solve_for(args):
+def _solve_for(args, check: Optional[Callable] = None):
+    """Solve ``args.problem`` once its outputs pass ``check`` (see :func:`_checked_problem`).
+
+    Returns:
+        (solution, what ``check`` returned).
+    """
+    _grid("--grid-points", args.grid_points)
+    problem, out = _checked_problem(args.problem, check or (lambda inputs, problem: None))
     from .pipeline import solve
 
-    _grid("--grid-points", args.grid_points)
-    problem = load_problem(args.problem)
-    return solve(problem, grid_points=args.grid_points)
+    return solve(problem, grid_points=args.grid_points), out
 
 
 def _simulation_options(args):
@@ -231,13 +409,18 @@ def _simulation_options(args):
 def _cmd_simulate(args) -> int:
     from .simulation import simulate_solution
 
-    solution = _solve_for(args)
-    report = simulate_solution(solution, _simulation_options(args))
-    print(f"{report.name}: {solution.report.path}, t_f = {report.duration_s:.6f} s")
-    print(format_simulation(report))
-    if args.json:
-        write_json(args.json, report.to_dict())
-        print(f"  wrote             {args.json}")
+    options = _simulation_options(args)
+    solution, out = _solve_for(args, lambda inputs, _: _file_options(
+        args, inputs, [("json", "--json", True)]))
+    report = simulate_solution(solution, options)
+    say = _summary_stream(out["json"])
+    print(f"{_text(report.name)}: {solution.report.path}, t_f = {report.duration_s:.6f} s",
+          file=say)
+    print(format_simulation(report), file=say)
+    if out["json"] is not None:
+        write_json(out["json"].path or "-", report.to_dict())
+        if not out["json"].is_stdout:
+            print(_wrote(out["json"]), file=say)
     return 0
 
 
@@ -245,12 +428,13 @@ def _cmd_plot(args) -> int:
     from .simulation import simulate_solution
     from .viz.plots import plot_solution
 
-    solution = _solve_for(args)
+    solution, out = _solve_for(args, _folder_option("--out", args.out, not args.no_simulation))
     simulation = None if args.no_simulation else simulate_solution(solution)
     files = plot_solution(solution, args.out, simulation)
-    print(f"{solution.parts.problem.name}: wrote {len(files)} files into {args.out}")
+    print(f"{_text(solution.parts.problem.name)}: wrote {len(files)} files into "
+          f"{_text(args.out)}{one_line(out.note())}")
     for path in files:
-        print(f"  {path}")
+        print(f"  {_text(path)}")
     return 0
 
 
@@ -267,12 +451,14 @@ def _cmd_replay(args) -> int:
         raise OptionError(f"--stop-after must be a finite number of seconds >= 0; got {stop}")
     if args.port is not None and not 1 <= args.port <= 65535:
         raise OptionError(f"--port must be in [1, 65535]; got {args.port}")
-    solution = _solve_for(args)
+    solution, out = _solve_for(args, lambda inputs, _: _file_options(
+        args, inputs, [("html", "--html", False)]))
     options = ReplayOptions(fps=args.fps)
-    name = solution.parts.problem.name
-    if args.html:
-        path = export_html(solution, args.html, options)
-        print(f"{name}: wrote {path} (standalone, plays offline: open {path.resolve().as_uri()})")
+    name = _text(solution.parts.problem.name)
+    if out["html"] is not None:
+        path = export_html(solution, out["html"].path, options)
+        print(f"{name}: wrote {_text(args.html)} (standalone, plays offline: open "
+              f"{_text(path.as_uri())}){one_line(out['html'].note())}")
     if args.serve:
         with ReplayServer(port=args.port) as server:
             info = server.show(solution, options)
@@ -293,29 +479,34 @@ def _cmd_replay(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare
-
     _grid("--bobrow-grid", args.bobrow_grid)
     _grid("--toppra-grid", args.toppra_grid)
     if not 1 <= args.repeats <= 1000:
         raise OptionError(f"--repeats must be in [1, 1000]; got {args.repeats}")
-    problem = load_problem(args.problem)
+    problem, out = _checked_problem(args.problem, lambda inputs, _: _file_options(
+        args, inputs, [("json", "--json", True)]))
+    from .compare import compare
+
     result = compare(problem, args.bobrow_grid, args.toppra_grid, args.repeats)
     b, t = result["bobrow"], result["toppra"]
-    print(f"{result['name']}: {result['limits']} (same joint path, same RNEA)")
-    print(f"  {'solver':8s} {'grid':>7s} {'duration (s)':>14s} {'median time (ms)':>17s}")
+    say = _summary_stream(out["json"])
+    print(f"{_text(result['name'])}: {result['limits']} (same joint path, same RNEA)", file=say)
+    print(f"  {'solver':8s} {'grid':>7s} {'duration (s)':>14s} {'median time (ms)':>17s}",
+          file=say)
     for label, r in (("bobrow", b), ("toppra", t)):
         print(
             f"  {label:8s} {r['grid_points']:7d} {r['duration_s']:14.8f} "
-            f"{r['solve_time_s'] * 1e3:17.2f}"
+            f"{r['solve_time_s'] * 1e3:17.2f}", file=say
         )
     print(
         f"  durations differ by {result['duration_rel_diff'] * 100:.4f} %; "
-        f"bobrow takes {result['time_ratio']:.3f} of toppra's time ({b['repeats']} repeats)"
+        f"bobrow takes {result['time_ratio']:.3f} of toppra's time ({b['repeats']} repeats)",
+        file=say,
     )
-    if args.json:
-        write_json(args.json, result)
-        print(f"  wrote {args.json}")
+    if out["json"] is not None:
+        write_json(out["json"].path or "-", result)
+        if not out["json"].is_stdout:
+            print(_wrote(out["json"], label="  wrote "), file=say)
     return 0
 
 
@@ -338,6 +529,18 @@ def _description(path) -> str:
         return "(unreadable)"
     text = data.get("description") or data.get("name") or ""
     return str(text).replace("\n", " ")
+
+
+def _cmd_inspect(args) -> int:
+    from .inspection import format_inspection, inspect_target, parse_angles
+
+    q = None if args.q is None else parse_angles(args.q)
+    figures = inspect_target(args.target, q)
+    print(format_inspection(figures))
+    if args.json:
+        write_json(args.json, figures.to_dict())
+        print(f"  wrote             {args.json}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -379,9 +582,11 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--repeats", type=int, default=5, help="repeats per solver (default 5)")
     comp.set_defaults(run=_cmd_compare)
     sim = sub.add_parser("simulate", parents=[common], help="drive a simulated arm with the planned torques "
-                         "(open loop and with feedback) and measure how it follows the plan")
+                         "(open loop and with feedback, clipped at the torque limits) and "
+                         "measure how it follows the plan; motions up to 120 s")
     sim.add_argument("problem", help="problem file (TOML) or a shipped example name")
-    sim.add_argument("--json", metavar="OUT.json", help="write the figures as JSON")
+    sim.add_argument("--json", metavar="OUT.json", help="write the measured numbers (errors, "
+                     "torque saturation) as JSON")
     sim.add_argument("--grid-points", type=int, help="override [solver] grid_points")
     sim.add_argument("--natural-frequency", type=float, default=30.0, metavar="RAD_S",
                      help="omega_n of the feedback, rad/s (default 30)")
@@ -411,31 +616,166 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(run=_cmd_replay)
     examples = sub.add_parser("examples", parents=[common], help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
+    insp = sub.add_parser("inspect", parents=[common], help="print an arm's joints, links, "
+                          "reach, fk(q) and sigma_min(J), and a problem's path ends and whether "
+                          "they are in reach")
+    insp.add_argument("target", metavar="ROBOT_OR_PROBLEM", help="shipped model name, URDF "
+                      "path, shipped example name or problem file (a name that is both: the "
+                      "example)")
+    insp.add_argument("--q", nargs="+", metavar="RAD", help="joint angles in rad, one per joint, "
+                      "space- or comma-separated (default: the problem's initial angles, or the "
+                      "zero configuration)")
+    insp.add_argument("--json", metavar="OUT.json", help="write the figures as JSON")
+    insp.set_defaults(run=_cmd_inspect)
     return parser
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Entry point of ``redundant-toc``; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    set_quiet(getattr(args, "quiet", False))
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived; raised in the main thread so that every cleanup runs.
+
+    Args:
+        signum: the signal number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _signals_as_exceptions():
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` while a command runs (main thread
+    only; a signal ignored from the start, as under ``nohup``, stays ignored). SIGINT is
+    Python's KeyboardInterrupt already."""
+    installed = {}
+    if threading.current_thread() is threading.main_thread():
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            if sig is not None and signal.getsignal(sig) is not signal.SIG_IGN:
+                installed[sig] = signal.signal(sig, _raise_terminated)
     try:
-        return args.run(args)
+        yield
+    finally:
+        for sig, handler in installed.items():
+            signal.signal(sig, handler)
+
+
+def _error(text: str) -> None:
+    """Print ``text`` as one line on standard error (see :func:`one_line`)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(one_line(text), file=sys.stderr, flush=True)
+
+
+def _drop_stdout() -> None:
+    """Point standard output at /dev/null, so that what it could not take is not retried (with
+    a second message) when the interpreter flushes it at exit."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _flush_stdout() -> None:
+    """Flush standard output.
+
+    Raises:
+        OutputError: it cannot take the output (a full disk, a closed descriptor).
+    """
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except (OSError, ValueError) as exc:
+        _drop_stdout()
+        why = getattr(exc, "strerror", None) or exc
+        raise OutputError(f"cannot write to standard output: {why}") from None
+
+
+class _CheckedStdout:
+    """Standard output whose write errors (a full disk, an I/O error) are
+    :class:`OutputError`s; a reader that closed early (``| head``) stays a BrokenPipeError."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _call(self, method: str, *args):
+        try:
+            return getattr(self._stream, method)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            _drop_stdout()
+            raise OutputError(f"cannot write to standard output: {exc.strerror or exc}") from None
+
+    def write(self, text: str) -> int:
+        return self._call("write", text)
+
+    def flush(self) -> None:
+        self._call("flush")
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _checked_stdout():
+    """Run with :class:`_CheckedStdout` as ``sys.stdout``."""
+    stream = sys.stdout
+    sys.stdout = _CheckedStdout(stream)
+    try:
+        yield
+    finally:
+        sys.stdout = stream
+
+
+def _run(args) -> int:
+    """Run a parsed command; every failure is one line on standard error and an exit code."""
+    try:
+        code = args.run(args)
+        _flush_stdout()
+        return code
     except RedundantTocError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return exc.exit_code
+        _error(f"error: {exc}")
+        code = exc.exit_code
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        _error("interrupted")
+        code = 130
+    except Terminated as exc:
+        _error(f"terminated ({signal.Signals(exc.signum).name})")
+        code = 128 + exc.signum
     except BrokenPipeError:  # output piped into a reader that closed early (| head)
         sys.stderr.close()
         return 0
+    except OSError as exc:  # an input or output the operating system refuses: bad input
+        _error(f"error: {_os_error(exc)}")
+        code = EXIT_BAD_INPUT
     except Exception as exc:  # a bug: still one line, never a traceback
-        print(
-            f"internal error: {type(exc).__name__}: {exc} (please report it with the problem file)",
-            file=sys.stderr,
-        )
-        return EXIT_INTERNAL
+        _error(f"internal error: {type(exc).__name__}: {exc} (please report it with the "
+               f"problem file)")
+        code = EXIT_INTERNAL
+    with contextlib.suppress(OSError, ValueError, OutputError):
+        sys.stdout.flush()
+        return code
+    _drop_stdout()
+    return code
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of ``redundant-toc``; returns the exit code.
+
+    Exit codes: 0 done, 2 bad input (an OS error on an input or output among them), 3
+    infeasible, 4 internal error, 130 interrupted (Ctrl-C), 128 + n after signal n (SIGTERM,
+    SIGHUP).
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    set_quiet(getattr(args, "quiet", False))
+    with _signals_as_exceptions(), _checked_stdout():
+        return _run(args)
 
 
 if __name__ == "__main__":

@@ -36,7 +36,7 @@ def test_solve_writes_the_json_keys(tmp_path, capsys):
     assert 1.0 < data["duration_s"] < 1.5
     assert data["max_torque_ratio"] <= 1.001
     assert data["max_path_error_m"] < 1e-6
-    assert data["start_offset_m"] == pytest.approx(3.04e-5, rel=0.01)  # SPEC section 3
+    assert data["start_offset_m"] == pytest.approx(3.04e-5, rel=0.01)  # docs/theory.md §3.5
     printed = capsys.readouterr().out
     assert "duration" in printed and "switch 1" in printed
 
@@ -51,7 +51,7 @@ def test_solve_with_toppra_and_constant_limits(tmp_path, capsys):
                  "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["solver"] == "toppra" and data["grid_points"] == 500
-    assert data["start_offset_m"] == pytest.approx(1.2e-3, rel=0.05)  # SPEC section 3
+    assert data["start_offset_m"] == pytest.approx(1.2e-3, rel=0.05)  # docs/theory.md §3.5
 
 
 def test_toppra_refuses_velocity_dependent_limits(capsys):

@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
+import stat
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import TYPE_CHECKING, Any, Optional, Union
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -29,9 +31,11 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
-from ..obstacles.obstacle import Obstacle
-from ..paths.joint import WaypointJointPath
 from .resources import examples_dir
+
+if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file never needs
+    from ..obstacles.obstacle import Obstacle
+    from ..paths.joint import WaypointJointPath
 
 #: the path kind that is a joint path already (no task path, no redundancy resolution)
 JOINT_WAYPOINTS = "joint_waypoints"
@@ -172,6 +176,44 @@ def _where(source: Optional[Path]) -> str:
     return f"{source}" if source is not None else "problem"
 
 
+#: longest echo of a value in a message, characters; longer values are summarized
+SHOWN_CHARS = 200
+
+
+def _show(value, limit: int = SHOWN_CHARS) -> str:
+    """A value of the file for a message: its repr (control characters escaped), or a summary
+    when that is longer than ``limit`` characters (``[20000 numbers]``, a string cut with its
+    length, ``an integer of 5000 digits``)."""
+    if isinstance(value, str):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{value[:limit]!r}…({len(value)} characters)"
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 3 * limit:
+        try:
+            return f"an integer of {len(str(abs(value)))} digits"
+        except ValueError:  # beyond Python's int/str conversion limit
+            return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits"
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an integer beyond Python's conversion limit inside
+        text = None
+    if text is not None and len(text) <= limit:
+        return text
+    if isinstance(value, (list, tuple)):
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            what = "numbers"
+        elif all(isinstance(v, list) for v in value):
+            what = "lists"
+        elif all(isinstance(v, dict) for v in value):
+            what = "tables"
+        else:
+            what = "values"
+        return f"[{len(value)} {what}]"
+    if isinstance(value, dict):
+        return f"{{a table of {len(value)} key{'s' if len(value) != 1 else ''}}}"
+    return f"a {type(value).__name__} of {len(text) if text else 'many'} characters"
+
+
 def _suggest(key: str, allowed) -> str:
     close = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
     return f"; did you mean {close[0]!r}?" if close else f"; allowed keys: {', '.join(allowed)}"
@@ -180,38 +222,40 @@ def _suggest(key: str, allowed) -> str:
 def _check_keys(table: dict, schema: dict, where: str, prefix: str) -> None:
     for key in table:
         if key not in schema:
-            raise ProblemFileError(f"{where}: unknown key {prefix}{key!r}{_suggest(key, schema)}")
+            raise ProblemFileError(
+                f"{where}: unknown key {prefix}{_show(key)}{_suggest(key, schema)}"
+            )
 
 
 def _number(
     value, where: str, key: str, positive: bool = False, maximum: Optional[float] = None
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProblemFileError(f"{where}: {key} must be a number; got {value!r}")
+        raise ProblemFileError(f"{where}: {key} must be a number; got {_show(value)}")
     try:
         x = float(value)
     except OverflowError:  # a TOML integer beyond the float range
         x = math.inf
     if not math.isfinite(x):
-        raise ProblemFileError(f"{where}: {key} must be finite; got {value!r}")
+        raise ProblemFileError(f"{where}: {key} must be finite; got {_show(value)}")
     if abs(x) > MAX_MAGNITUDE:
         raise ProblemFileError(
-            f"{where}: {key} = {value!r} is out of range: every number of a problem file must be "
-            f"within +/-{MAX_MAGNITUDE:g} (SI units)"
+            f"{where}: {key} = {_show(value)} is out of range: every number of a problem file "
+            f"must be within +/-{MAX_MAGNITUDE:g} (SI units)"
         )
     if positive and x <= 0.0:
-        raise ProblemFileError(f"{where}: {key} must be positive; got {value!r}")
+        raise ProblemFileError(f"{where}: {key} must be positive; got {_show(value)}")
     if maximum is not None and x > maximum:
-        raise ProblemFileError(f"{where}: {key} must be at most {maximum:g}; got {value!r}")
+        raise ProblemFileError(f"{where}: {key} must be at most {maximum:g}; got {_show(value)}")
     return x
 
 
 def _vector(value, where: str, key: str, length: Optional[int] = None) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
-        raise ProblemFileError(f"{where}: {key} must be a list of numbers; got {value!r}")
+        raise ProblemFileError(f"{where}: {key} must be a list of numbers; got {_show(value)}")
     if length is not None and len(value) != length:
         raise ProblemFileError(
-            f"{where}: {key} must have {length} numbers; got {len(value)} ({value!r})"
+            f"{where}: {key} must have {length} numbers; got {len(value)} ({_show(value)})"
         )
     return tuple(_number(v, where, f"{key}[{k}]") for k, v in enumerate(value))
 
@@ -223,7 +267,8 @@ def _choice(value, where: str, key: str, choices) -> str:
             close = difflib.get_close_matches(value, choices, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ProblemFileError(
-            f"{where}: {key} must be one of {', '.join(map(repr, choices))}; got {value!r}{hint}"
+            f"{where}: {key} must be one of {', '.join(map(repr, choices))}; got "
+            f"{_show(value)}{hint}"
         )
     return value
 
@@ -235,7 +280,7 @@ def _table(data: dict, key: str, where: str, required: bool) -> dict:
         return {}
     table = data[key]
     if not isinstance(table, dict):
-        raise ProblemFileError(f"{where}: [{key}] must be a table; got {table!r}")
+        raise ProblemFileError(f"{where}: [{key}] must be a table; got {_show(table)}")
     _check_keys(table, _SCHEMA[key], where, f"{key}.")
     return table
 
@@ -252,10 +297,10 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     _check_keys(data, _SCHEMA, where, "")
     name = data.get("name", source.stem if source is not None else "problem")
     if not isinstance(name, str) or not name.strip():
-        raise ProblemFileError(f"{where}: name must be a non-empty string; got {name!r}")
+        raise ProblemFileError(f"{where}: name must be a non-empty string; got {_show(name)}")
     if not isinstance(data.get("description", ""), str):
         raise ProblemFileError(
-            f"{where}: description must be a string (free text); got {data['description']!r}"
+            f"{where}: description must be a string (free text); got {_show(data['description'])}"
         )
 
     robot = _table(data, "robot", where, required=False)
@@ -264,11 +309,11 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     axes_text = robot.get("task_axes", "xy")
     for key, val in (("robot.urdf", urdf), ("robot.tip_frame", tip), ("robot.task_axes", axes_text)):
         if not isinstance(val, str) or not val:
-            raise ProblemFileError(f"{where}: {key} must be a non-empty string; got {val!r}")
+            raise ProblemFileError(f"{where}: {key} must be a non-empty string; got {_show(val)}")
     if any(ch not in _AXES for ch in axes_text) or len(set(axes_text)) != len(axes_text):
         raise ProblemFileError(
             f"{where}: robot.task_axes must be distinct letters among x, y, z (e.g. \"xy\"); "
-            f"got {axes_text!r}"
+            f"got {_show(axes_text)}"
         )
     task_axes = tuple(_AXES[ch] for ch in axes_text)
     dim = len(task_axes)
@@ -293,7 +338,9 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     if "limits" in ltab:
         limits = _vector(ltab["limits"], where, "torque_limits.limits")
         if any(x <= 0.0 for x in limits):
-            raise ProblemFileError(f"{where}: torque_limits.limits must be positive (N*m); got {list(limits)}")
+            raise ProblemFileError(
+                f"{where}: torque_limits.limits must be positive (N*m); got {_show(list(limits))}"
+            )
     coefficient: tuple[float, ...] | float = 1.0
     if "coefficient" in ltab:
         if lkind != "velocity_dependent":
@@ -311,10 +358,12 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     solver = _choice(stab.get("method", "bobrow"), where, "solver.method", SOLVERS)
     grid = stab.get("grid_points", 1000)
     if isinstance(grid, bool) or not isinstance(grid, int):
-        raise ProblemFileError(f"{where}: solver.grid_points must be an integer; got {grid!r}")
+        raise ProblemFileError(f"{where}: solver.grid_points must be an integer; got {_show(grid)}")
     lo, hi = GRID_POINTS_RANGE
     if not lo <= grid <= hi:
-        raise ProblemFileError(f"{where}: solver.grid_points must be in [{lo}, {hi}]; got {grid}")
+        raise ProblemFileError(
+            f"{where}: solver.grid_points must be in [{lo}, {hi}]; got {_show(grid)}"
+        )
 
     rtab = _table(data, "redundancy", where, required=False)
     resolution: dict = {}
@@ -351,14 +400,14 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     if avoidance.get("conditioning_threshold", 0.0) >= 1.0:
         raise ProblemFileError(
             f"{where}: redundancy.conditioning_threshold must be below 1 (it is the sine of an "
-            f"angle); got {avoidance['conditioning_threshold']!r}"
+            f"angle); got {_show(avoidance['conditioning_threshold'])}"
         )
     if "search_budget" in rtab:
         budget = rtab["search_budget"]
         if isinstance(budget, bool) or not isinstance(budget, int) or not 8 <= budget <= 10_000:
             raise ProblemFileError(
                 f"{where}: redundancy.search_budget must be an integer in [8, 10000] (joint paths "
-                f"tried by the search for obstacle constants); got {budget!r}"
+                f"tried by the search for obstacle constants); got {_show(budget)}"
             )
         avoidance["search_budget"] = budget
     velocity_limits = None
@@ -370,13 +419,13 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
             if any(x <= 0.0 for x in velocity_limits):
                 raise ProblemFileError(
                     f"{where}: velocity_limits.limits must be positive (rad/s); got "
-                    f"{list(velocity_limits)}"
+                    f"{_show(list(velocity_limits))}"
                 )
 
     obstacles = _obstacles(data.get("obstacles", []), where, dim)
     if method != "pseudoinverse" and not obstacles:
         raise ProblemFileError(
-            f"{where}: redundancy.method = {method!r} avoids obstacles but the file has no "
+            f"{where}: redundancy.method = {_show(method)} avoids obstacles but the file has no "
             f"[[obstacles]] table; add one or use method = \"pseudoinverse\""
         )
 
@@ -431,7 +480,8 @@ def _task_path(ptab: dict, where: str, kind: str, dim: int) -> PathSpec:
         length = _number(ptab["length"], where, "path.length", positive=True)
         if length < MIN_PATH_LENGTH_M:
             raise ProblemFileError(
-                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got {length!r}"
+                f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got "
+                f"{_show(length)}"
             )
         path = PathSpec("line", start, direction, length)
     else:
@@ -449,7 +499,7 @@ def _task_path(ptab: dict, where: str, kind: str, dim: int) -> PathSpec:
             raise ProblemFileError(
                 f"{where}: path.angle must be non-zero and at most 2 pi = "
                 f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
-                f"got {angle!r}"
+                f"got {_show(angle)}"
             )
         path = PathSpec("arc", start, center=center, angle=angle)
     return path
@@ -487,7 +537,7 @@ def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
     if not isinstance(raw, list) or not all(isinstance(row, list) for row in raw):
         raise ProblemFileError(
             f"{where}: path.waypoints must be a list of waypoints, each a list of joint angles "
-            f"(rad), e.g. [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]]; got {raw!r}"
+            f"(rad), e.g. [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]]; got {_show(raw)}"
         )
     if len(raw) < 2:
         raise ProblemFileError(
@@ -507,8 +557,8 @@ def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
             if not parameter[k] > parameter[k - 1]:
                 raise ProblemFileError(
                     f"{where}: path.parameter must be strictly increasing; path.parameter[{k}] "
-                    f"= {parameter[k]!r} is not above path.parameter[{k - 1}] = "
-                    f"{parameter[k - 1]!r}"
+                    f"= {_show(parameter[k])} is not above path.parameter[{k - 1}] = "
+                    f"{_show(parameter[k - 1])}"
                 )
     spec = PathSpec(JOINT_WAYPOINTS, waypoints=waypoints, parameter=parameter)
     joint_path_from_spec(spec, where)  # the spline's own refusals (zero-length segments, ...)
@@ -526,9 +576,9 @@ def _waypoint_start(data: dict, where: str, first: tuple[float, ...]) -> tuple[f
         q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
         if q0 != first:
             raise ProblemFileError(
-                f"{where}: initial.joint_angles {list(q0)} rad differs from the first waypoint "
-                f"path.waypoints[0] = {list(first)} rad; a joint_waypoints path starts at its "
-                f"first waypoint: remove [initial] or make it equal"
+                f"{where}: initial.joint_angles {_show(list(q0))} rad differs from the first "
+                f"waypoint path.waypoints[0] = {_show(list(first))} rad; a joint_waypoints path "
+                f"starts at its first waypoint: remove [initial] or make it equal"
             )
     return first
 
@@ -553,9 +603,11 @@ def joint_path_from_spec(
     where = source if isinstance(source, str) else _where(source)
     if spec.kind != JOINT_WAYPOINTS or spec.waypoints is None:
         raise ProblemFileError(
-            f"{where}: path.kind = {spec.kind!r} is a task path; only kind = "
+            f"{where}: path.kind = {_show(spec.kind)} is a task path; only kind = "
             f"\"{JOINT_WAYPOINTS}\" (with path.waypoints) is a joint path already"
         )
+    from ..paths.joint import WaypointJointPath
+
     try:
         return WaypointJointPath(spec.waypoints, spec.parameter)
     except PathGeometryError as exc:
@@ -564,25 +616,40 @@ def joint_path_from_spec(
         raise ProblemFileError(f"{where}: {key}: {exc}") from None
 
 
-def _obstacles(raw, where: str, dim: int) -> tuple[Obstacle, ...]:
-    """Check the [[obstacles]] tables (centre, radius, weights, powers, beta)."""
+def _obstacles(raw, where: str, dim: int, max_count: int = 20) -> tuple[Obstacle, ...]:
+    """Check the [[obstacles]] tables (centre, radius, weights, powers, beta).
+
+    ``max_count`` bounds the work: each obstacle adds a clearance guard to every step of the
+    joint-path integration (about 0.5 s per obstacle with the null-space method on example 1),
+    and the avoiding methods are meant for a few obstacles near the arm.
+    """
     if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
         raise ProblemFileError(
             f"{where}: obstacles must be an array of tables, written [[obstacles]] (one per "
-            f"obstacle); got {raw!r}"
+            f"obstacle); got {_show(raw)}"
         )
+    if len(raw) > max_count:
+        raise ProblemFileError(
+            f"{where}: {len(raw)} [[obstacles]] tables, more than the {max_count} a problem file "
+            f"may have (each one adds a clearance check to every step of the joint path); keep "
+            f"the {max_count} nearest the arm"
+        )
+    from ..obstacles.obstacle import Obstacle
+
     out = []
     for k, table in enumerate(raw, 1):
         at = f"{where}: [[obstacles]] {k}"
         for key in table:
             if key not in _OBSTACLE_KEYS:
-                raise ProblemFileError(f"{at}: unknown key {key!r}{_suggest(key, _OBSTACLE_KEYS)}")
+                raise ProblemFileError(
+                    f"{at}: unknown key {_show(key)}{_suggest(key, _OBSTACLE_KEYS)}"
+                )
         if "center" not in table:
             raise ProblemFileError(f"{at}: missing key center ({dim} numbers, m)")
         center = _vector(table["center"], at, "center", dim)
         radius = _number(table.get("radius", 0.0), at, "radius")
         if radius < 0.0:
-            raise ProblemFileError(f"{at}: radius must be >= 0 m; got {radius!r}")
+            raise ProblemFileError(f"{at}: radius must be >= 0 m; got {_show(radius)}")
         weights = _vector(table["weights"], at, "weights") if "weights" in table else None
         powers = _vector(table["powers"], at, "powers") if "powers" in table else None
         beta = _vector(table["beta"], at, "beta", 2) if "beta" in table else None
@@ -593,32 +660,125 @@ def _obstacles(raw, where: str, dim: int) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
+def _stat_input(path: Path, text: str) -> Optional[os.stat_result]:
+    """``os.stat`` of a problem file (symlinks followed), None if nothing is there.
+
+    Raises:
+        ProblemFileError: the file system refuses to look (no permission on a folder above it,
+            a name too long, a symbolic-link loop).
+    """
+    try:
+        return os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:
+        raise ProblemFileError(
+            f"problem file {_show(text)}: cannot read: {exc.strerror or exc}"
+        ) from None
+
+
 def resolve_problem_path(name_or_path: str | Path) -> Path:
-    """A problem file path, or the name of a shipped example (``example1``)."""
+    """A problem file path, or the name of a shipped example (``example1``).
+
+    Raises:
+        ProblemFileError: neither is there; the path is a folder, a device, a FIFO or a socket
+            (which would block or never end); the file system refuses to look.
+    """
+    from .output import file_kind
+
     text = str(name_or_path)
     path = Path(text).expanduser()
-    if path.is_file():
+    st = _stat_input(path, text) if text else None
+    if st is not None and stat.S_ISREG(st.st_mode):
         return path
-    shipped = examples_dir() / (text if text.endswith(".toml") else f"{text}.toml")
-    if "/" not in text and shipped.is_file():
-        return shipped
+    if text and "/" not in text:
+        shipped = examples_dir() / (text if text.endswith(".toml") else f"{text}.toml")
+        shipped_st = _stat_input(shipped, text)
+        if shipped_st is not None and stat.S_ISREG(shipped_st.st_mode):
+            return shipped
+    if st is not None:
+        raise ProblemFileError(
+            f"problem file {_show(text)} is {file_kind(st)}, not a regular file; give a .toml file"
+        )
     names = ", ".join(sorted(p.stem for p in examples_dir().glob("*.toml")))
     raise ProblemFileError(
-        f"problem file {text!r} not found (shipped examples: {names or 'none'})"
+        f"problem file {_show(text)} not found (shipped examples: {names or 'none'})"
     )
+
+
+#: largest problem file read, bytes (the shipped ones are under 2 kB; 1 MiB holds some 30000
+#: joint waypoints)
+MAX_FILE_BYTES = 1 << 20
+#: deepest nesting of arrays and tables (a problem file needs 4: [path] waypoints [[...]])
+MAX_NESTING = 16
+
+
+def _nesting(data) -> int:
+    """Deepest nesting of lists and dicts in ``data`` (a parsed TOML document), iteratively."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if depth <= MAX_NESTING:
+            children = value.values() if isinstance(value, dict) else value
+            stack.extend((v, depth + 1) for v in children if isinstance(v, (dict, list)))
+    return deepest
+
+
+def _parse(path: Path, raw: bytes) -> dict:
+    """Decode and parse a problem file's bytes.
+
+    Raises:
+        ProblemFileError: not UTF-8, not valid TOML, nested too deeply, an integer with more
+            digits than Python converts.
+    """
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(
+            f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); save "
+            f"it as UTF-8"
+        ) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        data = None
+    except ValueError as exc:  # an integer beyond Python's int/str conversion limit
+        digits = "digits" in str(exc)
+        raise ProblemFileError(
+            f"{path}: " + ("an integer has more digits than can be read (4300); write numbers "
+                           "with at most 17 significant digits" if digits else
+                           f"a value cannot be read: {exc}")
+        ) from None
+    if data is None or _nesting(data) > MAX_NESTING:
+        raise ProblemFileError(
+            f"{path}: arrays or tables nested more than {MAX_NESTING} deep; a problem file needs "
+            f"at most 4 levels (a list of waypoints)"
+        )
+    return data
 
 
 def load_problem(name_or_path: str | Path) -> Problem:
     """Read and check a problem file (or a shipped example by name).
 
+    At most :data:`MAX_FILE_BYTES` are read, and arrays and tables nested at most
+    :data:`MAX_NESTING` deep are accepted.
+
     Raises:
-        ProblemFileError: the file is missing, is not valid TOML, or fails a check.
+        ProblemFileError: the file is missing, not a regular file, unreadable, too large, not
+            UTF-8, not valid TOML, nested too deeply, or fails a check.
     """
     path = resolve_problem_path(name_or_path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemFileError(f"{path}: cannot read: {exc}") from None
-    return problem_from_dict(data, source=path.resolve())
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ProblemFileError(
+            f"{path}: larger than {MAX_FILE_BYTES // 1024} KiB; a problem file is a few hundred "
+            f"bytes of TOML"
+        )
+    return problem_from_dict(_parse(path, raw), source=path.resolve())

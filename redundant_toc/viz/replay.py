@@ -1,10 +1,20 @@
 r"""meshcat replay of a solved problem: live in a browser, or as one standalone HTML file.
 
 The arm is Pinocchio's :class:`pinocchio.visualize.MeshcatVisualizer` on the URDF's visual
-geometry; the task path is drawn as a line (with its start and end points), obstacles as vertical
-cylinders, and the camera looks down on the task plane. The motion is a meshcat animation: the
-plan is resampled at a uniform frame rate (``ReplayOptions.fps``; the last key frame is the exact
-end t_f) and the browser plays it at real time, looping, with a short hold at the end.
+geometry; the task path is drawn as a line (with its start and end points), obstacles as
+cylinders along the joint axes. A planar arm is seen straight down its joint axes through an
+orthographic camera framed on the arm, the path and the obstacles (the standalone page switches
+to a 3-D perspective orbit with a button or the V key); a spatial arm through meshcat's
+perspective camera, tilted from vertical. The motion is a meshcat animation: the plan is
+resampled at a uniform frame rate (``ReplayOptions.fps``, lowered to keep at most
+:data:`MAX_REPLAY_FRAMES` key frames; the last key frame is the exact end t_f) and the browser
+plays it at real time, looping, with a short hold at the end.
+
+A replay is meant to be shared, so it reads only the model's own assets: every visual mesh, and
+every texture or material library a mesh names, is checked by :func:`visual_assets` (under the
+URDF's folder or its package, of an expected type and content, a regular file by ``stat``, within
+a size cap) before Pinocchio or meshcat opens anything, and the visual model is built from the
+checked copy of the URDF.
 
 * :func:`export_html` writes one HTML file that embeds meshcat's own viewer
   (``meshcat/viewer/dist/main.min.js`` from the installed package) and every scene command,
@@ -23,26 +33,33 @@ import base64
 import contextlib
 import html
 import io
+import json
 import os
+import signal
 import socket
+import stat
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import RedundantTocError
-from ..io.output import write_atomic
+from ..errors import RedundantTocError, UrdfError
+from ..io.output import signals_held, write_atomic
 
 #: the only address the live server binds to
 LOCAL_HOST = "127.0.0.1"
 
 #: seconds to wait for the server subprocess to report its URLs, and for each reply over ZMQ
 SERVER_TIMEOUT_S = 20.0
+
+#: how often the server subprocess checks that the process that started it still runs, s
+PARENT_CHECK_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -53,16 +70,24 @@ class ReplayOptions:
         fps: frames per second of the resampled motion (the browser interpolates between them).
         hold_s: the arm rests at the end pose this long before the animation repeats, s.
         repetitions: how many times the browser plays the motion (it loops that often).
-        camera_tilt_deg: the camera looks down on the plane, tilted this much from vertical
-            (towards -y), deg; 0 is straight down.
+        camera_tilt_deg: a spatial arm's camera looks down on the task, tilted this much from
+            vertical (towards -y), deg; 0 is straight down. A planar arm opens looking straight
+            down its joint axes (orthographic), and its 3-D view is tilted ``orbit_tilt_deg``.
+        orbit_tilt_deg: tilt of a planar arm's 3-D (perspective) view from the joint axes, deg.
         root_node: name of the robot's node in the meshcat scene.
+        foreign_assets: what to do with a visual mesh (or a COLLADA texture) that is not one of
+            the model's own assets (:func:`visual_assets`): ``"refuse"`` (a UrdfError naming
+            it) or ``"primitive"`` (draw the link's collision primitive, or a 2 cm sphere,
+            instead).
     """
 
     fps: float = 60.0
     hold_s: float = 0.75
     repetitions: int = 10000
     camera_tilt_deg: float = 10.0
+    orbit_tilt_deg: float = 40.0
     root_node: str = "robot"
+    foreign_assets: str = "refuse"
 
 
 def _meshcat():
@@ -95,7 +120,309 @@ def viewer_js_path() -> Path:
     return path
 
 
+# ------------------------------------------------------------------------------------ assets
+#: mesh files a replay embeds (what Pinocchio's meshcat visualizer draws), by suffix
+MESH_SUFFIXES = (".stl", ".dae", ".obj")
+#: texture images a COLLADA mesh may name (its library_images init_from)
+TEXTURE_SUFFIXES = (".png", ".jpg", ".jpeg")
+#: material libraries an OBJ mesh may name (``mtllib``: the mesh loader reads them)
+MATERIAL_SUFFIXES = (".mtl",)
+#: largest asset file a replay reads, bytes (a detailed arm link is a few MB)
+MAX_ASSET_BYTES = 32 * 2**20
+#: largest sum of all asset files of one replay, bytes (the HTML carries them in base64, 4/3 larger)
+MAX_ASSETS_TOTAL_BYTES = 64 * 2**20
+#: what ``ReplayOptions.foreign_assets`` may be
+FOREIGN_ASSET_POLICIES = ("refuse", "primitive")
+#: radius of the sphere drawn for a refused mesh of a link without a collision primitive, m
+PLACEHOLDER_RADIUS_M = 0.02
+
+
+@dataclass(frozen=True)
+class VisualAssets:
+    """The URDF's visual geometry as the replay will read it.
+
+    Attributes:
+        urdf_xml: the URDF text with every visual mesh filename replaced by the checked absolute
+            path (refused ones by a primitive, with ``foreign_assets="primitive"``), without
+            collision elements and material textures (the replay uses neither).
+        files: every asset file the replay reads (meshes, textures, OBJ material libraries),
+            resolved.
+        total_bytes: their summed size.
+        replaced: one line per mesh drawn as a primitive instead (what and why).
+    """
+
+    urdf_xml: str
+    files: tuple[Path, ...]
+    total_bytes: int
+    replaced: tuple[str, ...]
+
+
+class _ForeignAsset(Exception):
+    """An asset reference the replay will not read (internal: becomes a UrdfError or a
+    primitive)."""
+
+
+def _package_root(urdf_dir: Path) -> Path | None:
+    """The nearest folder at or above ``urdf_dir`` holding a ``package.xml`` (its ROS package)."""
+    for folder in (urdf_dir, *urdf_dir.parents):
+        if (folder / "package.xml").is_file():
+            return folder
+    return None
+
+
+def _inside(path: Path, roots: list[Path]) -> Path:
+    """``path`` with symlinks followed, refused unless it exists under one of ``roots``."""
+    if not os.path.lexists(path):
+        raise _ForeignAsset("the file does not exist")
+    real = path.resolve()
+    if not any(real.is_relative_to(root) for root in roots):
+        shown = " or ".join(str(r) for r in roots)
+        raise _ForeignAsset(f"it is {real}, outside the model's folder {shown}")
+    return real
+
+
+def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Path]) -> Path:
+    """The file a URDF mesh (or OBJ ``mtllib``) reference names, resolved and under ``roots``.
+
+    ``package://name/rest`` is ``urdf_dir/name/rest``, or ``A/rest`` for the nearest folder A
+    above the URDF that is named ``name`` and holds a ``package.xml`` (A is then added to
+    ``roots``: it is one of the model's package roots); a plain or ``file://`` path is taken
+    relative to ``base_dir``. Every other URI scheme is refused.
+    """
+    text = ref.strip()
+    if text.startswith("package://"):
+        name, _, rest = text[len("package://"):].partition("/")
+        above = [f for f in (urdf_dir, *urdf_dir.parents)
+                 if f.name == name and (f / "package.xml").is_file()]
+        found = [r for r in [urdf_dir / name, *above[:1]]
+                 if name and rest and os.path.lexists(r / rest)]
+        if not found:
+            raise _ForeignAsset(
+                f"package {name!r} is not found (neither a folder {name}/ beside the URDF nor a "
+                f"folder {name}/ above it holding a package.xml)"
+            )
+        if found[0] != urdf_dir / name and found[0] not in roots:
+            roots.append(found[0])  # an ancestor of the (resolved) URDF folder: no symlink
+        return _inside(found[0] / rest, roots)
+    if "://" in text:
+        if not text.startswith("file://"):
+            raise _ForeignAsset(f"it is a {text.split('://')[0]}:// URI, not a local file")
+        text = text[len("file://"):]
+    path = Path(text)
+    return _inside(path if path.is_absolute() else base_dir / path, roots)
+
+
+def _resolve_texture(ref: str, dae_dir: Path, roots: list[Path]) -> Path:
+    """The image a COLLADA ``init_from`` names, as Pinocchio's loader reads it: ``Path(text)``
+    as written, relative to the mesh's folder; a URI is refused (that loader cannot read one,
+    and would drop the mesh)."""
+    if "://" in ref:
+        raise _ForeignAsset("it is a URI; name the image by a path relative to the mesh")
+    path = Path(ref)
+    return _inside(path if path.is_absolute() else dae_dir / path, roots)
+
+
+def _check_asset_file(path: Path, suffixes: tuple[str, ...]) -> int:
+    """Refuse an asset that is not a regular file of an expected type and size; its size, bytes.
+
+    The type is ``stat``'s before anything opens the file: a FIFO blocks a reader and a device
+    never ends.
+    """
+    if path.suffix.lower() not in suffixes:
+        raise _ForeignAsset(
+            f"{path.name} is not one of the file types a replay embeds ({', '.join(suffixes)})"
+        )
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise _ForeignAsset(f"it cannot be read: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise _ForeignAsset(f"{path} is not a regular file (a device, FIFO or folder)")
+    if info.st_size > MAX_ASSET_BYTES:
+        raise _ForeignAsset(
+            f"{path} is {info.st_size / 2**20:.1f} MiB, above the {MAX_ASSET_BYTES // 2**20} MiB "
+            f"a replay embeds per file; decimate the mesh"
+        )
+    try:
+        with open(path, "rb") as f:
+            head = f.read(84)
+    except OSError as exc:
+        raise _ForeignAsset(f"it cannot be read: {exc.strerror}") from None
+    suffix = path.suffix.lower()
+    if suffix == ".stl":
+        binary = len(head) == 84 and 84 + 50 * int.from_bytes(head[80:84], "little") == info.st_size
+        if not binary and not head.lstrip().lower().startswith(b"solid"):
+            raise _ForeignAsset(f"{path} is not an STL mesh (neither binary nor ASCII STL)")
+    elif suffix == ".png" and not head.startswith(b"\x89PNG\r\n\x1a\n"):
+        raise _ForeignAsset(f"{path} is not a PNG image")
+    elif suffix in (".jpg", ".jpeg") and not head.startswith(b"\xff\xd8\xff"):
+        raise _ForeignAsset(f"{path} is not a JPEG image")
+    elif suffix in (".obj", ".mtl", ".dae") and b"\0" in head:
+        raise _ForeignAsset(f"{path} is not a text file, as a {suffix[1:].upper()} file is")
+    return int(info.st_size)
+
+
+def _collada_textures(path: Path) -> list[str]:
+    """The image files a COLLADA mesh names: ``init_from`` (and 1.5's ``ref``) texts under every
+    ``library_images``, whatever the namespace."""
+    try:
+        root = ElementTree.parse(str(path)).getroot()
+    except (ElementTree.ParseError, OSError) as exc:
+        raise _ForeignAsset(f"{path} does not parse as COLLADA XML: {exc}") from None
+    if not root.tag.rpartition("}")[2] == "COLLADA":
+        raise _ForeignAsset(f"{path} is not a COLLADA file (its root element is {root.tag!r})")
+    refs = []
+    for library in root.iter():
+        if library.tag.rpartition("}")[2] != "library_images":
+            continue
+        for element in library.iter():
+            if element.tag.rpartition("}")[2] in ("init_from", "ref") and (element.text or "").strip():
+                refs.append(element.text)
+    return refs
+
+
+def _obj_materials(path: Path) -> list[str]:
+    """The material libraries (``mtllib`` lines) an OBJ mesh names."""
+    refs = []
+    with open(path, "rb") as f:
+        for line in f:
+            words = line.decode("utf-8", "replace").split(maxsplit=1)
+            if len(words) == 2 and words[0] == "mtllib":
+                refs.append(words[1].strip())
+    return refs
+
+
+def _mesh_and_dependents(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Path],
+                         seen: dict[Path, int]) -> Path:
+    """Check one mesh reference and the textures or material libraries it names."""
+    mesh = _resolve_reference(ref, base_dir, urdf_dir, roots)
+    seen.setdefault(mesh, _check_asset_file(mesh, MESH_SUFFIXES))
+    suffix = mesh.suffix.lower()
+    if suffix == ".dae":
+        for tex in _collada_textures(mesh):
+            try:
+                image = _resolve_texture(tex, mesh.parent, roots)
+                seen.setdefault(image, _check_asset_file(image, TEXTURE_SUFFIXES))
+            except _ForeignAsset as exc:
+                raise _ForeignAsset(f"its texture {tex.strip()!r}: {exc}") from None
+    elif suffix == ".obj":
+        for lib in _obj_materials(mesh):
+            try:
+                material = _resolve_reference(lib, mesh.parent, urdf_dir, roots)
+                seen.setdefault(material, _check_asset_file(material, MATERIAL_SUFFIXES))
+            except _ForeignAsset as exc:
+                raise _ForeignAsset(f"its material library {lib!r}: {exc}") from None
+    return mesh
+
+
+def _primitive_for(link) -> ElementTree.Element:
+    """A copy of the link's first collision primitive, or a small sphere."""
+    for collision in link.findall("collision"):
+        geometry = collision.find("geometry")
+        if geometry is None:
+            continue
+        for shape in geometry:
+            if shape.tag in ("box", "cylinder", "sphere"):
+                return ElementTree.fromstring(ElementTree.tostring(shape))
+    return ElementTree.Element("sphere", radius=f"{PLACEHOLDER_RADIUS_M:g}")
+
+
+def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> VisualAssets:
+    r"""Check every file the replay of this URDF would read, before anything reads it.
+
+    A replay is shared: it must carry the model's own meshes and nothing else. A visual mesh
+    (and each texture its COLLADA file names, and each material library its OBJ file names) is
+    read only if it
+
+    * resolves (relative to the URDF, ``file://``, or ``package://name/...`` to ``name/`` beside
+      the URDF or to the nearest folder ``name`` above it holding a ``package.xml``), after
+      following symlinks, to a file under the URDF's folder, the URDF's own package (the
+      nearest folder above it with a ``package.xml``) or such a ``package://`` root;
+    * has an expected suffix (:data:`MESH_SUFFIXES`, :data:`TEXTURE_SUFFIXES`,
+      :data:`MATERIAL_SUFFIXES`) and content (STL, PNG and JPEG signatures, COLLADA XML);
+    * is a regular file by ``stat`` (never a device or FIFO) of at most
+      :data:`MAX_ASSET_BYTES`, and all of them together at most
+      :data:`MAX_ASSETS_TOTAL_BYTES`.
+
+    Args:
+        urdf_path: the URDF file.
+        foreign_assets: ``"refuse"``, or ``"primitive"`` to draw a refused mesh as the link's
+            collision primitive (or a :data:`PLACEHOLDER_RADIUS_M` sphere).
+
+    Raises:
+        UrdfError: naming the link and the file, and why; also a total above the cap.
+    """
+    if foreign_assets not in FOREIGN_ASSET_POLICIES:
+        raise RedundantTocError(
+            f"foreign_assets must be one of {', '.join(FOREIGN_ASSET_POLICIES)}; got "
+            f"{foreign_assets!r}"
+        )
+    urdf_path = Path(urdf_path)
+    urdf_dir = urdf_path.resolve().parent
+    roots = [urdf_dir]
+    package = _package_root(urdf_dir)
+    if package is not None and package != urdf_dir:
+        roots.append(package)
+    tree = ElementTree.parse(str(urdf_path))
+    seen: dict[Path, int] = {}
+    replaced = []
+    for link in tree.getroot().iter("link"):
+        name = link.get("name", "?")
+        for visual in link.findall("visual"):
+            geometry = visual.find("geometry")
+            mesh = None if geometry is None else geometry.find("mesh")
+            if mesh is None:
+                continue
+            ref = mesh.get("filename", "")
+            try:
+                path = _mesh_and_dependents(ref, urdf_dir, urdf_dir, roots, seen)
+            except _ForeignAsset as exc:
+                if foreign_assets == "refuse":
+                    raise UrdfError(
+                        f"URDF {urdf_path}: link {name!r} visual mesh {ref!r} is not drawn: "
+                        f"{exc}; a replay reads only the model's own meshes "
+                        f"({', '.join(MESH_SUFFIXES)}) and textures, under its folder or "
+                        f"package: fix the filename or give the link a primitive geometry"
+                    ) from None
+                geometry.remove(mesh)
+                geometry.append(_primitive_for(link))
+                replaced.append(f"link {name!r}: mesh {ref!r} drawn as a primitive ({exc})")
+                continue
+            mesh.set("filename", str(path))
+        for collision in link.findall("collision"):
+            link.remove(collision)
+    for material in tree.getroot().iter("material"):
+        for texture in material.findall("texture"):
+            material.remove(texture)
+    total = sum(seen.values())
+    if total > MAX_ASSETS_TOTAL_BYTES:
+        raise UrdfError(
+            f"URDF {urdf_path}: its visual meshes and textures add up to {total / 2**20:.1f} "
+            f"MiB, above the {MAX_ASSETS_TOTAL_BYTES // 2**20} MiB a replay embeds; decimate "
+            f"the meshes"
+        )
+    return VisualAssets(
+        urdf_xml=ElementTree.tostring(tree.getroot(), encoding="unicode"),
+        files=tuple(seen), total_bytes=total, replaced=tuple(replaced),
+    )
+
+
 # ------------------------------------------------------------------------------------ scene
+#: most key frames in one replay: a motion whose duration x fps needs more is shown at the
+#: frame rate that fits (the browser interpolates between key frames; 20000 frames of the
+#: reference arm are about 25 MB of HTML)
+MAX_REPLAY_FRAMES = 20_000
+
+
+def replay_frame_rate(duration_s: float, fps: float) -> float:
+    """The key-frame rate of a replay: ``fps``, or lower so that at most
+    :data:`MAX_REPLAY_FRAMES` key frames (:func:`frame_times` and the end hold) carry the
+    motion, in 1/s."""
+    if not (np.isfinite(fps) and fps > 0.0):
+        raise RedundantTocError(f"the replay frame rate must be positive; got {fps} fps")
+    return float(min(fps, (MAX_REPLAY_FRAMES - 3) / max(duration_s, 1e-300)))
+
+
 def frame_times(duration_s: float, fps: float) -> np.ndarray:
     """Uniform frame times k/fps in [0, t_f), then t_f itself, s."""
     if not fps > 0.0:
@@ -105,15 +432,33 @@ def frame_times(duration_s: float, fps: float) -> np.ndarray:
 
 
 class _Scene:
-    """The arm's visual model and the node names of its geometries."""
+    """The arm's visual model and the node names of its geometries.
 
-    def __init__(self, robot, root_node: str) -> None:
+    Only the files :func:`visual_assets` checked are read: Pinocchio builds the visual model
+    from the checked copy of the URDF.
+    """
+
+    def __init__(self, robot, root_node: str, foreign_assets: str = "refuse") -> None:
         from pinocchio.visualize import MeshcatVisualizer
 
+        from ..model.robot import captured_stderr_fd
+
         self.robot = robot
-        self.visual_model = pin.buildGeomFromUrdf(
-            robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL
-        )
+        self.assets = visual_assets(robot.urdf_path, foreign_assets)
+        error = None
+        with captured_stderr_fd() as printed:  # urdfdom and the mesh loader print on fd 2
+            try:
+                self.visual_model = pin.buildGeomFromUrdfString(
+                    robot.model, self.assets.urdf_xml, pin.GeometryType.VISUAL
+                )
+            except Exception as exc:  # the mesh loader's errors are ValueErrors with hints
+                error = " ".join(str(exc).split())
+        if error is not None:
+            said = " ".join(printed)
+            raise UrdfError(
+                f"URDF {robot.urdf_path}: its visual meshes cannot be loaded: {error}"
+                + (f" ({said})" if said else "")
+            )
         self.visual_data = pin.GeometryData(self.visual_model)
         self.data = robot.model.createData()
         self.viz = MeshcatVisualizer(robot.model, None, self.visual_model)
@@ -166,22 +511,34 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
 
     Everything is drawn under ``/meshcat/replay``, shifted so that the middle of the motion
     sits at the world origin: meshcat's orbit controls always aim the camera at the origin.
+    A planar arm (two task axes, every joint staying in their plane) is seen straight down its
+    joint axes through an orthographic camera framed on the region the arm sweeps, the path
+    and the obstacles; a spatial one through meshcat's perspective camera, tilted
+    ``options.camera_tilt_deg`` from vertical.
 
     Args:
         vis: a ``meshcat.Visualizer`` (live or recording).
         solution: a :class:`~.pipeline.Solution`.
-        options: frame rate, hold, camera.
+        options: frame rate, hold, camera, what to do with foreign meshes.
 
     Returns:
-        What was drawn: ``frames`` (count), ``fps``, ``duration_s``, ``clip_duration_s``,
-        ``nodes`` (the arm's geometry nodes, relative to ``vis``), ``scene_offset_m``.
+        What was drawn: ``frames`` (key frames), ``fps`` (their rate, 1/s: ``options.fps``, or
+        lower when the motion would need more than :data:`MAX_REPLAY_FRAMES`),
+        ``requested_fps``, ``note`` (a sentence when the rate was lowered or meshes were drawn
+        as primitives, else None), ``duration_s``, ``clip_duration_s``, ``nodes`` (the arm's
+        geometry nodes, relative to ``vis``), ``scene_offset_m``, ``views`` (the camera views,
+        see :func:`camera_views`), ``replaced`` (meshes drawn as primitives).
+
+    Raises:
+        UrdfError: a visual mesh or texture that is not the model's own (:func:`visual_assets`).
     """
     meshcat = _meshcat()
     mg = meshcat.geometry
     parts, traj = solution.parts, solution.trajectory
     robot, path = parts.robot, parts.task_path
+    fps = replay_frame_rate(traj.duration_s, options.fps)  # before any mesh is read
     root = vis["replay"]
-    scene = _Scene(robot, options.root_node)
+    scene = _Scene(robot, options.root_node, options.foreign_assets)
     scene.load(root)
     names = ["replay/" + name for name in scene.node_names()]
     q0 = traj.sample(0.0).q[0]
@@ -199,8 +556,16 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
         root[f"task/{label}"].set_object(mg.Sphere(0.012), mg.MeshLambertMaterial(color=color))
         root[f"task/{label}"].set_transform(_translation(p))
 
-    # obstacles: vertical cylinders (three.js cylinders are along y: turn them onto z)
-    upright = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    # where the arm goes: the joints at 25 instants, the path and the obstacles
+    every = np.vstack(
+        [robot.joint_positions(q) for q in traj.sample(np.linspace(0, traj.duration_s, 25)).q]
+        + [pts]
+        + [_plane_point(robot, ob.center)[None, :] for ob in parts.obstacles]
+    )
+    normal = _plane_normal(robot, every)
+
+    # obstacles: cylinders along the plane's normal (three.js cylinders are along y)
+    upright = _y_onto(np.array([0.0, 0.0, 1.0]) if normal is None else normal)
     for k, ob in enumerate(parts.obstacles):
         radius = ob.radius if ob.radius > 0.0 else 0.015  # a point obstacle: a thin post
         node = root[f"obstacles/obstacle_{k}"]
@@ -209,10 +574,10 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
         node.set_transform(_translation(_plane_point(robot, ob.center)) @ upright)
 
     # the motion, resampled at a uniform frame rate (key frames are in units of 1/fps)
-    times = frame_times(traj.duration_s, options.fps)
+    times = frame_times(traj.duration_s, fps)
     sample = traj.sample(times)
-    anim = meshcat.animation.Animation(default_framerate=options.fps)
-    keys = list(times * options.fps) + [(traj.duration_s + options.hold_s) * options.fps]
+    anim = meshcat.animation.Animation(default_framerate=fps)
+    keys = list(times * fps) + [(traj.duration_s + options.hold_s) * fps]
     qs = list(sample.q) + [sample.q[-1]]
     for frame, q in zip(keys, qs):
         with anim.at_frame(vis, frame) as f:
@@ -220,35 +585,141 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
                 f[name].set_transform(T)
 
     # the middle of everything drawn goes to the origin, where the camera looks
-    every = np.vstack(
-        [robot.joint_positions(q) for q in traj.sample(np.linspace(0, traj.duration_s, 25)).q]
-        + [pts]
-        + [_plane_point(robot, ob.center)[None, :] for ob in parts.obstacles]
-    )
+    radii = [ob.radius for ob in parts.obstacles]
     lo, hi = every.min(axis=0), every.max(axis=0)
+    for ob, r in zip(parts.obstacles, radii):
+        c = _plane_point(robot, ob.center)
+        lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
     centre = 0.5 * (lo + hi)
-    centre[2] = 0.0
+    if normal is None:
+        centre[2] = 0.0  # a spatial arm: keep the base on the grid
+    else:
+        centre[np.argmax(np.abs(normal))] = 0.0  # a planar one: keep the plane where it is
     shift = _translation(-centre)
     for node in ("replay", "/Grid", "/Axes"):  # grid and axes stay on the robot's base
         vis[node].set_transform(shift)
-    half = 0.5 * float(np.max(hi[:2] - lo[:2])) * 1.3 + 0.1
-    distance = half / np.tan(np.radians(75.0 / 2.0))  # meshcat's default camera: 75 deg fov
-    tilt = np.radians(options.camera_tilt_deg)
-    # the camera's "rotated" frame has y along world z and z along world -y
-    vis["/Cameras/default/rotated/<object>"].set_property(
-        "position", [0.0, float(distance * np.cos(tilt)), float(distance * np.sin(tilt))]
-    )
+    views = camera_views(robot, lo - centre, hi - centre, normal, options)
+    first = views[views["initial"]]
+    if first["type"] == "orthographic":
+        half = max(first["half_height"], first["half_width"] / _LIVE_ASPECT)
+        vis["/Cameras/default/rotated"].set_object(mg.OrthographicCamera(
+            -half * _LIVE_ASPECT, half * _LIVE_ASPECT, half, -half, first["near"], first["far"]))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", first["position"])
     # a light background: the dark links and the grey obstacles stand out on it
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
     vis["/Background"].set_property("bottom_color", [0.78, 0.80, 0.84])
     vis.set_animation(anim, play=True, repetitions=int(options.repetitions))
+    notes = []
+    if fps < options.fps:
+        notes.append(
+            f"{options.fps:g} fps would take {traj.duration_s * options.fps + 2:.0f} key frames "
+            f"for the {traj.duration_s:.4g} s motion, above the cap of {MAX_REPLAY_FRAMES}: "
+            f"shown at {fps:.4g} fps (the browser interpolates between key frames)"
+        )
+    if scene.assets.replaced:
+        notes.append(f"{len(scene.assets.replaced)} mesh(es) drawn as primitives: "
+                     + "; ".join(scene.assets.replaced))
     return {
         "frames": len(keys),
-        "fps": options.fps,
+        "fps": fps,
+        "requested_fps": options.fps,
+        "note": "; ".join(notes) or None,
         "duration_s": traj.duration_s,
         "clip_duration_s": traj.duration_s + options.hold_s,
         "nodes": names,
         "scene_offset_m": (-centre).tolist(),
+        "views": views,
+        "replaced": list(scene.assets.replaced),
+    }
+
+
+#: aspect ratio (width / height) the live viewer's orthographic camera is framed for; the
+#: standalone page frames it on the window's own aspect
+_LIVE_ASPECT = 1.6
+
+
+def _plane_normal(robot, points: np.ndarray) -> np.ndarray | None:
+    """The unit normal a1 x a2 of a planar task's plane, if every point (N, 3), m, is in it;
+    else None (a spatial task, or an arm that leaves the plane)."""
+    if len(robot.task_axes) != 2:
+        return None
+    a1, a2 = robot.task_axes
+    normal = np.cross(np.eye(3)[a1], np.eye(3)[a2])
+    off = points @ normal
+    return normal if float(np.ptp(off)) <= 1e-6 else None
+
+
+def _y_onto(direction: np.ndarray) -> np.ndarray:
+    """A 4x4 rotation taking +y (three.js's cylinder axis) onto the unit ``direction``."""
+    y = np.array([0.0, 1.0, 0.0])
+    axis = np.cross(y, direction)
+    c, s = float(y @ direction), float(np.linalg.norm(axis))
+    T = np.eye(4)
+    if s < 1e-12:
+        T[:3, :3] = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+        return T
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    T[:3, :3] = np.eye(3) + s * K + (1 - c) * K @ K  # Rodrigues
+    return T
+
+
+def camera_views(robot, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray | None,
+                 options: ReplayOptions = ReplayOptions()) -> dict:
+    r"""The camera views of a replay, as the page's script and the live viewer take them.
+
+    Positions are in meshcat's camera frame ``/Cameras/default/rotated`` (x, y, z) =
+    world (x, z, -y), aimed at the origin (the middle of the scene).
+
+    Args:
+        robot: the arm (its task axes).
+        lo, hi: (3,) corners of the box around the scene after its shift, m.
+        normal: the plane's normal a1 x a2 of a planar arm, or None.
+        options: the tilts.
+
+    Returns:
+        ``{"initial": name, name: view, ...}``: for a planar arm ``"top"`` (orthographic,
+        straight down the joint axes with task axis a1 to the right and a2 up; keys
+        ``half_width``, ``half_height`` in m of the region to frame) and ``"orbit"``
+        (perspective, tilted ``options.orbit_tilt_deg``); for a spatial arm ``"orbit"`` only
+        (tilted ``options.camera_tilt_deg`` from world z). Every view has ``type``,
+        ``position``, ``near``, ``far`` (m) and ``label``; a perspective one ``fov`` (deg).
+    """
+    fov = 75.0  # meshcat's default camera
+    size = float(np.max(hi - lo))
+    if normal is None:
+        half = 0.5 * float(np.max(hi[:2] - lo[:2])) * 1.3 + 0.1
+        distance = half / np.tan(np.radians(fov / 2.0))
+        tilt = np.radians(options.camera_tilt_deg)
+        # the camera's "rotated" frame has y along world z and z along world -y
+        position = [0.0, float(distance * np.cos(tilt)), float(distance * np.sin(tilt))]
+        return {"initial": "orbit", "orbit": {
+            "type": "perspective", "label": "3-D view", "fov": fov, "position": position,
+            "near": 0.01, "far": 100.0}}
+    a1, a2 = robot.task_axes
+    e = np.eye(3)
+    half_width = 0.5 * float(hi[a1] - lo[a1]) * 1.1 + 0.08
+    half_height = 0.5 * float(hi[a2] - lo[a2]) * 1.1 + 0.08
+
+    def rotated(p):  # world -> the camera's rotated frame
+        return [float(p[0]), float(p[2]), float(-p[1])]
+
+    # straight down the normal, a hair towards -a2 so that a2 is up on the screen (looking
+    # exactly along the orbit controls' up axis leaves the roll undefined)
+    far_off = 4.0 * size + 2.0
+    eps = 1e-4
+    top = far_off * (np.cos(eps) * normal - np.sin(eps) * e[a2])
+    tilt = np.radians(options.orbit_tilt_deg)
+    half = max(half_width, half_height)
+    distance = 1.5 * half / np.tan(np.radians(fov / 2.0))
+    orbit = distance * (np.cos(tilt) * normal - np.sin(tilt) * e[a2])
+    return {
+        "initial": "top",
+        "top": {"type": "orthographic", "label": "plane view", "position": rotated(top),
+                "half_width": half_width, "half_height": half_height,
+                "near": 0.01, "far": 2.0 * far_off + size},
+        "orbit": {"type": "perspective", "label": "3-D view", "fov": fov,
+                  "position": rotated(orbit), "near": 0.01, "far": 100.0 + size},
     }
 
 
@@ -270,6 +741,8 @@ class RecordingWindow:
         self.title = title
         self.caption = caption
         self.commands: list[bytes] = []
+        #: the camera views (:func:`camera_views`) the page switches between, once drawn
+        self.views: dict | None = None
 
     def send(self, command) -> None:
         import umsgpack  # a meshcat dependency: the same packing meshcat's window uses
@@ -279,11 +752,13 @@ class RecordingWindow:
     def get_scene(self) -> str:
         js = viewer_js_path().read_text(encoding="utf-8").replace("</script", "<\\/script")
         blobs = ",\n".join(f'"{base64.b64encode(c).decode("ascii")}"' for c in self.commands)
+        views = json.dumps(self.views).replace("</", "<\\/")
         return _HTML_TEMPLATE.format(
             title=html.escape(self.title),
             caption=self.caption,
             viewer_js=js,
             commands=blobs,
+            views=views,
         )
 
 
@@ -298,11 +773,14 @@ _HTML_TEMPLATE = """<!DOCTYPE html>
   #caption {{ position: absolute; left: 10px; top: 10px; max-width: 60vw; padding: 6px 10px;
              font: 13px sans-serif; color: #fff; background: rgba(0, 0, 0, 0.45);
              border-radius: 4px; pointer-events: none; }}
+  #view-toggle {{ position: absolute; left: 10px; bottom: 10px; padding: 6px 10px;
+                 font: 13px sans-serif; cursor: pointer; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
 <div id="caption">{caption}</div>
+<button id="view-toggle" type="button" hidden title="switch view (key V)"></button>
 <script>
 {viewer_js}
 </script>
@@ -319,6 +797,60 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
     for (var i = 0; i < text.length; i++) {{ bytes[i] = text.charCodeAt(i); }}
     viewer.handle_command_bytearray(bytes);
   }});
+  // camera views: a planar arm opens in the "top" view (orthographic, down the joint axes),
+  // the button or the V key switches to the "orbit" view (perspective) and back
+  var views = {views};
+  if (views) {{
+    var T = MeshCat.THREE, current = null;
+    var pane = viewer.dom_element, toggle = document.getElementById("view-toggle");
+    var resize = viewer.set_3d_pane_size.bind(viewer);
+    // meshcat keeps an orthographic camera's left edge and derives the right one from the
+    // aspect: centre it, and fit the framed region whatever the window's shape
+    viewer.set_3d_pane_size = function (w, h) {{
+      var cam = viewer.camera, v = views[current];
+      if (v && v.type === "orthographic" && cam.isOrthographicCamera) {{
+        var aspect = (w === undefined ? pane.offsetWidth : w) /
+                     (h === undefined ? window.innerHeight : h);
+        var half = Math.max(v.half_height, v.half_width / aspect);
+        cam.left = -half * aspect; cam.top = half; cam.bottom = -half;
+      }}
+      resize(w, h);
+    }};
+    var show = function (name) {{
+      var v = views[name], aspect = pane.offsetWidth / window.innerHeight, cam;
+      if (v.type === "orthographic") {{
+        cam = new T.OrthographicCamera(-aspect, aspect, 1, -1, v.near, v.far);
+      }} else {{
+        cam = new T.PerspectiveCamera(v.fov, aspect, v.near, v.far);
+      }}
+      cam.position.set(v.position[0], v.position[1], v.position[2]);
+      if (viewer.controls) {{ viewer.controls.dispose(); }}
+      // meshcat 0.3.2's SceneNode never empties its list of GUI controllers, so replacing an
+      // object a second time removes the first one's again and throws: empty it here
+      var node = viewer.scene_tree.find(["Cameras", "default", "rotated", "<object>"]);
+      node.controllers.forEach(function (c) {{ try {{ node.folder.remove(c); }} catch (e) {{}} }});
+      node.controllers = [];
+      viewer.set_object(["Cameras", "default", "rotated"], cam);
+      viewer.set_camera(cam);
+      current = name;
+      viewer.set_3d_pane_size();
+      var other = Object.keys(views).filter(function (k) {{
+        return k !== "initial" && k !== name; }})[0];
+      toggle.hidden = other === undefined;
+      if (other !== undefined) {{ toggle.textContent = views[other].label + " (V)"; }}
+      window.replayView = name;
+    }};
+    var next = function () {{
+      var names = Object.keys(views).filter(function (k) {{ return k !== "initial"; }});
+      show(names[(names.indexOf(current) + 1) % names.length]);
+    }};
+    toggle.addEventListener("click", next);
+    document.addEventListener("keydown", function (e) {{
+      if ((e.key === "v" || e.key === "V") && !e.ctrlKey && !e.metaKey && !e.altKey &&
+          !(e.target && /INPUT|TEXTAREA|SELECT/.test(e.target.tagName))) {{ next(); }}
+    }});
+    show(views.initial);
+  }}
   window.replayReady = true;
 }})();
 </script>
@@ -329,24 +861,50 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 def scene_html(solution, options: ReplayOptions = ReplayOptions()) -> str:
     """The standalone replay page of a solved problem (meshcat's viewer and the animation)."""
+    return _scene_page(solution, options)[0]
+
+
+def _scene_page(solution, options: ReplayOptions) -> tuple[str, dict]:
     meshcat = _meshcat()
     name = solution.parts.problem.name
-    t_f = solution.trajectory.duration_s
-    caption = (
-        f"{html.escape(name)}: {html.escape(solution.parts.task_path.describe())}, "
-        f"t_f = {t_f:.4f} s, played at real time ({options.fps:g} fps key frames); "
-        f"drag to orbit, Open Controls &rarr; Animations to pause or scrub"
-    )
-    window = RecordingWindow(title=f"{name}: time-optimal motion (redundant_toc)", caption=caption)
+    window = RecordingWindow(title=f"{name}: time-optimal motion (redundant_toc)")
     vis = meshcat.Visualizer(window=window)
-    build_scene(vis, solution, options)
-    return vis.static_html()
+    info = build_scene(vis, solution, options)
+    views = info["views"]
+    window.views = views
+    view_hint = (
+        "looking down the joint axes (V or the button: 3-D orbit)" if views["initial"] == "top"
+        else "drag to orbit"
+    )
+    window.caption = (
+        f"{html.escape(name)}: {html.escape(solution.parts.task_path.describe())}, "
+        f"t_f = {info['duration_s']:.4f} s, played at real time ({info['fps']:.4g} fps key "
+        f"frames); {view_hint}; Open Controls &rarr; Animations to pause or scrub"
+        + (f". Note: {html.escape(info['note'])}" if info["note"] else "")
+    )
+    return vis.static_html(), info
+
+
+def export_replay(
+    solution, path: str | Path, options: ReplayOptions = ReplayOptions()
+) -> tuple[Path, dict]:
+    """Write the standalone replay page to ``path`` (atomically).
+
+    Returns:
+        The path, and what was drawn (:func:`build_scene`'s dict; its ``note`` says when the
+        frame rate was lowered to the cap or meshes were drawn as primitives: print it).
+
+    Raises:
+        UrdfError: a visual mesh or texture that is not the model's own (nothing is written).
+    """
+    text, info = _scene_page(solution, options)
+    written = write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    return written, info
 
 
 def export_html(solution, path: str | Path, options: ReplayOptions = ReplayOptions()) -> Path:
     """Write the standalone replay page to ``path`` (atomically) and return the path."""
-    text = scene_html(solution, options)
-    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    return export_replay(solution, path, options)[0]
 
 
 # ------------------------------------------------------------------------------------ live
@@ -384,11 +942,14 @@ class ReplayServer:
             args += ["--port", str(int(port))]
         if zmq_port is not None:
             args += ["--zmq-port", str(int(zmq_port))]
-        self.process = subprocess.Popen(
-            args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-            env=dict(os.environ),
-        )
         self.visualizer = None
+        # a SIGTERM between the start and the assignment would leave a server that nothing
+        # stops; the child inherits the held signals and lets them through first (_run_bridge)
+        with signals_held():
+            self.process = subprocess.Popen(
+                args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                env=dict(os.environ),
+            )
         try:
             self.zmq_url, self.web_url = self._read_urls()
             with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
@@ -427,20 +988,37 @@ class ReplayServer:
             ) from None
 
     def close(self) -> None:
-        """Stop the server subprocess (it was started by this object) and drop the socket."""
-        if self.visualizer is not None:
-            with contextlib.suppress(Exception):
-                self.visualizer.window.zmq_socket.close(linger=0)
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        for stream in (self.process.stdout, self.process.stderr):
-            if stream is not None:
-                stream.close()
+        """Stop the server subprocess and its process group, and drop the socket.
+
+        The server runs in a session of its own (no Ctrl-C or hangup of the terminal reaches
+        it), so this is what stops it: SIGTERM to its process group, SIGKILL after 5 s.
+        SIGINT, SIGTERM and SIGHUP are held off meanwhile, so that a second signal cannot
+        leave it running. (If this process is killed outright, the server notices that its
+        parent is gone and exits within a second.)
+        """
+        with signals_held():
+            if self.visualizer is not None:
+                with contextlib.suppress(Exception):
+                    self.visualizer.window.zmq_socket.close(linger=0)
+            if self.process.poll() is None:
+                self._signal_group(signal.SIGTERM)
+                try:
+                    self.process.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    self._signal_group(signal.SIGKILL)
+                    self.process.wait()
+            for stream in (self.process.stdout, self.process.stderr):
+                if stream is not None:
+                    stream.close()
+
+    def _signal_group(self, signum: int) -> None:
+        """Send ``signum`` to the server's process group (its session; the group id is its pid,
+        valid until it is reaped)."""
+        try:
+            os.killpg(self.process.pid, signum)
+        except (ProcessLookupError, PermissionError):
+            with contextlib.suppress(OSError):
+                self.process.send_signal(signum)
 
     def __enter__(self) -> "ReplayServer":
         return self
@@ -453,6 +1031,9 @@ def _run_bridge(port: Optional[int], zmq_port: Optional[int]) -> None:
     """Run meshcat's ZMQ/WebSocket bridge with both sockets on 127.0.0.1 (subprocess side)."""
     import functools
 
+    # started with SIGINT, SIGTERM and SIGHUP held (ReplayServer); one sent meanwhile acts now
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT, signal.SIGTERM, signal.SIGHUP))
+
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class LocalBridge(ZMQWebSocketBridge):
@@ -462,12 +1043,22 @@ def _run_bridge(port: Optional[int], zmq_port: Optional[int]) -> None:
             app.listen = functools.partial(app.listen, address=LOCAL_HOST)
             return app
 
+    from tornado.ioloop import PeriodicCallback
+
+    parent = os.getppid()
     zmq_url = None if zmq_port is None else f"tcp://{LOCAL_HOST}:{zmq_port}"
     bridge = LocalBridge(zmq_url=zmq_url, host=LOCAL_HOST, port=port)
+
+    def orphaned() -> None:  # the process that started it died without stopping it (SIGKILL)
+        if os.getppid() != parent:
+            bridge.ioloop.stop()
+
+    PeriodicCallback(orphaned, PARENT_CHECK_S * 1e3).start()
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     with contextlib.suppress(KeyboardInterrupt):
         bridge.run()
+    os._exit(0)  # at once: no ZMQ context teardown that could wait on the closed sockets
 
 
 if __name__ == "__main__":
