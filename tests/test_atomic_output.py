@@ -147,7 +147,8 @@ def test_html_writer_is_atomic(tmp_path, monkeypatch):
 
     target = tmp_path / "replay.html"
     target.write_text("<html>old</html>")
-    monkeypatch.setattr(replay, "scene_html", lambda solution, options: "<html>" + "x" * 10**6)
+    monkeypatch.setattr(replay, "_scene_page",
+                        lambda solution, options: ("<html>" + "x" * 10**6, {}))
     original = Path.write_text
 
     def half_then_fail(self, text, *args, **kwargs):
