@@ -80,6 +80,8 @@ KEY_PATHS = [
     ("initial",), ("initial", "joint_angles"),
     ("torque_limits",), ("torque_limits", "kind"), ("torque_limits", "limits"),
     ("torque_limits", "coefficient"),
+    ("velocity_limits",), ("velocity_limits", "limits"),
+    ("path", "waypoints"), ("path", "parameter"),
     ("solver",), ("solver", "method"), ("solver", "grid_points"),
     ("redundancy",), ("redundancy", "method"), ("redundancy", "singularity_threshold"),
     ("redundancy", "correction_gain"), ("redundancy", "acceleration"),

@@ -1,13 +1,27 @@
 r"""Robot model: a URDF arm on Pinocchio, seen through the task coordinates.
 
-The task is the position of one frame (the end effector, ``tip`` by default) along some world
-axes: ``task_axes=(0, 1)`` is the planar (x, y) task of the reference arm, ``(0, 1, 2)`` the full
-position of a spatial arm. Everything here is Pinocchio; the model is never modified after
-loading (gravity stays at Pinocchio's default, -9.81 m/s^2 along world z), and the algorithms
-write into this object's own ``pin.Data``.
+The task is what the end effector (the frame ``tip_frame``, ``tip`` by default) must follow:
+
+- a *position* task: the frame's origin along some world axes, ``task_axes=(0, 1)`` the planar
+  (x, y) task of the reference arm, ``(0, 1, 2)`` (``task="position"``) the full 3-D position of a
+  spatial arm;
+- a *pose* task (``task="pose"``): the 3-D position and the orientation, six rows.
+
+Frames and conventions (docs/theory.md §3.6): every Jacobian is Pinocchio's frame Jacobian in
+the LOCAL_WORLD_ALIGNED frame, so its linear rows are d(origin)/dq in world axes and its angular
+rows the tip's angular velocity in world axes per unit joint rate. The orientation error of a
+pose task is the rotation vector e_R = log3(R_d R^T) in world axes (R the tip's rotation, R_d the
+desired one): exp(e_R) R = R_d, so a correction omega = K e_R turns the tip toward R_d.
+
+Joints that are not part of the arm (a gripper's fingers) are *locked*: Pinocchio's
+``buildReducedModel`` turns them into fixed joints at their neutral value (0, clipped into the
+joint's range), so the reduced model carries their masses and frames but not their degrees of
+freedom. Gravity is Pinocchio's default, -9.81 m/s^2 along world z: the holding torque g(q) is
+part of every torque. Everything here is Pinocchio; the model is never modified after loading,
+and the algorithms write into this object's own ``pin.Data``.
 
 Notation: q (n,) joint angles in rad, qd (n,) rad/s, qdd (n,) rad/s^2, tau (n,) N*m;
-m = number of task axes.
+m = number of task rows (position axes, plus three orientation rows for a pose task).
 """
 
 from __future__ import annotations
@@ -25,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import UrdfError, fmt_q
-from ..io.resources import resolve_urdf
+from ..io.resources import package_dirs, resolve_urdf
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -40,6 +54,44 @@ MASS_MATRIX_RTOL = 1e-10
 #: configurations at which M(q) is checked after loading: the middle of the joint ranges and
 #: this many seeded draws inside them
 MASS_MATRIX_DRAWS = 4
+
+#: the task kinds besides axis letters ("xy", "xz", ...: a position task on those world axes)
+TASKS = ("position", "pose")
+_AXIS_LETTERS = {"x": 0, "y": 1, "z": 2}
+
+
+def task_from_spec(task: str | None, task_axes: Sequence[int] | None) -> tuple[str, tuple[int, ...]]:
+    """The task kind ("position" or "pose") and its position axes from the two ways of naming it.
+
+    ``task`` is "position" (world x, y, z), "pose" (x, y, z and the orientation) or axis letters
+    ("xy": a position task on those axes); ``task_axes`` (integers 0..2) is the older spelling of
+    a position task on some axes. Both may be given if they agree; neither means (x, y).
+
+    Raises:
+        UrdfError: an unknown task, bad axes, or the two disagreeing.
+    """
+    axes = None if task_axes is None else tuple(int(a) for a in task_axes)
+    if axes is not None and (not axes or len(set(axes)) != len(axes)
+                             or any(a not in (0, 1, 2) for a in axes)):
+        raise UrdfError(f"task_axes must be distinct values among 0, 1, 2; got {task_axes}")
+    if task is None:
+        return "position", axes if axes is not None else (0, 1)
+    if task in TASKS:
+        kind, from_task = task, (0, 1, 2)
+    elif (isinstance(task, str) and task and all(ch in _AXIS_LETTERS for ch in task)
+          and len(set(task)) == len(task)):
+        kind, from_task = "position", tuple(_AXIS_LETTERS[ch] for ch in task)
+    else:
+        raise UrdfError(
+            f"task must be \"position\", \"pose\" or distinct axis letters among x, y, z "
+            f"(\"xy\"); got {task!r}"
+        )
+    if axes is not None and axes != from_task:
+        raise UrdfError(
+            f"task {task!r} and task_axes {list(axes)} disagree; give one of them (task_axes is "
+            f"the older spelling of task = \"xy\")"
+        )
+    return kind, from_task
 
 
 @dataclass(frozen=True)
@@ -71,8 +123,6 @@ def validate_urdf(path: Path) -> None:
     """
     import xml.etree.ElementTree as ElementTree
 
-    import yourdfpy  # imported here: only loading needs it
-
     try:  # strict XML first: yourdfpy's parser silently recovers from broken markup
         ElementTree.parse(str(path))
     except ElementTree.ParseError as exc:
@@ -80,6 +130,11 @@ def validate_urdf(path: Path) -> None:
     except OSError as exc:
         raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
     check_link_inertias(path)  # before yourdfpy, whose messages do not name the link
+    key = _validation_key(path)
+    if key is not None and key in _validated_keys():
+        return  # this very file content passed yourdfpy's validation before
+    import yourdfpy  # imported here: only loading needs it (and it takes 0.6 s to import)
+
     try:
         urdf = yourdfpy.URDF.load(
             str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
@@ -91,6 +146,48 @@ def validate_urdf(path: Path) -> None:
             f"URDF {path} fails validation (yourdfpy); check that every joint names existing "
             f"parent/child links and that the links form one tree"
         )
+    if key is not None:
+        _remember_validated(key)
+
+
+def _cache_file() -> Path:
+    """Where the hashes of URDFs that passed yourdfpy's validation are kept:
+    ``$REDUNDANT_TOC_CACHE`` or ``$XDG_CACHE_HOME/redundant_toc`` (``~/.cache/redundant_toc``)."""
+    root = os.environ.get("REDUNDANT_TOC_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "redundant_toc")
+    return Path(root) / "validated_urdfs.txt"
+
+
+def _validation_key(path: Path) -> str | None:
+    """sha256 of the URDF's bytes with yourdfpy's version: a file is validated once per content."""
+    import hashlib
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        data = Path(path).read_bytes()
+        tool = version("yourdfpy")
+    except (OSError, PackageNotFoundError):
+        return None
+    return f"{hashlib.sha256(data).hexdigest()} yourdfpy-{tool}"
+
+
+def _validated_keys() -> set[str]:
+    try:
+        return set(_cache_file().read_text(encoding="utf-8").split("\n"))
+    except (OSError, UnicodeDecodeError):
+        return set()
+
+
+def _remember_validated(key: str) -> None:
+    """Add the key to the cache (atomically); a cache that cannot be written is not used."""
+    from ..errors import RedundantTocError
+    from ..io.output import write_atomic
+
+    keys = sorted((_validated_keys() | {key}) - {""})
+    text = "\n".join(keys[-1000:]) + "\n"  # bounded: the newest thousand
+    with contextlib.suppress(OSError, RedundantTocError):
+        write_atomic(_cache_file(), lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 @contextlib.contextmanager
@@ -206,29 +303,47 @@ class RobotModel:
     """A fixed-base serial arm loaded from a URDF, with its task-space kinematics.
 
     Args:
-        urdf: a shipped model name (``"three_link_planar"``) or a path to a URDF file.
+        urdf: a shipped model name (``"three_link_planar"``), a robot of example-robot-data
+            (``"example-robot-data:panda"``, the ``robots`` extra) or a path to a URDF file.
         tip_frame: name of the end-effector frame (a link or joint of the URDF).
-        task_axes: world axes (0 = x, 1 = y, 2 = z) that the task constrains.
+        task_axes: world axes (0 = x, 1 = y, 2 = z) that a position task constrains (default
+            (0, 1) when ``task`` is not given either).
+        task: "position" (x, y, z), "pose" (x, y, z and the orientation) or axis letters
+            ("xy"); see :func:`task_from_spec`.
+        locked_joints: names of joints held fixed at their neutral value (0, clipped into the
+            joint's range), e.g. a gripper's fingers; or a mapping name -> value (rad or m).
+
+    Attributes:
+        urdf_path: the URDF file.   package_dirs: folders that ``package://`` URIs resolve
+            against (:func:`~redundant_toc.io.resources.package_dirs`).
+        full_model: the model of every URDF joint.   model: the arm (``full_model`` with the
+            locked joints fixed).   locked_joints: {name: value held}.
+        task: "position" or "pose".   task_axes: the position axes.
 
     Raises:
         UrdfError: the URDF is missing, malformed, has no ``tip_frame``, has joints that are
-            not single-degree-of-freedom (revolute/prismatic) ones, or describes an arm no
-            physical one can be (:meth:`check_physical`).
+            not single-degree-of-freedom (revolute/prismatic) ones once the locked joints are
+            fixed, names an unknown locked joint, or describes an arm no physical one can be
+            (:meth:`check_physical`); an unknown task.
     """
 
     def __init__(
         self,
         urdf: str | Path = "three_link_planar",
         tip_frame: str = "tip",
-        task_axes: Sequence[int] = (0, 1),
+        task_axes: Sequence[int] | None = None,
+        *,
+        task: str | None = None,
+        locked_joints: Sequence[str] | dict = (),
     ) -> None:
         self.urdf_path = resolve_urdf(urdf)
+        self.package_dirs = package_dirs(self.urdf_path)
         validate_urdf(self.urdf_path)
         # urdfdom prints its own complaints on fd 2 (C++ std::cerr): fold them into our message
         build_error = None
         with captured_stderr_fd() as printed:
             try:
-                self.model = pin.buildModelFromUrdf(str(self.urdf_path))
+                self.full_model = pin.buildModelFromUrdf(str(self.urdf_path))
             except Exception as exc:
                 build_error = str(exc)
         said = _urdfdom_errors(printed)
@@ -239,10 +354,11 @@ class RobotModel:
             )
         if said:  # built, but urdfdom dropped something it could not parse
             raise UrdfError(f"URDF {self.urdf_path}: urdfdom cannot read all of it: {said}")
+        self.model, self.locked_joints = self._reduce(locked_joints)
         if self.model.nq != self.model.nv:
             raise UrdfError(
                 f"{self.urdf_path}: only revolute/prismatic joints are supported "
-                f"(nq={self.model.nq}, nv={self.model.nv})"
+                f"(nq={self.model.nq}, nv={self.model.nv}); lock the others (robot.locked_joints)"
             )
         if self.model.nq == 0:
             raise UrdfError(f"{self.urdf_path} has no actuated joints")
@@ -251,13 +367,12 @@ class RobotModel:
             raise UrdfError(
                 f"{self.urdf_path} has no frame {tip_frame!r}; frames are {', '.join(names)}"
             )
-        axes = tuple(int(a) for a in task_axes)
-        if not axes or len(set(axes)) != len(axes) or any(a not in (0, 1, 2) for a in axes):
-            raise UrdfError(f"task_axes must be distinct values among 0, 1, 2; got {task_axes}")
+        self.task, axes = task_from_spec(task, task_axes)
         self.data = self.model.createData()
         self.tip_frame = tip_frame
         self.tip_id = self.model.getFrameId(tip_frame)
         self.task_axes = axes
+        self._rows = list(axes) + ([3, 4, 5] if self.task == "pose" else [])
         self.joints = JointInfo(
             names=tuple(self.model.names[1:]),
             lower_rad=np.array(self.model.lowerPositionLimit, dtype=float),
@@ -266,6 +381,52 @@ class RobotModel:
             velocity_rad_s=np.array(self.model.velocityLimit, dtype=float),
         )
         self.check_physical()
+
+    def _reduce(self, locked) -> tuple[pin.Model, dict[str, float]]:
+        """The model with the ``locked`` joints fixed, and the values they are held at.
+
+        Raises:
+            UrdfError: an unknown joint name, a joint named twice, a value outside its range,
+                or a joint that is not single-degree-of-freedom with a mapping value.
+        """
+        full = self.full_model
+        if isinstance(locked, str):
+            locked = [locked]
+        given = dict(locked) if isinstance(locked, dict) else {name: None for name in locked}
+        if not isinstance(locked, dict) and len(given) != len(list(locked)):
+            raise UrdfError(f"locked_joints names a joint twice: {list(locked)}")
+        if not given:
+            return full, {}
+        movable = list(full.names[1:])
+        q_ref = np.array(pin.neutral(full), dtype=float)
+        ids, held = [], {}
+        for name, value in given.items():
+            if not isinstance(name, str) or not full.existJointName(name) or name == "universe":
+                raise UrdfError(
+                    f"URDF {self.urdf_path} has no joint {name!r} to lock; its joints are "
+                    f"{', '.join(movable)}"
+                )
+            j = full.getJointId(name)
+            i, nq = full.joints[j].idx_q, full.joints[j].nq
+            lo, hi = full.lowerPositionLimit[i:i + nq], full.upperPositionLimit[i:i + nq]
+            if value is None:
+                if nq == 1:
+                    q_ref[i] = float(np.clip(q_ref[i], lo[0], hi[0]))
+            else:
+                v = float(value)
+                if nq != 1 or not np.isfinite(v) or not lo[0] <= v <= hi[0]:
+                    raise UrdfError(
+                        f"locked joint {name!r} cannot be held at {value!r}: give a value in its "
+                        f"range [{lo[0]:.6g}, {hi[0]:.6g}] (a single-degree-of-freedom joint)"
+                    )
+                q_ref[i] = v
+            ids.append(j)
+            held[name] = float(q_ref[i]) if nq == 1 else float("nan")
+        try:
+            reduced = pin.buildReducedModel(full, sorted(ids), q_ref)
+        except Exception as exc:  # Pinocchio refuses, e.g., every joint locked
+            raise UrdfError(f"URDF {self.urdf_path}: cannot lock {list(given)}: {exc}") from None
+        return reduced, held
 
     def check_physical(self) -> None:
         r"""Refuse an arm whose dynamics no physical arm has, naming the link.
@@ -337,8 +498,19 @@ class RobotModel:
 
     @property
     def task_dim(self) -> int:
-        """Number of task coordinates m."""
+        """Number of task rows m: the position axes, and three orientation rows for a pose."""
+        return len(self._rows)
+
+    @property
+    def position_dim(self) -> int:
+        """Number of position coordinates of the task (``len(task_axes)``)."""
         return len(self.task_axes)
+
+    @property
+    def cache_key(self) -> tuple:
+        """What identifies this arm and task (URDF file and its mtime, tip, task, locked joints)."""
+        return (str(self.urdf_path), self.urdf_path.stat().st_mtime_ns, self.tip_frame,
+                self.task, tuple(self.task_axes), tuple(sorted(self.locked_joints.items())))
 
     @property
     def name(self) -> str:
@@ -383,13 +555,36 @@ class RobotModel:
         q = np.atleast_2d(q)
         return np.array([self.fk(qi) for qi in q])
 
+    def tip_rotation(self, q: np.ndarray) -> np.ndarray:
+        """World rotation matrix (3, 3) of the tip frame at joint angles q (n,)."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return np.array(self.data.oMf[self.tip_id].rotation)
+
+    def task_error(self, task_path, s: float, q: np.ndarray,
+                   fk: np.ndarray | None = None) -> np.ndarray:
+        r"""Task error e (m,) of the tip at q (n,) against the path at s: r(s) - fk(q) in m, and
+        for a pose task the orientation error log3(R_d(s) R(q)^T) in rad (world axes).
+
+        Args:
+            task_path: the task path (a pose path, with ``rotation(s)``, for a pose task).
+            s: path parameter, m.   q: joint angles, rad.
+            fk: fk(q) when already computed.
+        """
+        fk = self.fk(q) if fk is None else fk
+        e = task_path.position(s) - fk
+        if self.task != "pose":
+            return e
+        R = self.tip_rotation(q)
+        return np.concatenate((e, pin.log3(task_path.rotation(s) @ R.T)))
+
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        r"""Task Jacobian (m, n) of the tip position, in m/rad: dr = J(q) dq."""
+        r"""Task Jacobian (m, n): the position rows in m/rad (dr = J dq), then for a pose task the
+        angular rows (world axes, rad/rad); LOCAL_WORLD_ALIGNED."""
         q = np.asarray(q, dtype=float)
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
         J = pin.getFrameJacobian(self.model, self.data, self.tip_id, _FRAME)
-        return J[list(self.task_axes), :]
+        return J[self._rows, :]
 
     def kinematics(
         self, q: np.ndarray, dq: np.ndarray | None = None
@@ -402,7 +597,8 @@ class RobotModel:
                 dq = qd it is dJ/dt.
 
         Returns:
-            r (m,) in m, J (m, n) in m/rad, and dJ (m, n) = sum_k dJ/dq_k dq_k, or None.
+            r (position axes,) in m, J (m, n) (the rows of :meth:`jacobian`), and dJ (m, n) =
+            sum_k dJ/dq_k dq_k, or None.
         """
         q = np.asarray(q, dtype=float)
         if dq is None:
@@ -412,8 +608,8 @@ class RobotModel:
                 self.model, self.data, q, np.asarray(dq, dtype=float)
             )
         pin.updateFramePlacements(self.model, self.data)
-        rows = list(self.task_axes)
-        r = np.array(self.data.oMf[self.tip_id].translation)[rows]
+        rows = self._rows
+        r = np.array(self.data.oMf[self.tip_id].translation)[list(self.task_axes)]
         J = pin.getFrameJacobian(self.model, self.data, self.tip_id, _FRAME)[rows, :]
         dJ = None
         if dq is not None:
