@@ -1,0 +1,1 @@
+"""Path constraints: each turns the joint path on a grid into phase-plane rows."""

@@ -1,0 +1,1 @@
+"""At the edge: problem files, atomic outputs, trajectory files, shipped data."""

@@ -1,0 +1,1 @@
+"""Obstacles in the task space: their definition, clearance and the self-motion scan."""

@@ -1,0 +1,1 @@
+"""Redundancy resolution: a task path and a start configuration become a joint path."""

@@ -1,0 +1,1 @@
+"""The time-optimal parameterization: phase plane, switch points, Bobrow, integrators, toppra."""

@@ -1,0 +1,1 @@
+"""Visualisation: matplotlib figures and the meshcat replay (optional extras)."""
