@@ -37,15 +37,8 @@ def dynamics_from_samples(robot: RobotModel, s, q, dq, ddq) -> PathDynamics:
         s: (N,) grid.   q, dq, ddq: (N, n) q, q', q'' on it.
     """
     rnea, model, data = pin.rnea, robot.model, robot.data
-    N, n = q.shape
-    zero = np.zeros(n)
-    c = np.empty((N, n))
-    a = np.empty((N, n))
-    b = np.empty((N, n))
-    for k in range(N):
-        qk = q[k]
-        ck = rnea(model, data, qk, zero, zero)
-        c[k] = ck
-        a[k] = rnea(model, data, qk, zero, dq[k]) - ck
-        b[k] = rnea(model, data, qk, dq[k], ddq[k]) - ck
+    zero = np.zeros(q.shape[1])
+    c = np.array([rnea(model, data, qk, zero, zero) for qk in q])
+    a = np.array([rnea(model, data, qk, zero, dqk) for qk, dqk in zip(q, dq)]) - c
+    b = np.array([rnea(model, data, qk, dqk, ddqk) for qk, dqk, ddqk in zip(q, dq, ddq)]) - c
     return PathDynamics(s=np.asarray(s, dtype=float), q=q, dq=dq, ddq=ddq, a=a, b=b, c=c)

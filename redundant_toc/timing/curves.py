@@ -26,22 +26,43 @@ class PhaseCurve:
     sdd = f, starting from the path end (tau = t_f - t). s is monotonic in tau.
     """
 
-    def __init__(self, sol, sign: int, accel: str) -> None:
+    def __init__(self, sol, sign: int, accel: str, raw=None) -> None:
         self.sol = sol.sol
         self.sign = sign
         self.accel = accel
         self.tau_end = float(sol.t[-1])
         #: (ts, ys, Fs, hs) of a compiled curve (its lookups then run compiled), else None
-        self.raw = None
-        t = np.asarray(sol.t, dtype=float)
-        inner = t[:-1, None] + np.diff(t)[:, None] * np.linspace(0.0, 1.0, 6)[None, 1:-1]
-        self._tau_tab = np.sort(np.concatenate((t, inner.ravel())))
-        y = self.sol(self._tau_tab)
-        self._s_tab = y[0]
-        self._sd_tab = y[1]
+        self.raw = raw
+        self._t = np.asarray(sol.t, dtype=float)
+        self._tables = None
+
+    def _table(self):
+        """s and sd at the step times and 4 points inside each step (built on first use)."""
+        if self._tables is None:
+            t = self._t
+            inner = t[:-1, None] + np.diff(t)[:, None] * np.linspace(0.0, 1.0, 6)[None, 1:-1]
+            tau = np.sort(np.concatenate((t, inner.ravel())))
+            y = self.sol(tau)
+            self._tables = (tau, y[0], y[1])
+        return self._tables
+
+    @property
+    def _tau_tab(self) -> np.ndarray:
+        return self._table()[0]
+
+    @property
+    def _s_tab(self) -> np.ndarray:
+        return self._table()[1]
+
+    @property
+    def _sd_tab(self) -> np.ndarray:
+        return self._table()[2]
 
     @property
     def s_range(self) -> tuple[float, float]:
+        if self.raw is not None:  # s is monotonic along a curve: its ends bound it
+            s = self.raw[1][:, 0]
+            return float(min(s[0], s[-1])), float(max(s[0], s[-1]))
         return float(self._s_tab.min()), float(self._s_tab.max())
 
     def state(self, tau) -> np.ndarray:
@@ -125,7 +146,7 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
         curve = "acceleration" if accel == "max" else "deceleration"
         return _run_compiled(plane, y0, mode, sign, events, options,
                              f"the {curve} curve from s = {y0[0]:.4f} m",
-                             lambda sol: PhaseCurve(sol, sign, accel))
+                             lambda sol, raw: PhaseCurve(sol, sign, accel, raw))
     if options.integrator not in ("dop853", "compiled"):
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
@@ -163,9 +184,9 @@ class SlideCurve(PhaseCurve):
     the dense output's shape; the speed reported is sd_v(s) itself).
     """
 
-    def __init__(self, sol, plane: PhasePlane) -> None:
+    def __init__(self, sol, plane: PhasePlane, raw=None) -> None:
         self.plane = plane
-        super().__init__(sol, +1, "slide")
+        super().__init__(sol, +1, "slide", raw)
 
     def state(self, tau) -> np.ndarray:
         y = self.sol(np.clip(tau, 0.0, self.tau_end))
@@ -188,7 +209,7 @@ def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions
     if options.integrator == "compiled" and compiled_applies(plane, events):
         return _run_compiled(plane, [s0, v0], MODE_SLIDE, +1, events, options,
                              f"sliding along the velocity limits from s = {s0:.4f} m",
-                             lambda sol: SlideCurve(sol, plane))
+                             lambda sol, raw: SlideCurve(sol, plane, raw))
 
     def rhs(tau, y):
         v, p = plane.vlc_at(y[0])
@@ -344,8 +365,7 @@ def _run_compiled(plane: PhasePlane, y0, mode: int, sign: int, events, options: 
     if hs.shape[0] == 0:
         raise SolverError(f"{where} cannot be integrated: the first step failed; check the "
                           f"limits")
-    curve = make_curve(_Solved(DenseSolution(ts, ys, Fs, hs)))
-    curve.raw = (ts, ys, Fs, hs)
+    curve = make_curve(_Solved(DenseSolution(ts, ys, Fs, hs)), (ts, ys, Fs, hs))
     hits = tuple(
         (float(ts[-1]), (float(ys[-1, 0]), float(ys[-1, 1]))) if i == fired else None
         for i in range(len(events))

@@ -141,13 +141,13 @@ def _mvc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchP
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = alpha / v - slope
     valid = np.isfinite(delta) & (v < 0.999 * sd_cap) & (v > 0.0)
-    a_grid = plane.coefficients(s)[0]
     points: list[SwitchPoint] = []
     for k in np.nonzero(valid[:-1] & valid[1:] & (delta[:-1] > 0.0) & (delta[1:] <= 0.0))[0]:
         s_lo, s_hi = s[k], s[k + 1]
         if k == 0 or k + 1 == n - 1:
             continue  # the path ends are handled by the curves from rest
-        flips = np.nonzero(np.sign(a_grid[k]) != np.sign(a_grid[k + 1]))[0]
+        a_ends = plane.coefficients(np.array([s_lo, s_hi]))[0]
+        flips = np.nonzero(np.sign(a_ends[0]) != np.sign(a_ends[1]))[0]
         if flips.size:
             j = int(flips[0])
             s_star = brentq(lambda x: plane.coefficients(x)[0][0, j], s_lo, s_hi, xtol=1e-14)
