@@ -429,19 +429,23 @@ def _cmd_plot(args) -> int:
     from .viz.plots import plot_solution
 
     solution, out = _solve_for(args, _folder_option("--out", args.out, not args.no_simulation))
-    simulation = None if args.no_simulation else simulate_solution(solution)
+    # the tracking figure measures the tip against the task path: a joint path has none
+    track = not args.no_simulation and solution.parts.task_path is not None
+    simulation = simulate_solution(solution) if track else None
     files = plot_solution(solution, args.out, simulation)
     print(f"{_text(solution.parts.problem.name)}: wrote {len(files)} files into "
           f"{_text(args.out)}{one_line(out.note())}")
     for path in files:
         print(f"  {_text(path)}")
+    if not track and not args.no_simulation:
+        print("  no tracking figure: the path is a joint path, with no task path to track")
     return 0
 
 
 def _cmd_replay(args) -> int:
     import time
 
-    from .viz.replay import ReplayOptions, ReplayServer, export_html
+    from .viz.replay import ReplayOptions, ReplayServer, export_replay
 
     if not (args.serve or args.html):
         raise OptionError("replay needs --serve (live viewer) or --html FILE (or both)")
@@ -456,9 +460,11 @@ def _cmd_replay(args) -> int:
     options = ReplayOptions(fps=args.fps)
     name = _text(solution.parts.problem.name)
     if out["html"] is not None:
-        path = export_html(solution, out["html"].path, options)
-        print(f"{name}: wrote {_text(args.html)} (standalone, plays offline: open "
-              f"{_text(path.as_uri())}){one_line(out['html'].note())}")
+        path, info = export_replay(solution, out["html"].path, options)
+        print(f"{name}: wrote {_text(args.html)} (standalone, {info['html_bytes'] / 1e6:.1f} MB, "
+              f"plays offline: open {_text(path.as_uri())}){one_line(out['html'].note())}")
+        if info["note"]:  # the frame rate lowered to the cap, meshes drawn as primitives
+            print(f"  note: {one_line(info['note'])}")
     if args.serve:
         with ReplayServer(port=args.port) as server:
             info = server.show(solution, options)

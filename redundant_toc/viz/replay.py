@@ -4,8 +4,10 @@ The arm is Pinocchio's :class:`pinocchio.visualize.MeshcatVisualizer` on the URD
 geometry; the task path is drawn as a line (with its start and end points), obstacles as
 cylinders along the joint axes. A planar arm is seen straight down its joint axes through an
 orthographic camera framed on the arm, the path and the obstacles (the standalone page switches
-to a 3-D perspective orbit with a button or the V key); a spatial arm through meshcat's
-perspective camera, tilted from vertical. The motion is a meshcat animation: the plan is
+to a 3-D perspective orbit with a button or the V key); a spatial arm (a Panda, with its
+COLLADA or STL meshes) through a perspective camera from the side and above, framed on
+everything its geometry sweeps and on the path, drawn in 3-D (V: a top view). A joint path
+without a task path shows the tip's own path. The motion is a meshcat animation: the plan is
 resampled at a uniform frame rate (``ReplayOptions.fps``, lowered to keep at most
 :data:`MAX_REPLAY_FRAMES` key frames; the last key frame is the exact end t_f) and the browser
 plays it at real time, looping, with a short hold at the end.
@@ -51,6 +53,7 @@ import pinocchio as pin
 
 from ..errors import RedundantTocError, UrdfError
 from ..io.output import signals_held, write_atomic
+from .plots import SWEEP_SAMPLES, motion_of, path_points, plane_normal
 
 #: the only address the live server binds to
 LOCAL_HOST = "127.0.0.1"
@@ -70,9 +73,14 @@ class ReplayOptions:
         fps: frames per second of the resampled motion (the browser interpolates between them).
         hold_s: the arm rests at the end pose this long before the animation repeats, s.
         repetitions: how many times the browser plays the motion (it loops that often).
-        camera_tilt_deg: a spatial arm's camera looks down on the task, tilted this much from
-            vertical (towards -y), deg; 0 is straight down. A planar arm opens looking straight
-            down its joint axes (orthographic), and its 3-D view is tilted ``orbit_tilt_deg``.
+        camera_tilt_deg: a spatial arm's camera looks at the middle of the scene tilted this
+            much from vertical, deg (0 is straight down, 90 level), from the side
+            ``camera_azimuth_deg``, framed on the arm's geometry over the motion and the path.
+            A planar arm opens looking straight down its joint axes (orthographic), and its 3-D
+            view is tilted ``orbit_tilt_deg``.
+        camera_azimuth_deg: the side a spatial arm's camera looks from: the direction of its
+            horizontal offset from the scene's middle, counter-clockwise from world +x, deg
+            (-90 is from -y; -60, the default, from -y and a little +x).
         orbit_tilt_deg: tilt of a planar arm's 3-D (perspective) view from the joint axes, deg.
         root_node: name of the robot's node in the meshcat scene.
         foreign_assets: what to do with a visual mesh (or a COLLADA texture) that is not one of
@@ -84,7 +92,8 @@ class ReplayOptions:
     fps: float = 60.0
     hold_s: float = 0.75
     repetitions: int = 10000
-    camera_tilt_deg: float = 10.0
+    camera_tilt_deg: float = 62.0
+    camera_azimuth_deg: float = -60.0
     orbit_tilt_deg: float = 40.0
     root_node: str = "robot"
     foreign_assets: str = "refuse"
@@ -162,11 +171,26 @@ class _ForeignAsset(Exception):
     primitive)."""
 
 
+#: a package that gathers many robots keeps each one's URDF and meshes in a folder of its own
+#: under this folder (example-robot-data: ``robots/panda_description/{urdf,meshes}``)
+ROBOT_COLLECTION_FOLDER = "robots"
+
+
+def _own_part(package: Path, urdf_dir: Path) -> Path:
+    """The part of ``package`` that is the model's own: the package, or, when the URDF lies in
+    a robot's folder of a collection (``package/robots/<robot>/...``), that robot's folder."""
+    robots = package / ROBOT_COLLECTION_FOLDER
+    if urdf_dir.is_relative_to(robots) and urdf_dir != robots:
+        return robots / urdf_dir.relative_to(robots).parts[0]
+    return package
+
+
 def _package_root(urdf_dir: Path) -> Path | None:
-    """The nearest folder at or above ``urdf_dir`` holding a ``package.xml`` (its ROS package)."""
+    """The nearest folder at or above ``urdf_dir`` holding a ``package.xml`` (its ROS package),
+    narrowed to the robot's own folder in a collection of robots (:func:`_own_part`)."""
     for folder in (urdf_dir, *urdf_dir.parents):
         if (folder / "package.xml").is_file():
-            return folder
+            return _own_part(folder, urdf_dir)
     return None
 
 
@@ -185,7 +209,8 @@ def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Pat
     """The file a URDF mesh (or OBJ ``mtllib``) reference names, resolved and under ``roots``.
 
     ``package://name/rest`` is ``urdf_dir/name/rest``, or ``A/rest`` for the nearest folder A
-    above the URDF that is named ``name`` and holds a ``package.xml`` (A is then added to
+    above the URDF that is named ``name`` and holds a ``package.xml`` (A, or in a collection of
+    robots the URDF's robot folder ``A/robots/<robot>`` (:func:`_own_part`), is then added to
     ``roots``: it is one of the model's package roots); a plain or ``file://`` path is taken
     relative to ``base_dir``. Every other URI scheme is refused.
     """
@@ -201,8 +226,9 @@ def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Pat
                 f"package {name!r} is not found (neither a folder {name}/ beside the URDF nor a "
                 f"folder {name}/ above it holding a package.xml)"
             )
-        if found[0] != urdf_dir / name and found[0] not in roots:
-            roots.append(found[0])  # an ancestor of the (resolved) URDF folder: no symlink
+        own = _own_part(found[0], urdf_dir)
+        if found[0] != urdf_dir / name and own not in roots:
+            roots.append(own)  # an ancestor of the (resolved) URDF folder: no symlink
         return _inside(found[0] / rest, roots)
     if "://" in text:
         if not text.startswith("file://"):
@@ -337,7 +363,10 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> Visu
     * resolves (relative to the URDF, ``file://``, or ``package://name/...`` to ``name/`` beside
       the URDF or to the nearest folder ``name`` above it holding a ``package.xml``), after
       following symlinks, to a file under the URDF's folder, the URDF's own package (the
-      nearest folder above it with a ``package.xml``) or such a ``package://`` root;
+      nearest folder above it with a ``package.xml``) or such a ``package://`` root; in a
+      package that gathers many robots under ``robots/`` (example-robot-data), only the URDF's
+      own robot folder counts: the Panda's ``package://example-robot-data/robots/
+      panda_description/meshes/...`` are its own, another robot's meshes there are not;
     * has an expected suffix (:data:`MESH_SUFFIXES`, :data:`TEXTURE_SUFFIXES`,
       :data:`MATERIAL_SUFFIXES`) and content (STL, PNG and JPEG signatures, COLLADA XML);
     * is a regular file by ``stat`` (never a device or FIFO) of at most
@@ -463,6 +492,10 @@ class _Scene:
         self.data = robot.model.createData()
         self.viz = MeshcatVisualizer(robot.model, None, self.visual_model)
         self.root_node = root_node
+        #: (G, 8, 3) corners of each geometry's box in its own frame, m (the mesh loader has
+        #: applied the mesh scale to the vertices already)
+        self.local_corners = np.array([_box_corners(g.geometry) for g in
+                                       self.visual_model.geometryObjects]).reshape(-1, 8, 3)
 
     def load(self, vis) -> None:
         with warnings_quiet():
@@ -474,6 +507,14 @@ class _Scene:
             self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)
             for g in self.visual_model.geometryObjects
         ]
+
+    def corners(self, q: np.ndarray) -> np.ndarray:
+        """World points (8 G, 3) of every visual geometry's box corners at q, m: what the
+        camera must show of the arm there."""
+        self.placements(q)
+        out = [box @ self.visual_data.oMg[k].rotation.T + self.visual_data.oMg[k].translation
+               for k, box in enumerate(self.local_corners)]
+        return np.vstack(out) if out else np.zeros((0, 3))
 
     def placements(self, q: np.ndarray) -> list[np.ndarray]:
         """4x4 world poses (m) of every visual geometry at q, in geometry order."""
@@ -487,6 +528,20 @@ class _Scene:
             T[:3, :3] = T[:3, :3] @ np.diag(g.meshScale)
             out.append(T)
         return out
+
+
+def _box_corners(geometry) -> np.ndarray:
+    """(8, 3) corners of a collision geometry's local axis-aligned box, m (its origin for a
+    geometry without one)."""
+    try:
+        geometry.computeLocalAABB()
+        lo, hi = np.array(geometry.aabb_local.min_), np.array(geometry.aabb_local.max_)
+    except (AttributeError, RuntimeError):
+        return np.zeros((8, 3))
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return np.zeros((8, 3))
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])])
 
 
 @contextlib.contextmanager
@@ -506,6 +561,13 @@ def _plane_point(robot, xy: np.ndarray) -> np.ndarray:
     return p
 
 
+#: points of the path line drawn in the scene
+PATH_POINTS = 200
+
+#: colour of the path line: a task path, and the tip's own path on a joint path (0xRRGGBB)
+TASK_PATH_COLOR, TIP_PATH_COLOR = 0xDC143C, 0x1F6FB4
+
+
 def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict:
     """Draw the arm, path and obstacles into ``vis`` and attach the animation.
 
@@ -513,12 +575,16 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
     sits at the world origin: meshcat's orbit controls always aim the camera at the origin.
     A planar arm (two task axes, every joint staying in their plane) is seen straight down its
     joint axes through an orthographic camera framed on the region the arm sweeps, the path
-    and the obstacles; a spatial one through meshcat's perspective camera, tilted
-    ``options.camera_tilt_deg`` from vertical.
+    and the obstacles; a spatial one through a perspective camera tilted
+    ``options.camera_tilt_deg`` from vertical, from azimuth ``options.camera_azimuth_deg``,
+    framed on everything the arm's geometry sweeps and the path (:func:`camera_views`). The
+    path is drawn in 3-D: a task path on its task axes (the tip's own coordinates on the
+    others), or on a joint path the tip's own path.
 
     Args:
         vis: a ``meshcat.Visualizer`` (live or recording).
-        solution: a :class:`~.pipeline.Solution`.
+        solution: a :class:`~.pipeline.Solution`, a ``TimeOptimalResult``, a ``Trajectory``
+            or a :class:`~.plots.Motion` (:func:`~.plots.motion_of`).
         options: frame rate, hold, camera, what to do with foreign meshes.
 
     Returns:
@@ -527,15 +593,16 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
         ``requested_fps``, ``note`` (a sentence when the rate was lowered or meshes were drawn
         as primitives, else None), ``duration_s``, ``clip_duration_s``, ``nodes`` (the arm's
         geometry nodes, relative to ``vis``), ``scene_offset_m``, ``views`` (the camera views,
-        see :func:`camera_views`), ``replaced`` (meshes drawn as primitives).
+        see :func:`camera_views`), ``replaced`` (meshes drawn as primitives), ``assets_bytes``
+        (the size of the mesh and texture files embedded).
 
     Raises:
         UrdfError: a visual mesh or texture that is not the model's own (:func:`visual_assets`).
     """
     meshcat = _meshcat()
     mg = meshcat.geometry
-    parts, traj = solution.parts, solution.trajectory
-    robot, path = parts.robot, parts.task_path
+    motion = motion_of(solution)
+    traj, robot = motion.trajectory, motion.robot
     fps = replay_frame_rate(traj.duration_s, options.fps)  # before any mesh is read
     root = vis["replay"]
     scene = _Scene(robot, options.root_node, options.foreign_assets)
@@ -545,28 +612,28 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
     for name, T in zip(names, scene.placements(q0)):
         vis[name].set_transform(T)
 
-    # the task path as a line, with its start and end points
-    s = np.linspace(0.0, path.length, 200)
-    pts = np.array([_plane_point(robot, r) for r in path.position(s)])
+    # the path as a line in 3-D, with its start and end points
+    pts = path_points(motion, np.linspace(0.0, traj.path.length, PATH_POINTS))
+    color = TASK_PATH_COLOR if motion.task_path is not None else TIP_PATH_COLOR
     root["task/path"].set_object(
         mg.Line(mg.PointsGeometry(pts.T.astype(np.float32)),
-                mg.LineBasicMaterial(color=0xDC143C, linewidth=3))
+                mg.LineBasicMaterial(color=color, linewidth=3))
     )
-    for label, p, color in (("start", pts[0], 0xDC143C), ("end", pts[-1], 0x8B0000)):
-        root[f"task/{label}"].set_object(mg.Sphere(0.012), mg.MeshLambertMaterial(color=color))
+    for label, p, c in (("start", pts[0], color), ("end", pts[-1], 0x8B0000)):
+        root[f"task/{label}"].set_object(mg.Sphere(0.012), mg.MeshLambertMaterial(color=c))
         root[f"task/{label}"].set_transform(_translation(p))
 
-    # where the arm goes: the joints at 25 instants, the path and the obstacles
-    every = np.vstack(
-        [robot.joint_positions(q) for q in traj.sample(np.linspace(0, traj.duration_s, 25)).q]
-        + [pts]
-        + [_plane_point(robot, ob.center)[None, :] for ob in parts.obstacles]
-    )
-    normal = _plane_normal(robot, every)
+    # where the arm goes: its joints and geometry at SWEEP_SAMPLES instants, the path, the
+    # obstacles
+    sweep = traj.sample(np.linspace(0.0, traj.duration_s, SWEEP_SAMPLES)).q
+    centres = [_plane_point(robot, ob.center)[None, :] for ob in motion.obstacles]
+    joints = np.vstack([robot.joint_positions(q) for q in sweep])
+    normal = plane_normal(robot, np.vstack([joints, pts, *centres]))
+    every = np.vstack([joints, pts, *centres, *(scene.corners(q) for q in sweep)])
 
     # obstacles: cylinders along the plane's normal (three.js cylinders are along y)
     upright = _y_onto(np.array([0.0, 0.0, 1.0]) if normal is None else normal)
-    for k, ob in enumerate(parts.obstacles):
+    for k, ob in enumerate(motion.obstacles):
         radius = ob.radius if ob.radius > 0.0 else 0.015  # a point obstacle: a thin post
         node = root[f"obstacles/obstacle_{k}"]
         node.set_object(mg.Cylinder(0.1, radius),
@@ -584,26 +651,26 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
             for name, T in zip(names, scene.placements(q)):
                 f[name].set_transform(T)
 
-    # the middle of everything drawn goes to the origin, where the camera looks
-    radii = [ob.radius for ob in parts.obstacles]
+    # the middle of everything drawn goes to the origin, where the camera looks; the grid
+    # and the axes move with it, so that they stay on the robot's base
     lo, hi = every.min(axis=0), every.max(axis=0)
-    for ob, r in zip(parts.obstacles, radii):
-        c = _plane_point(robot, ob.center)
-        lo, hi = np.minimum(lo, c - r), np.maximum(hi, c + r)
+    for ob, c in zip(motion.obstacles, centres):
+        lo, hi = np.minimum(lo, c[0] - ob.radius), np.maximum(hi, c[0] + ob.radius)
     centre = 0.5 * (lo + hi)
-    if normal is None:
-        centre[2] = 0.0  # a spatial arm: keep the base on the grid
-    else:
-        centre[np.argmax(np.abs(normal))] = 0.0  # a planar one: keep the plane where it is
+    if normal is not None:
+        centre[np.argmax(np.abs(normal))] = 0.0  # a planar arm: keep the plane where it is
     shift = _translation(-centre)
-    for node in ("replay", "/Grid", "/Axes"):  # grid and axes stay on the robot's base
+    for node in ("replay", "/Grid", "/Axes"):
         vis[node].set_transform(shift)
-    views = camera_views(robot, lo - centre, hi - centre, normal, options)
+    views = camera_views(robot, lo - centre, hi - centre, normal, options, every - centre)
     first = views[views["initial"]]
     if first["type"] == "orthographic":
         half = max(first["half_height"], first["half_width"] / _LIVE_ASPECT)
         vis["/Cameras/default/rotated"].set_object(mg.OrthographicCamera(
             -half * _LIVE_ASPECT, half * _LIVE_ASPECT, half, -half, first["near"], first["far"]))
+    else:  # meshcat's default camera has a wider field of view
+        vis["/Cameras/default/rotated"].set_object(mg.PerspectiveCamera(
+            fov=first["fov"], aspect=_LIVE_ASPECT, near=first["near"], far=first["far"]))
     vis["/Cameras/default/rotated/<object>"].set_property("position", first["position"])
     # a light background: the dark links and the grey obstacles stand out on it
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
@@ -630,23 +697,24 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
         "scene_offset_m": (-centre).tolist(),
         "views": views,
         "replaced": list(scene.assets.replaced),
+        "assets_bytes": scene.assets.total_bytes,
     }
 
 
-#: aspect ratio (width / height) the live viewer's orthographic camera is framed for; the
-#: standalone page frames it on the window's own aspect
+#: aspect ratio (width / height) the live viewer's camera is framed for; the standalone page
+#: frames an orthographic view on the window's own aspect
 _LIVE_ASPECT = 1.6
 
+#: a spatial arm's perspective view is framed for windows at least this wide for their height
+#: (narrower ones cut its sides)
+_MIN_ASPECT = 4.0 / 3.0
 
-def _plane_normal(robot, points: np.ndarray) -> np.ndarray | None:
-    """The unit normal a1 x a2 of a planar task's plane, if every point (N, 3), m, is in it;
-    else None (a spatial task, or an arm that leaves the plane)."""
-    if len(robot.task_axes) != 2:
-        return None
-    a1, a2 = robot.task_axes
-    normal = np.cross(np.eye(3)[a1], np.eye(3)[a2])
-    off = points @ normal
-    return normal if float(np.ptp(off)) <= 1e-6 else None
+#: the framed points fill at most 1 / this of the perspective view's height and width
+_FRAME_MARGIN = 1.3
+
+#: vertical field of view of a spatial arm's perspective view, deg: narrower than meshcat's
+#: 75 deg, so that the camera stands back and the arm is not distorted by a close perspective
+SPATIAL_FOV_DEG = 40.0
 
 
 def _y_onto(direction: np.ndarray) -> np.ndarray:
@@ -664,8 +732,32 @@ def _y_onto(direction: np.ndarray) -> np.ndarray:
     return T
 
 
+def _rotated(p) -> list[float]:
+    """World (x, y, z) -> meshcat's camera frame ``/Cameras/default/rotated``: (x, z, -y)."""
+    return [float(p[0]), float(p[2]), float(-p[1])]
+
+
+def _framed_distance(points: np.ndarray, direction: np.ndarray, fov_deg: float) -> float:
+    r"""The distance D (m) from the origin along the unit ``direction`` at which a perspective
+    camera looking at the origin sees every point (N, 3), m, inside its view.
+
+    With forward f = -d, right r = f x z / |f x z| and up u = r x f, a point p is at depth
+    D - p.d, and inside the view when |p.u| <= tan(fov/2) (D - p.d) and |p.r| <= a tan(fov/2)
+    (D - p.d), with a = :data:`_MIN_ASPECT` and the margin :data:`_FRAME_MARGIN`.
+    """
+    forward = -direction
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_v = np.tan(np.radians(fov_deg) / 2.0) / _FRAME_MARGIN
+    depth = points @ direction
+    need = np.maximum(np.abs(points @ up) / tan_v, np.abs(points @ right) / (_MIN_ASPECT * tan_v))
+    return float(np.max(depth + need))
+
+
 def camera_views(robot, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray | None,
-                 options: ReplayOptions = ReplayOptions()) -> dict:
+                 options: ReplayOptions = ReplayOptions(),
+                 points: np.ndarray | None = None) -> dict:
     r"""The camera views of a replay, as the page's script and the live viewer take them.
 
     Positions are in meshcat's camera frame ``/Cameras/default/rotated`` (x, y, z) =
@@ -675,51 +767,63 @@ def camera_views(robot, lo: np.ndarray, hi: np.ndarray, normal: np.ndarray | Non
         robot: the arm (its task axes).
         lo, hi: (3,) corners of the box around the scene after its shift, m.
         normal: the plane's normal a1 x a2 of a planar arm, or None.
-        options: the tilts.
+        options: the tilts and the azimuth.
+        points: (N, 3) what a spatial arm's perspective view must show (the arm's geometry
+            over the motion, the path), after the shift, m; default the box's corners.
 
     Returns:
         ``{"initial": name, name: view, ...}``: for a planar arm ``"top"`` (orthographic,
         straight down the joint axes with task axis a1 to the right and a2 up; keys
         ``half_width``, ``half_height`` in m of the region to frame) and ``"orbit"``
-        (perspective, tilted ``options.orbit_tilt_deg``); for a spatial arm ``"orbit"`` only
-        (tilted ``options.camera_tilt_deg`` from world z). Every view has ``type``,
-        ``position``, ``near``, ``far`` (m) and ``label``; a perspective one ``fov`` (deg).
+        (perspective, tilted ``options.orbit_tilt_deg``); for a spatial arm ``"orbit"``
+        (perspective, :data:`SPATIAL_FOV_DEG`, tilted ``options.camera_tilt_deg`` from world
+        z towards azimuth ``options.camera_azimuth_deg``, at the distance that shows every
+        point: :func:`_framed_distance`) and ``"top"`` (orthographic, straight down world z,
+        x to the right). Every view has ``type``, ``position``, ``near``, ``far`` (m) and
+        ``label``; a perspective one ``fov`` (deg).
     """
-    fov = 75.0  # meshcat's default camera
+    fov = 75.0  # meshcat's default camera, a planar arm's 3-D view
     size = float(np.max(hi - lo))
-    if normal is None:
-        half = 0.5 * float(np.max(hi[:2] - lo[:2])) * 1.3 + 0.1
-        distance = half / np.tan(np.radians(fov / 2.0))
-        tilt = np.radians(options.camera_tilt_deg)
-        # the camera's "rotated" frame has y along world z and z along world -y
-        position = [0.0, float(distance * np.cos(tilt)), float(distance * np.sin(tilt))]
-        return {"initial": "orbit", "orbit": {
-            "type": "perspective", "label": "3-D view", "fov": fov, "position": position,
-            "near": 0.01, "far": 100.0}}
-    a1, a2 = robot.task_axes
     e = np.eye(3)
-    half_width = 0.5 * float(hi[a1] - lo[a1]) * 1.1 + 0.08
-    half_height = 0.5 * float(hi[a2] - lo[a2]) * 1.1 + 0.08
 
-    def rotated(p):  # world -> the camera's rotated frame
-        return [float(p[0]), float(p[2]), float(-p[1])]
+    def orthographic(n: np.ndarray, a1: int, a2: int, label: str) -> dict:
+        # straight down n, a hair towards -a2 so that a2 is up on the screen (looking exactly
+        # along the orbit controls' up axis leaves the roll undefined)
+        far_off = 4.0 * size + 2.0
+        eps = 1e-4
+        top = far_off * (np.cos(eps) * n - np.sin(eps) * e[a2])
+        return {"type": "orthographic", "label": label, "position": _rotated(top),
+                "half_width": 0.5 * float(hi[a1] - lo[a1]) * 1.1 + 0.08,
+                "half_height": 0.5 * float(hi[a2] - lo[a2]) * 1.1 + 0.08,
+                "near": 0.01, "far": 2.0 * far_off + size}
 
-    # straight down the normal, a hair towards -a2 so that a2 is up on the screen (looking
-    # exactly along the orbit controls' up axis leaves the roll undefined)
-    far_off = 4.0 * size + 2.0
-    eps = 1e-4
-    top = far_off * (np.cos(eps) * normal - np.sin(eps) * e[a2])
+    if normal is None:
+        if points is None:
+            points = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                               for z in (lo[2], hi[2])])
+        tilt = np.radians(min(max(options.camera_tilt_deg, 0.01), 179.99))
+        azimuth = np.radians(options.camera_azimuth_deg)
+        d = np.array([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth),
+                      np.cos(tilt)])
+        distance = _framed_distance(np.asarray(points, dtype=float), d, SPATIAL_FOV_DEG)
+        return {
+            "initial": "orbit",
+            "orbit": {"type": "perspective", "label": "3-D view", "fov": SPATIAL_FOV_DEG,
+                      "position": _rotated(distance * d), "near": 0.01,
+                      "far": 100.0 + 4.0 * distance},
+            "top": orthographic(e[2], 0, 1, "top view"),
+        }
+    a1, a2 = robot.task_axes
+    top = orthographic(normal, a1, a2, "plane view")
     tilt = np.radians(options.orbit_tilt_deg)
-    half = max(half_width, half_height)
+    half = max(top["half_width"], top["half_height"])
     distance = 1.5 * half / np.tan(np.radians(fov / 2.0))
     orbit = distance * (np.cos(tilt) * normal - np.sin(tilt) * e[a2])
     return {
         "initial": "top",
-        "top": {"type": "orthographic", "label": "plane view", "position": rotated(top),
-                "half_width": half_width, "half_height": half_height,
-                "near": 0.01, "far": 2.0 * far_off + size},
+        "top": top,
         "orbit": {"type": "perspective", "label": "3-D view", "fov": fov,
-                  "position": rotated(orbit), "near": 0.01, "far": 100.0 + size},
+                  "position": _rotated(orbit), "near": 0.01, "far": 100.0 + size},
     }
 
 
@@ -860,24 +964,26 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 
 def scene_html(solution, options: ReplayOptions = ReplayOptions()) -> str:
-    """The standalone replay page of a solved problem (meshcat's viewer and the animation)."""
+    """The standalone replay page of a solved problem, a time-optimal result, a trajectory or
+    a :class:`~.plots.Motion` (meshcat's viewer and the animation)."""
     return _scene_page(solution, options)[0]
 
 
 def _scene_page(solution, options: ReplayOptions) -> tuple[str, dict]:
     meshcat = _meshcat()
-    name = solution.parts.problem.name
+    motion = motion_of(solution)
+    name = motion.name
     window = RecordingWindow(title=f"{name}: time-optimal motion (redundant_toc)")
     vis = meshcat.Visualizer(window=window)
-    info = build_scene(vis, solution, options)
+    info = build_scene(vis, motion, options)
     views = info["views"]
     window.views = views
     view_hint = (
         "looking down the joint axes (V or the button: 3-D orbit)" if views["initial"] == "top"
-        else "drag to orbit"
+        else "drag to orbit (V or the button: top view)"
     )
     window.caption = (
-        f"{html.escape(name)}: {html.escape(solution.parts.task_path.describe())}, "
+        f"{html.escape(name)}: {html.escape(motion.path_text)}, "
         f"t_f = {info['duration_s']:.4f} s, played at real time ({info['fps']:.4g} fps key "
         f"frames); {view_hint}; Open Controls &rarr; Animations to pause or scrub"
         + (f". Note: {html.escape(info['note'])}" if info["note"] else "")
@@ -890,16 +996,24 @@ def export_replay(
 ) -> tuple[Path, dict]:
     """Write the standalone replay page to ``path`` (atomically).
 
+    Args:
+        solution: a :class:`~.pipeline.Solution`, a ``TimeOptimalResult``, a ``Trajectory``
+            or a :class:`~.plots.Motion` (:func:`~.plots.motion_of`: give a bare trajectory
+            its task path and name that way).
+        path: the HTML file.
+        options: frame rate, hold, camera, what to do with foreign meshes.
+
     Returns:
-        The path, and what was drawn (:func:`build_scene`'s dict; its ``note`` says when the
-        frame rate was lowered to the cap or meshes were drawn as primitives: print it).
+        The path, and what was drawn (:func:`build_scene`'s dict, with ``html_bytes``, the
+        page's size; its ``note`` says when the frame rate was lowered to the cap or meshes
+        were drawn as primitives: print it).
 
     Raises:
         UrdfError: a visual mesh or texture that is not the model's own (nothing is written).
     """
     text, info = _scene_page(solution, options)
     written = write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
-    return written, info
+    return written, {**info, "html_bytes": len(text.encode("utf-8"))}
 
 
 def export_html(solution, path: str | Path, options: ReplayOptions = ReplayOptions()) -> Path:
@@ -977,7 +1091,8 @@ class ReplayServer:
         return urls["zmq_url"], urls["web_url"]
 
     def show(self, solution, options: ReplayOptions = ReplayOptions()) -> dict:
-        """Draw a solved problem and start its animation in the connected browsers."""
+        """Draw a solved problem (or a result, trajectory or Motion: :func:`build_scene`) and
+        start its animation in the connected browsers."""
         import zmq
 
         try:
