@@ -455,9 +455,18 @@ def _cmd_replay(args) -> int:
         raise OptionError(f"--stop-after must be a finite number of seconds >= 0; got {stop}")
     if args.port is not None and not 1 <= args.port <= 65535:
         raise OptionError(f"--port must be in [1, 65535]; got {args.port}")
-    solution, out = _solve_for(args, lambda inputs, _: _file_options(
-        args, inputs, [("html", "--html", False)]))
-    options = ReplayOptions(fps=args.fps)
+    def check(inputs, problem):
+        files = _file_options(args, inputs, [("html", "--html", False)])
+        # the model's meshes and textures are checked before the solve, not after it
+        from .io.resources import resolve_urdf
+        from .viz.replay import visual_assets
+
+        if problem is not None:  # the second call, once the problem file is read
+            visual_assets(resolve_urdf(problem.urdf, problem.folder), args.foreign_assets)
+        return files
+
+    solution, out = _solve_for(args, check)
+    options = ReplayOptions(fps=args.fps, foreign_assets=args.foreign_assets)
     name = _text(solution.parts.problem.name)
     if out["html"] is not None:
         path, info = export_replay(solution, out["html"].path, options)
@@ -469,7 +478,7 @@ def _cmd_replay(args) -> int:
         with ReplayServer(port=args.port) as server:
             info = server.show(solution, options)
             print(f"{name}: meshcat viewer at {server.web_url} (127.0.0.1 only; "
-                  f"{info['frames']} frames at {options.fps:g} fps, looping)")
+                  f"{info['frames']} frames at {info.get('fps', options.fps):g} fps, looping)")
             print("  press Ctrl-C to stop" if args.stop_after is None
                   else f"  stopping after {args.stop_after:g} s", flush=True)
             try:
@@ -619,6 +628,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--stop-after", type=float, metavar="SECONDS",
                      help="stop the live viewer after this long (default: at Ctrl-C)")
     rep.add_argument("--grid-points", type=int, help="override [solver] grid_points")
+    rep.add_argument("--foreign-assets", choices=("refuse", "primitive"), default="refuse",
+                     help="a visual mesh or texture outside the model's own folder or package: "
+                     "refuse the replay (default) or draw that link's primitive geometry instead")
     rep.set_defaults(run=_cmd_replay)
     examples = sub.add_parser("examples", parents=[common], help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
