@@ -171,6 +171,7 @@ def _wrote(target: OutputTarget, extra: str = "", label: str = "  wrote         
 def format_timing(report) -> list[str]:
     """Each stage's wall time and the total, as a two-line table (ms)."""
     stages = (("robot", report.load_time_s), ("joint path", report.resolve_time_s),
+              ("compiled code", report.compiled_load_time_s),
               ("dynamics+solve", report.solve_time_s), ("check", report.check_time_s),
               ("total", report.total_time_s))
     widths = [max(len(name), 7) + 2 for name, _ in stages]

@@ -44,6 +44,7 @@ from .io.resources import resolve_urdf
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
 from .paths.joint import JointPath
+from .paths.spatial import BlendedWaypointPath, PosePath
 from .paths.task import ArcPath, LinePath, TaskPath
 from .redundancy.base import reach_annulus
 from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
@@ -149,12 +150,42 @@ def make_velocity_limits(problem: Problem, robot: RobotModel) -> Optional[JointV
     return limits
 
 
-def make_task_path(problem: Problem, start: np.ndarray) -> TaskPath:
-    """The problem's task path, starting at ``start`` (m)."""
+def make_robot(problem: Problem) -> RobotModel:
+    """The problem's arm: its URDF, tip frame, task and locked joints.
+
+    Raises:
+        UrdfError: the URDF, the tip frame or a locked joint is refused.
+    """
+    pose = problem.task == "pose"  # a position task is named by its axes alone
+    return RobotModel(
+        resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
+        None if pose else problem.task_axes, task="pose" if pose else None,
+        locked_joints=problem.locked_joints,
+    )
+
+
+def make_task_path(problem: Problem, start: np.ndarray,
+                   start_rotation: Optional[np.ndarray] = None) -> TaskPath:
+    """The problem's task path, starting at ``start`` (m); for a pose task (``start_rotation``,
+    the tip's orientation at q0) with the orientation of path.orientation.
+
+    Raises:
+        PathGeometryError: the path is ill-defined (blends that do not fit, ...).
+    """
     spec = problem.path
-    if spec.kind == "line":
-        return LinePath(start, spec.direction, spec.length)
-    return ArcPath(start, spec.center, spec.angle)
+    where = problem.source or "problem"
+    try:
+        if spec.kind == "line":
+            path = LinePath(start, spec.direction, spec.length)
+        elif spec.kind == "waypoints":
+            path = BlendedWaypointPath(start, spec.points, spec.blend_radius)
+        else:
+            path = ArcPath(start, spec.center, spec.angle, spec.axis)
+        if start_rotation is not None:
+            path = PosePath(path, start_rotation, spec.rotation)
+    except PathGeometryError as exc:
+        raise PathGeometryError(f"{where}: [path]: {exc}") from None
+    return path
 
 
 def check_joint_ranges(where, robot: RobotModel, q0: np.ndarray) -> None:
@@ -200,9 +231,7 @@ def build(problem: Problem) -> Parts:
     """
     where = problem.source or "problem"
     t_load = time.perf_counter()
-    robot = RobotModel(
-        resolve_urdf(problem.urdf, problem.folder), problem.tip_frame, problem.task_axes
-    )
+    robot = make_robot(problem)
     load_time = time.perf_counter() - t_load
     if problem.path.kind == JOINT_WAYPOINTS:
         return replace(_build_joint_path(problem, robot), load_time_s=load_time)
@@ -227,7 +256,8 @@ def build(problem: Problem) -> Parts:
                 f"{START_TOLERANCE_M * 1e3:g} mm); fix the start or the joint angles, or drop "
                 f"path.start"
             )
-    task_path = make_task_path(problem, start)
+    task_path = make_task_path(
+        problem, start, robot.tip_rotation(q0) if robot.task == "pose" else None)
     if task_path.length < MIN_PATH_LENGTH_M:
         fix = "raise path.angle" if problem.path.kind == "arc" else "raise path.length"
         raise PathGeometryError(
@@ -338,6 +368,11 @@ class Report:
     smallest; ``clearance_where``, per link the obstacle (1-based), s_m, t_s and q_rad where it
     occurs; ``obstacles``, centre, radius and the constants of F used; ``obstacle_search``, what
     the search for omitted constants did.
+
+    ``task`` is "pose" or the position task's axes ("xy", "xyz"); ``max_orientation_error_rad``
+    (pose tasks only) the largest |log3(R_d R^T)| at the check rate; ``holding_torque_ratio``
+    the holding torque's share of the torque budget (:func:`holding_torque_ratio`; 0 on the
+    gravity-free reference arm).
     """
 
     name: str
@@ -362,6 +397,7 @@ class Report:
     solve_time_s: float
     resolve_time_s: float
     load_time_s: float
+    compiled_load_time_s: float
     check_time_s: float
     total_time_s: float
     path: str
@@ -373,13 +409,26 @@ class Report:
     obstacle_search: Optional[dict] = None
     grid_points_requested: Optional[int] = None
     check_rate_hz: float = CHECK_RATE_HZ
+    max_orientation_error_rad: Optional[float] = None
+    holding_torque_ratio: Optional[float] = None
+    task: str = "xy"
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        for key in ("max_velocity_ratio", "velocity_limits"):
+        for key in ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad"):
             if d[key] is None:
                 del d[key]
         return d
+
+
+def load_compiled() -> None:
+    """Load the compiled phase-plane core now (nothing when numba is missing)."""
+    from .timing.phase_plane import compiled_available
+
+    if compiled_available():
+        from .timing.compiled import load
+
+        load()
 
 
 def describe_path(parts: Parts) -> str:
@@ -406,6 +455,25 @@ def measure(parts: Parts, sample: TrajectorySample):
             parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
         ).max())
     return err, sample.max_ratio("torque"), sample.min_active_ratio()
+
+
+def orientation_error(parts: Parts, sample: TrajectorySample) -> Optional[float]:
+    """Largest |log3(R_d(s(t)) R(q(t))^T)| (rad) of a pose task over the samples; None for a
+    position task or a joint path."""
+    if parts.task_path is None or not parts.task_path.has_orientation:
+        return None
+    from .redundancy.base import max_orientation_error
+
+    return max_orientation_error(parts.robot, parts.task_path, sample.s, sample.q)
+
+
+def holding_torque_ratio(parts: Parts, sample: TrajectorySample) -> float:
+    r"""The holding torque's share of the torque budget: the largest over the samples and joints
+    of |g_i(q) - mid_i| / half-width_i of the torque bounds at rest (for limits +/-T_i:
+    |g_i(q)| / T_i); 0 for an arm on which gravity exerts no torque."""
+    q = np.atleast_2d(sample.q)
+    g = np.array([parts.robot.gravity(qi) for qi in q])
+    return float(np.max(parts.limits.torque_ratio(q, np.zeros_like(q), g)))
 
 
 def solve(
@@ -445,6 +513,11 @@ def solve(
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
     grid_used = grid_points
+    compiled_load = 0.0
+    if solver == "bobrow":  # timed apart: loading the compiled core is a per-process cost
+        t_load = time.perf_counter()
+        load_compiled()
+        compiled_load = time.perf_counter() - t_load
     try:
         result = time_optimal(robot, path, parts.constraints, grid_points, solver, options,
                               CHECK_RATE_HZ)
@@ -462,6 +535,7 @@ def solve(
     rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
     sample = result.check  # already resampled at this rate by the solver's check
     path_err, ratio, bang = measure(parts, sample)
+    orient_err = orientation_error(parts, sample)
     q_end = path.q_end
     clearance = {}
     if parts.avoidance is not None:
@@ -483,6 +557,10 @@ def solve(
         initial_joint_angles_rad=path.q_start.tolist(),
         final_joint_angles_rad=q_end.tolist(),
         max_path_error_m=path_err,
+        max_orientation_error_rad=orient_err,
+        holding_torque_ratio=holding_torque_ratio(parts, sample),
+        task=parts.robot.task if parts.robot.task == "pose" else "".join(
+            "xyz"[a] for a in parts.robot.task_axes),
         joint_path_max_task_error_m=(None if parts.task_path is None
                                      else float(getattr(path, "max_task_error_m", float("nan")))),
         max_torque_ratio=ratio,
@@ -495,6 +573,7 @@ def solve(
         solve_time_s=solve_time,
         resolve_time_s=parts.resolve_time_s,
         load_time_s=parts.load_time_s,
+        compiled_load_time_s=compiled_load,
         check_time_s=result.check_time_s,
         total_time_s=time.perf_counter() - t_start,
         path=describe_path(parts),

@@ -37,8 +37,29 @@ def progress_bar(total: Optional[int], desc: str, unit: str = "it",
         unit: the unit of a step.
         requested: force it on or off (None: on a terminal only).
     """
+    if not enabled(requested):  # nothing to draw: no tqdm import (40 ms) either
+        return _Silent()
     from tqdm import tqdm
 
     # delay: work that ends within half a second draws nothing
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, delay=0.5,
                 disable=not enabled(requested), dynamic_ncols=True)
+
+
+class _Silent:
+    """What :func:`progress_bar` returns when nothing is drawn: tqdm's calls, doing nothing."""
+
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def set_postfix_str(self, text: str = "", refresh: bool = True) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> "_Silent":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass

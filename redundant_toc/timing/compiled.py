@@ -708,3 +708,26 @@ def mvc_terms_many(coef, knots, m, eps, s, h, length, sd_cap):
         f, g, _ = _limits(coef, knots, m, eps, x, v[i] * (1.0 - 1e-9))
         alpha[i] = 0.5 * (f + g)
     return v, slope, alpha
+
+
+def load() -> None:
+    """Load (or, on the first run after an install, compile) every compiled function, on a
+    tiny plane: a caller can time this apart from the solve (it is 0.2-0.4 s a process from the
+    on-disk cache, about 15 s when nothing is cached yet)."""
+    knots = np.array([0.0, 1.0])
+    coef = np.zeros((1, 4, 6))
+    coef[0, 3, 4], coef[0, 3, 5], coef[0, 3, 0] = -1.0, 1.0, 1.0  # a = 1, lo = -1, hi = 1
+    vcoef = np.zeros((1, 4, 3))
+    s = np.array([0.5])
+    limits_many(coef, knots, 1, 1e-12, s, s)
+    mvc_many(coef, knots, 1, 1e-12, s, 1e3)
+    mvc_terms_many(coef, knots, 1, 1e-12, s, 1e-7, 1.0, 1e3)
+    vlc_many(vcoef, knots, 0, s)
+    status, _, ts, ys, Fs, hs, _ = integrate(
+        MODE_MAX, 1, np.array([0.0, 0.0]), 10.0, 1e-10, 1e-12, 10_000,
+        np.array([EV_END], dtype=np.int64), 0.0, 1e-9, 1.0, -math.inf, coef, knots, 1, 1e-12,
+        vcoef, 0, np.zeros(1, dtype=np.int64), np.zeros(1), np.zeros(1),
+        np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((1, 3)), np.zeros(1),
+        np.zeros((1, 2)), np.zeros((1, 7, 2)), np.ones(1), 0.0, 0.0, A, B, C, E3, E5, D,
+        A_EXTRA, C_EXTRA)
+    curve_lookup(ts, ys, Fs, hs, np.array([0.5]))
