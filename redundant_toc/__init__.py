@@ -2,9 +2,12 @@
 
 The package's stages, in the order data flows (one subpackage or module each):
 
-- ``model``: the arm from its URDF (Pinocchio): kinematics, RNEA, joint ranges and limits;
-- ``paths``: task paths r(s) (lines, arcs) and joint paths q(s) (the :class:`JointPath` contract,
-  waypoint splines, any callable);
+- ``model``: the arm from its URDF (Pinocchio; any serial chain, a shipped model, a file or a robot
+  of example-robot-data, with joints locked): kinematics of a position or pose task, RNEA, joint
+  ranges and limits;
+- ``paths``: task paths r(s) (lines, arcs, Cartesian waypoints with circular blends, in the plane
+  or in space; pose paths with an orientation) and joint paths q(s) (the :class:`JointPath`
+  contract, waypoint splines, any callable);
 - ``redundancy``: task path -> joint path (pseudoinverse, null-space obstacle avoidance, the
   inverse-kinematic function); ``obstacles``: obstacle circles and clearance;
 - ``dynamics``: the path coefficients a(s), b(s), c(s) on a grid;
@@ -31,6 +34,8 @@ _EXPORTS = {
     "TaskPath": "paths.task",
     "LinePath": "paths.task",
     "ArcPath": "paths.task",
+    "BlendedWaypointPath": "paths.spatial",
+    "PosePath": "paths.spatial",
     "JointPath": "paths.joint",
     "WaypointJointPath": "paths.joint",
     "CallableJointPath": "paths.joint",

@@ -270,8 +270,8 @@ def _is_urdf_file(path: Path) -> bool:
 def resolve_target(text: str) -> tuple[str, Path, Optional[str]]:
     """Decide whether ``text`` names a robot or a problem.
 
-    An existing file is a URDF if it ends in ``.urdf`` or starts with ``<``, else a problem
-    file. Otherwise a bare name is looked up among the shipped examples and models; a name that
+    ``example-robot-data:NAME`` is that package's robot. An existing file is a URDF if it ends
+    in ``.urdf`` or starts with ``<``, else a problem file. Otherwise a bare name is looked up among the shipped examples and models; a name that
     is both is taken as the example, and the note says so.
 
     Returns:
@@ -280,6 +280,8 @@ def resolve_target(text: str) -> tuple[str, Path, Optional[str]]:
     Raises:
         OptionError: neither an existing file nor a shipped example or model name.
     """
+    if text.startswith(resources.ROBOT_DATA_PREFIX):  # example-robot-data:NAME
+        return "robot", resources.resolve_urdf(text), None
     path = Path(text).expanduser()
     if path.is_file():
         return ("robot" if _is_urdf_file(path) else "problem"), path, None
@@ -434,12 +436,10 @@ def inspect_problem(problem, q: Optional[Sequence[float]] = None, note: Optional
     """
     # imported here: the problem layer and the pipeline sit downstream of the model
     from .io.problem import JOINT_WAYPOINTS, joint_path_from_spec
-    from .io.resources import resolve_urdf
-    from .pipeline import START_TOLERANCE_M, make_task_path
+    from .pipeline import START_TOLERANCE_M, make_robot, make_task_path
 
     where = problem.source or "problem"
-    robot = RobotModel(resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
-                       problem.task_axes)
+    robot = make_robot(problem)
     q0 = np.asarray(problem.joint_angles, dtype=float)
     waypoints = problem.path.kind == JOINT_WAYPOINTS
     key = "path.waypoints[0]" if waypoints else "initial.joint_angles"
@@ -480,7 +480,9 @@ def inspect_problem(problem, q: Optional[Sequence[float]] = None, note: Optional
         )
     else:
         start = np.asarray(fig.fk_m)
-        task_path = make_task_path(problem, start)
+        q_start = q0 if q is None else np.asarray(q, dtype=float)
+        task_path = make_task_path(
+            problem, start, robot.tip_rotation(q_start) if robot.task == "pose" else None)
         points = [point("path start", start, q_label)]
         offset = None
         if problem.path.start is not None:
@@ -501,6 +503,23 @@ def inspect_problem(problem, q: Optional[Sequence[float]] = None, note: Optional
     return replace(fig, path=path, note=note)
 
 
+def _bare_robot(path: Path) -> tuple[RobotModel, Optional[str]]:
+    """The arm of a bare URDF: its frame ``tip``, or else its last frame (with a note)."""
+    import pinocchio as pin
+
+    from .model.robot import captured_stderr_fd
+
+    try:
+        with captured_stderr_fd():
+            frames = [f.name for f in pin.buildModelFromUrdf(str(path)).frames]
+    except Exception:  # RobotModel gives the precise refusal
+        frames = []
+    if not frames or "tip" in frames:
+        return RobotModel(path), None
+    return RobotModel(path, frames[-1]), (
+        f"the URDF has no frame 'tip'; its last frame {frames[-1]!r} is taken as the tip")
+
+
 def inspect_target(text: str, q: Optional[Sequence[float]] = None) -> Inspection:
     """Inspect a shipped model name, a URDF path, a shipped example name or a problem file.
 
@@ -515,7 +534,9 @@ def inspect_target(text: str, q: Optional[Sequence[float]] = None) -> Inspection
     """
     what, path, note = resolve_target(text)
     if what == "robot":
-        return replace(inspect_robot(RobotModel(path), q), note=note)
+        robot, tip_note = _bare_robot(path)
+        note = "; ".join(n for n in (note, tip_note) if n) or None
+        return replace(inspect_robot(robot, q), note=note)
     from .io.problem import load_problem
 
     return inspect_problem(load_problem(path), q, note)

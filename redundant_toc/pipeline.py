@@ -160,7 +160,7 @@ def make_robot(problem: Problem) -> RobotModel:
     return RobotModel(
         resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
         None if pose else problem.task_axes, task="pose" if pose else None,
-        locked_joints=problem.locked_joints,
+        locked_joints=problem.locked_joints, link_radii=problem.link_radii,
     )
 
 

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Optional, Sequence, Union
 import numpy as np
 
 from .constraints.base import Constraint, PathDynamics
-from .dynamics import compute_path_dynamics
+from .dynamics import compute_path_dynamics, path_grid
 from .errors import (
     ConstraintError,
     OptionError,
@@ -146,11 +146,17 @@ def time_optimal(
     Raises:
         ConstraintError: a constraint is not one, or none bounds the acceleration.
         OptionError: unknown solver.
+        TorqueInfeasibleError: the holding torque alone exceeds a joint's limits inside the path
+            (:func:`check_holding`), or the limits cannot start, hold or stop the arm at an end.
         RedundantTocError: from the solver (infeasible, singular, ...).
     """
     constraints = _constraint_list(constraints)
     if solver == "toppra":
         from .timing.toppra_adapter import solve_toppra
+
+        grid = np.linspace(0.0, path.length, min(int(grid_points), 1000))
+        q = np.atleast_2d(path.derivatives(grid)[0])
+        check_holding(robot, constraints, grid, q, np.array([robot.gravity(qi) for qi in q]))
 
         profile = solve_toppra(robot, path, constraints, int(grid_points))
         trajectory = Trajectory(robot, path, constraints, profile)
@@ -197,7 +203,8 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
     for _ in range(max_refinements + 1):
         bar.set_postfix_str(f"{n} grid points", refresh=False)
         t0 = time.perf_counter()
-        dyn = compute_path_dynamics(robot, path, np.linspace(0.0, path.length, n))
+        dyn = compute_path_dynamics(robot, path, path_grid(path, n))
+        check_holding(robot, constraints, dyn.s, dyn.q, dyn.c)
         try:
             profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
         except TorqueInfeasibleError as exc:
@@ -232,6 +239,47 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
         f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even on "
         f"{n} grid points; raise the grid size (at most {MAX_GRID_POINTS})"
     )
+
+
+def check_holding(robot: RobotModel, constraints, s: np.ndarray, q: np.ndarray,
+                  c: np.ndarray) -> None:
+    r"""Refuse a path along which some joint cannot hold the arm at rest (docs/theory.md §5).
+
+    The holding torque c(s) = g(q(s)) (gravity) is part of every torque: where it alone is
+    outside a joint's torque bounds at rest (qd = 0), the arm could neither be held nor stopped
+    there, and a motion through that point would rely on its momentum. Such a point inside the
+    path is refused here; at a path end the phase plane's own rest checks refuse it (they say
+    whether the motion cannot start or cannot stop).
+
+    Args:
+        robot: the arm (for the joint names).   constraints: the constraints; the torque
+            limits among them are checked.
+        s: (N,) grid, m.   q: (N, n) joint angles on it, rad.   c: (N, n) holding torques, N*m.
+
+    Raises:
+        TorqueInfeasibleError: naming the joint, s (the first grid point where it happens), q,
+            the holding torque and the bounds (``failure="hold"``).
+    """
+    for con in constraints:
+        if getattr(con, "kind", None) != "torque":
+            continue
+        lo, hi = con.bounds(q, np.zeros_like(q))
+        lo, hi = np.broadcast_to(lo, c.shape), np.broadcast_to(hi, c.shape)
+        excess = np.maximum(lo - c, c - hi)  # > 0: gravity alone is outside the bounds
+        bad = np.any(excess > 0.0, axis=1)
+        if not bad.any() or bad[0] or bad[-1]:
+            continue
+        k = int(np.argmax(bad))
+        j = int(np.argmax(excess[k]))
+        raise TorqueInfeasibleError(
+            f"the torque limits cannot hold the arm at rest at s = {s[k]:.4f} m inside the path "
+            f"(q = {fmt_q(q[k])}): {robot.joints.names[j]} needs {c[k, j]:.4g} N*m to hold it "
+            f"there (gravity), outside its limits [{lo[k, j]:.4g}, {hi[k, j]:.4g}] N*m, so the "
+            f"arm could neither be held nor stopped there; raise the torque limits or move the "
+            f"path",
+            s_m=float(s[k]), q_rad=q[k], failure="hold", row=j, holding=float(c[k, j]),
+            bounds=(float(lo[k, j]), float(hi[k, j])),
+        )
 
 
 def _name_joint(exc: TorqueInfeasibleError, robot: RobotModel, path: JointPath):

@@ -75,8 +75,10 @@ BASES = {name: tomllib.loads(text) for name, text in EXAMPLES.items()}
 KEY_PATHS = [
     ("name",), ("description",),
     ("robot",), ("robot", "urdf"), ("robot", "tip_frame"), ("robot", "task_axes"),
+    ("robot", "task"), ("robot", "locked_joints"), ("robot", "link_radii"),
     ("path",), ("path", "kind"), ("path", "start"), ("path", "direction"), ("path", "length"),
-    ("path", "center"), ("path", "angle"),
+    ("path", "center"), ("path", "angle"), ("path", "axis"), ("path", "points"),
+    ("path", "blend_radius"), ("path", "orientation"), ("path", "rotation"),
     ("initial",), ("initial", "joint_angles"),
     ("torque_limits",), ("torque_limits", "kind"), ("torque_limits", "limits"),
     ("torque_limits", "coefficient"),
@@ -86,14 +88,15 @@ KEY_PATHS = [
     ("redundancy",), ("redundancy", "method"), ("redundancy", "singularity_threshold"),
     ("redundancy", "correction_gain"), ("redundancy", "acceleration"),
     ("redundancy", "null_space_gain"), ("redundancy", "conditioning_threshold"),
-    ("redundancy", "search_budget"),
+    ("redundancy", "search_budget"), ("redundancy", "objectives"),
     ("obstacles",), ("obstacles", 0), ("obstacles", 0, "center"), ("obstacles", 0, "radius"),
     ("obstacles", 0, "weights"), ("obstacles", 0, "powers"), ("obstacles", 0, "beta"),
 ]
 
 NAMES_IN_USE = sorted({str(k) for path in KEY_PATHS for k in path if isinstance(k, str)})
-CHOICES = ["line", "arc", "constant", "velocity_dependent", "bobrow", "toppra", "pseudoinverse",
-           "inverse_function", "null_space", "consistent", "minimum_norm", "xy", "xyz", "tip",
+CHOICES = ["line", "arc", "waypoints", "position", "pose", "fixed", "slerp", "joint_range",
+           "clearance", "collision", "constant", "velocity_dependent", "bobrow", "toppra",
+           "pseudoinverse", "inverse_function", "null_space", "consistent", "minimum_norm", "xy", "xyz", "tip",
            "three_link_planar"]
 
 # ----------------------------------------------------------------------------- value strategies
@@ -115,7 +118,7 @@ ODD_VALUES = (
     | st.lists(SCALARS, min_size=1, max_size=4)
     | st.lists(st.lists(NUMBERS, max_size=3), min_size=1, max_size=2)
     | st.dictionaries(st.sampled_from(NAMES_IN_USE + ["x", ""]), NUMBERS | STRINGS, max_size=3)
-    | st.just([]) | st.just({})
+    | st.builds(list) | st.builds(dict)  # fresh each draw: _tame fills a drawn table in place
     | st.lists(st.dictionaries(st.sampled_from(["center", "radius", "x"]), NUMBERS, max_size=2),
                max_size=2)
 )
@@ -141,8 +144,8 @@ def _parent(data, path):
 def _times(value, factor: float) -> float:
     try:
         return value * factor
-    except OverflowError:  # an integer beyond the float range
-        return math.copysign(math.inf, value) * factor
+    except OverflowError:  # an integer beyond the float range (copysign would overflow too)
+        return (math.inf if value > 0 else -math.inf) * factor
 
 
 def _typo(name: str, k: int) -> str:

@@ -19,6 +19,12 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "scripts"))
 EXAMPLES = REPO / "examples"
 
+#: the Panda of example-robot-data (tests marked ``marks.robot_data``): its URDF, hand frame and
+#: the finger joints held fixed
+PANDA = "example-robot-data:panda"
+PANDA_TIP = "panda_hand_tcp"
+PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
 #: docs/theory.md §12: (theta0 in rad, line direction), both lines 0.5 m long
 REFERENCE_LINES = {
     "example1": ((0.12, 0.406, 0.659), (0.0, -1.0)),
@@ -58,3 +64,15 @@ def line(robot) -> LinePath:
     """Example 1's (and example 3's) task path: 0.5 m in -y from fk(q0)."""
     q0 = np.array(REFERENCE_LINES["example1"][0])
     return LinePath(robot.fk(q0), REFERENCE_LINES["example1"][1], 0.5)
+
+
+@pytest.fixture(scope="session")
+def panda() -> RobotModel:
+    """The Panda with its fingers locked, a 3-D position task on the hand TCP."""
+    return RobotModel(PANDA, PANDA_TIP, task="position", locked_joints=PANDA_FINGERS)
+
+
+@pytest.fixture(scope="session")
+def panda_pose() -> RobotModel:
+    """The Panda with its fingers locked, a 6-D pose task on the hand TCP."""
+    return RobotModel(PANDA, PANDA_TIP, task="pose", locked_joints=PANDA_FINGERS)

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from marks import robot_data
+
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 RUNS = {
@@ -25,7 +27,12 @@ RUNS = {
                            "--toppra-grids", "300"],
     "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
                             "--grid-points", "200"],
+    "panda_results.py": ["--examples", "panda_line", "--grid-points", "200", "--toppra-grids",
+                         "300", "--repeats", "1"],
 }
+
+#: scripts that need the robots of example-robot-data (the robots extra)
+NEEDS_ROBOT_DATA = {"panda_results.py"}
 
 
 #: modules in scripts/ that scripts and tests import, not scripts themselves
@@ -36,7 +43,9 @@ def test_every_script_has_a_smoke_run():
     assert sorted(p.name for p in SCRIPTS.glob("*.py") if p.name not in HELPERS) == sorted(RUNS)
 
 
-@pytest.mark.parametrize("script", sorted(RUNS))
+@pytest.mark.parametrize("script", [
+    pytest.param(name, marks=robot_data) if name in NEEDS_ROBOT_DATA else name
+    for name in sorted(RUNS)])
 def test_script_runs(script, tmp_path):
     args = [a.replace("{tmp}", str(tmp_path)) for a in RUNS[script]]
     run = subprocess.run([sys.executable, str(SCRIPTS / script), *args], capture_output=True,

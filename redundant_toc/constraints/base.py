@@ -45,6 +45,9 @@ class PathDynamics:
         a: (N, n) a(s) = M q', N*m*s^2/m (torque per unit sdd).
         b: (N, n) b(s) = M q'' + C(q, q') q', N*m*s^2/m^2 (torque per unit sd^2).
         c: (N, n) c(s) = g(q), N*m.
+        breaks: indices k of the grid intervals [s_k, s_k+1] across which the coefficients
+            jump (a breakpoint of the joint path inside): the phase plane interpolates each
+            side separately, and linearly across such an interval.
     """
 
     s: np.ndarray
@@ -54,6 +57,7 @@ class PathDynamics:
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
+    breaks: tuple[int, ...] = ()
 
     @property
     def grid_points(self) -> int:

@@ -39,9 +39,26 @@ if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file 
 
 #: the path kind that is a joint path already (no task path, no redundancy resolution)
 JOINT_WAYPOINTS = "joint_waypoints"
-PATH_KINDS = ("line", "arc", JOINT_WAYPOINTS)
+PATH_KINDS = ("line", "arc", "waypoints", JOINT_WAYPOINTS)
 #: the [path] keys of a task path (line, arc), refused for a joint_waypoints path
 _TASK_PATH_KEYS = ("start", "direction", "length", "center", "angle")
+#: the [path] keys of each task-path kind (besides start and the orientation keys)
+_KIND_KEYS = {
+    "line": ("direction", "length"),
+    "arc": ("center", "angle", "axis"),
+    "waypoints": ("points", "blend_radius"),
+}
+#: what each kind takes, for messages
+_KIND_TAKES = {
+    "line": "a line takes direction and length",
+    "arc": "an arc takes center and angle",
+    "waypoints": "a waypoints path takes points and blend_radius",
+}
+#: the [path] keys of a pose task's orientation
+_ORIENTATION_KEYS = ("orientation", "rotation")
+ORIENTATIONS = ("fixed", "slerp")
+#: robot.task values besides axis letters
+TASKS = ("position", "pose")
 #: the [path] keys of a joint_waypoints path, refused for a line or an arc
 _JOINT_PATH_KEYS = ("waypoints", "parameter")
 LIMIT_KINDS = ("constant", "velocity_dependent")
@@ -67,7 +84,8 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 _SCHEMA: dict[str, Any] = {
     "name": str,
     "description": str,
-    "robot": {"urdf": str, "tip_frame": str, "task_axes": str},
+    "robot": {"urdf": str, "tip_frame": str, "task_axes": str, "task": str,
+              "locked_joints": list, "link_radii": (str, list)},
     "path": {
         "kind": str,
         "start": list,
@@ -75,6 +93,11 @@ _SCHEMA: dict[str, Any] = {
         "length": float,
         "center": list,
         "angle": float,
+        "axis": list,
+        "points": list,
+        "blend_radius": float,
+        "orientation": str,
+        "rotation": list,
         "waypoints": list,
         "parameter": list,
     },
@@ -90,6 +113,7 @@ _SCHEMA: dict[str, Any] = {
         "null_space_gain": float,
         "conditioning_threshold": float,
         "search_budget": int,
+        "objectives": list,
     },
     "obstacles": list,
 }
@@ -102,10 +126,18 @@ _OBSTACLE_KEYS = ("center", "radius", "weights", "powers", "beta")
 class PathSpec:
     """The [path] table. Lengths in m, angle in rad.
 
-    A line sets start (optional), direction and length; an arc start (optional), center and
-    angle; a joint_waypoints path sets waypoints and, optionally, parameter.
+    A line sets start (optional), direction and length; an arc start (optional), center, angle
+    and (in space) axis; a waypoints path start (optional), points and blend_radius; a
+    joint_waypoints path sets waypoints and, optionally, parameter. A pose task's path adds
+    orientation ("fixed" or "slerp") and, for slerp, rotation.
 
     Attributes:
+        axis: (3,) the axis of an arc in space (any length but 0).
+        points: (K, m) Cartesian waypoints after the start, m.
+        blend_radius: radius of the corner blends of a waypoints path, m.
+        orientation: "fixed" or "slerp" for a pose task, None for a position task.
+        rotation: (3,) rotation vector (world axes, rad) from the start orientation to the end
+            one (slerp), None otherwise.
         waypoints: (K, n) joint angles, rad, one row per waypoint, K >= 2 (joint_waypoints only).
         parameter: (K,) strictly increasing path parameter at the waypoints, as written in the
             file (the path shifts it to start at 0); None for the cumulative joint-space chord
@@ -120,6 +152,11 @@ class PathSpec:
     angle: Optional[float] = None
     waypoints: Optional[tuple[tuple[float, ...], ...]] = None
     parameter: Optional[tuple[float, ...]] = None
+    axis: Optional[tuple[float, ...]] = None
+    points: Optional[tuple[tuple[float, ...], ...]] = None
+    blend_radius: Optional[float] = None
+    orientation: Optional[str] = None
+    rotation: Optional[tuple[float, ...]] = None
 
 
 @dataclass(frozen=True)
@@ -129,9 +166,14 @@ class Problem:
     Attributes:
         name: problem name (shown in output and plot titles).
         source: the file it was read from, or None.
-        urdf: shipped model name or URDF path (resolved against the file's folder).
+        urdf: shipped model name, ``example-robot-data:NAME`` or URDF path (resolved against the
+            file's folder).
         tip_frame: end-effector frame name.
-        task_axes: world axes of the task, e.g. (0, 1) for planar x-y.
+        task_axes: world axes of the task's position, e.g. (0, 1) for planar x-y.
+        task: "position" or "pose" (position and orientation; task_axes are then x, y, z).
+        locked_joints: joints held at their neutral value (not part of the arm).
+        link_radii: the links' capsule radii for obstacle clearance: "collision", numbers (m,
+            one per link), or None (0: the segments).
         path: the task path, or the joint waypoints (kind "joint_waypoints").
         joint_angles: initial joint angles q0, rad (the first waypoint of a joint_waypoints
             path).
@@ -156,6 +198,9 @@ class Problem:
     urdf: str = "three_link_planar"
     tip_frame: str = "tip"
     task_axes: tuple[int, ...] = (0, 1)
+    task: str = "position"
+    locked_joints: tuple[str, ...] = ()
+    link_radii: Union[str, tuple[float, ...], None] = None
     limits_kind: str = "velocity_dependent"
     limits: Optional[tuple[float, ...]] = None
     coefficient: tuple[float, ...] | float = 1.0
@@ -306,16 +351,12 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     robot = _table(data, "robot", where, required=False)
     urdf = robot.get("urdf", "three_link_planar")
     tip = robot.get("tip_frame", "tip")
-    axes_text = robot.get("task_axes", "xy")
-    for key, val in (("robot.urdf", urdf), ("robot.tip_frame", tip), ("robot.task_axes", axes_text)):
+    for key, val in (("robot.urdf", urdf), ("robot.tip_frame", tip)):
         if not isinstance(val, str) or not val:
             raise ProblemFileError(f"{where}: {key} must be a non-empty string; got {_show(val)}")
-    if any(ch not in _AXES for ch in axes_text) or len(set(axes_text)) != len(axes_text):
-        raise ProblemFileError(
-            f"{where}: robot.task_axes must be distinct letters among x, y, z (e.g. \"xy\"); "
-            f"got {_show(axes_text)}"
-        )
-    task_axes = tuple(_AXES[ch] for ch in axes_text)
+    task, task_axes = _task(robot, where)
+    locked = _locked_joints(robot, where)
+    link_radii = _link_radii(robot, where)
     dim = len(task_axes)
 
     ptab = _table(data, "path", where, required=True)
@@ -326,7 +367,7 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         path = _joint_waypoints(ptab, data, where)
         q0 = _waypoint_start(data, where, path.waypoints[0])
     else:
-        path = _task_path(ptab, where, kind, dim)
+        path = _task_path(ptab, where, kind, dim, task == "pose")
         itab = _table(data, "initial", where, required=True)
         if "joint_angles" not in itab:
             raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
@@ -422,12 +463,33 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                     f"{_show(list(velocity_limits))}"
                 )
 
+    if "objectives" in rtab:
+        avoidance["objectives"] = _objectives(rtab["objectives"], where, method)
     obstacles = _obstacles(data.get("obstacles", []), where, dim)
-    if method != "pseudoinverse" and not obstacles:
+    if method == "inverse_function" and not obstacles:
         raise ProblemFileError(
             f"{where}: redundancy.method = {_show(method)} avoids obstacles but the file has no "
             f"[[obstacles]] table; add one or use method = \"pseudoinverse\""
         )
+    if method == "null_space":
+        chosen = avoidance.get("objectives", ("clearance",) if obstacles else None)
+        if chosen is None:
+            raise ProblemFileError(
+                f"{where}: redundancy.method = \"null_space\" avoids obstacles but the file has "
+                f"no [[obstacles]] table; add one, set redundancy.objectives = [\"joint_range\"] "
+                f"(the self-motion then keeps the joints near the middle of their ranges), or "
+                f"use method = \"pseudoinverse\""
+            )
+        if "clearance" in chosen and not obstacles:
+            raise ProblemFileError(
+                f"{where}: redundancy.objectives has \"clearance\" but the file has no "
+                f"[[obstacles]] table; add one or drop \"clearance\""
+            )
+        if obstacles and "clearance" not in chosen:
+            raise ProblemFileError(
+                f"{where}: the file has [[obstacles]] but redundancy.objectives has no "
+                f"\"clearance\": the motion would ignore them; add \"clearance\""
+            )
 
     return Problem(
         name=name,
@@ -435,6 +497,9 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         urdf=urdf,
         tip_frame=tip,
         task_axes=task_axes,
+        task=task,
+        locked_joints=locked,
+        link_radii=link_radii,
         path=path,
         joint_angles=q0,
         limits_kind=lkind,
@@ -450,27 +515,151 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     )
 
 
-def _task_path(ptab: dict, where: str, kind: str, dim: int) -> PathSpec:
-    """Check the [path] table of a line or an arc (task dimension ``dim``).
+def _task(robot: dict, where: str) -> tuple[str, tuple[int, ...]]:
+    """robot.task and robot.task_axes: the task kind ("position" or "pose") and its position axes.
+
+    robot.task is "position" (x, y, z), "pose" (x, y, z and the orientation) or axis letters;
+    robot.task_axes (axis letters) is the older spelling of a position task on those axes. Both
+    may be given when they agree; neither means "xy".
+
+    Raises:
+        ProblemFileError: not a non-empty string, not a task or distinct axis letters, or the
+            two keys disagreeing.
+    """
+    for key in ("task_axes", "task"):
+        val = robot.get(key)
+        if val is not None and (not isinstance(val, str) or not val):
+            raise ProblemFileError(
+                f"{where}: robot.{key} must be a non-empty string; got {_show(val)}")
+
+    def letters(text):
+        if any(ch not in _AXES for ch in text) or len(set(text)) != len(text):
+            return None
+        return tuple(_AXES[ch] for ch in text)
+
+    from_axes = None
+    if "task_axes" in robot:
+        from_axes = letters(robot["task_axes"])
+        if from_axes is None:
+            raise ProblemFileError(
+                f"{where}: robot.task_axes must be distinct letters among x, y, z (e.g. \"xy\"); "
+                f"got {_show(robot['task_axes'])}"
+            )
+    if "task" not in robot:
+        return "position", from_axes or (0, 1)
+    text = robot["task"]
+    if text in TASKS:
+        kind, axes = text, (0, 1, 2)
+    else:
+        kind, axes = "position", letters(text)
+        if axes is None:
+            close = difflib.get_close_matches(text, TASKS, n=1)
+            raise ProblemFileError(
+                f"{where}: robot.task must be \"position\" (x, y, z), \"pose\" (x, y, z and the "
+                f"orientation) or distinct axis letters among x, y, z (e.g. \"xy\"); got "
+                f"{_show(text)}" + (f"; did you mean {close[0]!r}?" if close else "")
+            )
+    if from_axes is not None and from_axes != axes:
+        raise ProblemFileError(
+            f"{where}: robot.task = {_show(text)} and robot.task_axes = "
+            f"{_show(robot['task_axes'])} disagree; give robot.task only (task_axes is the older "
+            f"spelling of task = \"xy\")"
+        )
+    return kind, axes
+
+
+def _locked_joints(robot: dict, where: str) -> tuple[str, ...]:
+    """robot.locked_joints: distinct joint names (checked against the URDF when it is loaded).
+
+    Raises:
+        ProblemFileError: not a list of distinct non-empty strings.
+    """
+    raw = robot.get("locked_joints", [])
+    if not isinstance(raw, list) or not all(isinstance(x, str) and x for x in raw):
+        raise ProblemFileError(
+            f"{where}: robot.locked_joints must be a list of joint names, e.g. "
+            f"[\"panda_finger_joint1\"]; got {_show(raw)}"
+        )
+    if len(set(raw)) != len(raw):
+        raise ProblemFileError(f"{where}: robot.locked_joints names a joint twice: {_show(raw)}")
+    return tuple(raw)
+
+
+def _link_radii(robot: dict, where: str):
+    """robot.link_radii: "collision" or capsule radii (m, >= 0; their count is checked against
+    the arm's links when it is loaded); None when absent.
+
+    Raises:
+        ProblemFileError: another string, or not a list of numbers >= 0.
+    """
+    if "link_radii" not in robot:
+        return None
+    raw = robot["link_radii"]
+    if isinstance(raw, str):
+        if raw != "collision":
+            raise ProblemFileError(
+                f"{where}: robot.link_radii must be \"collision\" (capsules enclosing each link's "
+                f"collision geometry) or a list of radii (m, one per link); got {_show(raw)}"
+            )
+        return raw
+    radii = _vector(raw, where, "robot.link_radii")
+    if any(x < 0.0 for x in radii):
+        raise ProblemFileError(f"{where}: robot.link_radii must be >= 0 m; got {_show(raw)}")
+    return radii
+
+
+#: what the null-space motion can climb (redundancy.objectives)
+NULL_SPACE_OBJECTIVES = ("clearance", "joint_range")
+
+
+def _objectives(raw, where: str, method: str) -> tuple[str, ...]:
+    """redundancy.objectives: what the null-space motion climbs.
+
+    Raises:
+        ProblemFileError: another method, not a non-empty list of distinct known names.
+    """
+    if method != "null_space":
+        raise ProblemFileError(
+            f"{where}: redundancy.objectives applies to method = \"null_space\" only (what its "
+            f"self-motion climbs); the {method} resolution takes none"
+        )
+    if not isinstance(raw, list) or not raw:
+        raise ProblemFileError(
+            f"{where}: redundancy.objectives must be a non-empty list among "
+            f"{', '.join(map(repr, NULL_SPACE_OBJECTIVES))}; got {_show(raw)}"
+        )
+    out = tuple(_choice(x, where, f"redundancy.objectives[{k}]", NULL_SPACE_OBJECTIVES)
+                for k, x in enumerate(raw))
+    if len(set(out)) != len(out):
+        raise ProblemFileError(f"{where}: redundancy.objectives names one twice: {_show(raw)}")
+    return out
+
+
+#: who takes a task-path key, for messages
+_KEY_OWNER = {"direction": "lines", "length": "lines", "center": "arcs", "angle": "arcs",
+              "axis": "arcs", "points": "waypoints paths", "blend_radius": "waypoints paths"}
+
+
+def _task_path(ptab: dict, where: str, kind: str, dim: int, pose: bool = False) -> PathSpec:
+    """Check the [path] table of a line, an arc or a waypoints path (``dim`` position axes; a
+    pose task's orientation keys with ``pose``).
 
     Raises:
         ProblemFileError: a key is missing, belongs to another kind, or is out of range.
     """
+    takes = _KIND_TAKES[kind]
     for key in _JOINT_PATH_KEYS:
         if key in ptab:
-            raise ProblemFileError(
-                f"{where}: path.{key} is for kind = \"{JOINT_WAYPOINTS}\"; "
-                + ("a line takes direction and length" if kind == "line" else
-                   "an arc takes center and angle")
-            )
+            raise ProblemFileError(f"{where}: path.{key} is for kind = \"{JOINT_WAYPOINTS}\"; {takes}")
+    for key in ptab:
+        if key in _KEY_OWNER and key not in _KIND_KEYS[kind]:
+            raise ProblemFileError(f"{where}: path.{key} is for {_KEY_OWNER[key]}; {takes}")
     start = _vector(ptab["start"], where, "path.start", dim) if "start" in ptab else None
+    orientation, rotation = _orientation(ptab, where, pose)
     if kind == "line":
         for key in ("direction", "length"):
             if key not in ptab:
                 raise ProblemFileError(f"{where}: a line needs path.{key}")
-        for key in ("center", "angle"):
-            if key in ptab:
-                raise ProblemFileError(f"{where}: path.{key} is for arcs; a line takes direction and length")
         direction = _vector(ptab["direction"], where, "path.direction", dim)
         norm = math.sqrt(sum(x * x for x in direction))
         if abs(norm - 1.0) > 1e-6:
@@ -483,26 +672,108 @@ def _task_path(ptab: dict, where: str, kind: str, dim: int) -> PathSpec:
                 f"{where}: path.length must be at least {MIN_PATH_LENGTH_M:g} m; got "
                 f"{_show(length)}"
             )
-        path = PathSpec("line", start, direction, length)
-    else:
-        if dim != 2:
-            raise ProblemFileError(f"{where}: an arc needs a planar task (robot.task_axes of 2)")
-        for key in ("center", "angle"):
-            if key not in ptab:
-                raise ProblemFileError(f"{where}: an arc needs path.{key}")
-        for key in ("direction", "length"):
-            if key in ptab:
-                raise ProblemFileError(f"{where}: path.{key} is for lines; an arc takes center and angle")
-        center = _vector(ptab["center"], where, "path.center", 2)
-        angle = _number(ptab["angle"], where, "path.angle")
-        if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
+        return PathSpec("line", start, direction, length, orientation=orientation,
+                        rotation=rotation)
+    if kind == "waypoints":
+        return _waypoints(ptab, where, dim, start, orientation, rotation)
+    if dim not in (2, 3):
+        raise ProblemFileError(
+            f"{where}: an arc needs a planar task (robot.task_axes of 2) or a spatial one (3 "
+            f"axes: robot.task = \"position\" or \"pose\")"
+        )
+    for key in ("center", "angle"):
+        if key not in ptab:
+            raise ProblemFileError(f"{where}: an arc needs path.{key}")
+    axis = None
+    if dim == 2 and "axis" in ptab:
+        raise ProblemFileError(
+            f"{where}: path.axis is for arcs in space; a planar arc turns about the plane's "
+            f"normal (the sign of path.angle gives the sense): remove path.axis"
+        )
+    if dim == 3:
+        if "axis" not in ptab:
             raise ProblemFileError(
-                f"{where}: path.angle must be non-zero and at most 2 pi = "
-                f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
-                f"got {_show(angle)}"
+                f"{where}: an arc in space needs path.axis (3 numbers: the arc turns about the "
+                f"line through path.center along it, right-handed for a positive angle)"
             )
-        path = PathSpec("arc", start, center=center, angle=angle)
-    return path
+        axis = _vector(ptab["axis"], where, "path.axis", 3)
+        if not any(axis):
+            raise ProblemFileError(f"{where}: path.axis must be a non-zero vector; got [0, 0, 0]")
+    center = _vector(ptab["center"], where, "path.center", dim)
+    angle = _number(ptab["angle"], where, "path.angle")
+    if angle == 0.0 or abs(angle) > MAX_ARC_ANGLE_RAD:
+        raise ProblemFileError(
+            f"{where}: path.angle must be non-zero and at most 2 pi = "
+            f"{MAX_ARC_ANGLE_RAD:.6g} rad in magnitude (one turn; the sign gives the sense); "
+            f"got {_show(angle)}"
+        )
+    return PathSpec("arc", start, center=center, angle=angle, axis=axis,
+                    orientation=orientation, rotation=rotation)
+
+
+def _waypoints(ptab: dict, where: str, dim: int, start, orientation, rotation) -> PathSpec:
+    """Check a kind = "waypoints" [path] table (Cartesian points, blend radius)."""
+    if "points" not in ptab:
+        raise ProblemFileError(
+            f"{where}: a waypoints path needs path.points (m, one row of {dim} numbers per "
+            f"waypoint after the start fk(initial.joint_angles))"
+        )
+    raw = ptab["points"]
+    if not isinstance(raw, list) or not raw or not all(isinstance(row, list) for row in raw):
+        raise ProblemFileError(
+            f"{where}: path.points must be a non-empty list of points, each a list of {dim} "
+            f"numbers (m), e.g. [[0.4, 0.2, 0.5], [0.4, -0.2, 0.5]]; got {_show(raw)}"
+        )
+    points = tuple(_vector(row, where, f"path.points[{k}]", dim) for k, row in enumerate(raw))
+    radius = None
+    if "blend_radius" in ptab:
+        radius = _number(ptab["blend_radius"], where, "path.blend_radius (m)", positive=True)
+    elif len(points) > 1:
+        raise ProblemFileError(
+            f"{where}: a waypoints path through {len(points)} points needs path.blend_radius "
+            f"(m): each corner is rounded by a circular arc of that radius"
+        )
+    return PathSpec("waypoints", start, points=points, blend_radius=radius,
+                    orientation=orientation, rotation=rotation)
+
+
+def _orientation(ptab: dict, where: str, pose: bool):
+    """path.orientation and path.rotation of a pose task (refused for a position task).
+
+    Returns:
+        (orientation, rotation): ("fixed" or "slerp", the rotation vector or None) for a pose
+        task; (None, None) for a position task.
+    """
+    if not pose:
+        for key in _ORIENTATION_KEYS:
+            if key in ptab:
+                raise ProblemFileError(
+                    f"{where}: path.{key} is for a pose task (robot.task = \"pose\"); this task "
+                    f"is a position: remove path.{key} or set robot.task = \"pose\""
+                )
+        return None, None
+    orientation = _choice(ptab.get("orientation", "fixed"), where, "path.orientation",
+                          ORIENTATIONS)
+    if orientation == "fixed":
+        if "rotation" in ptab:
+            raise ProblemFileError(
+                f"{where}: path.rotation is for orientation = \"slerp\"; a fixed orientation "
+                f"holds the tip's orientation at q0: remove path.rotation"
+            )
+        return orientation, None
+    if "rotation" not in ptab:
+        raise ProblemFileError(
+            f"{where}: orientation = \"slerp\" needs path.rotation (3 numbers, rad: the "
+            f"rotation vector in world axes from the start orientation to the end one)"
+        )
+    rotation = _vector(ptab["rotation"], where, "path.rotation", 3)
+    angle = math.sqrt(sum(x * x for x in rotation))
+    if angle > math.pi:
+        raise ProblemFileError(
+            f"{where}: path.rotation turns by {angle:.6g} rad, more than pi (slerp takes the "
+            f"shorter way round); give a rotation vector of at most pi rad"
+        )
+    return orientation, rotation
 
 
 def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
@@ -513,10 +784,12 @@ def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
             are missing, fewer than 2, ragged, non-finite or out of range; the parameter has the
             wrong length or is not strictly increasing; or the spline through them is refused.
     """
-    for key in _TASK_PATH_KEYS:
+    for key in _TASK_PATH_KEYS + ("axis", "points", "blend_radius") + _ORIENTATION_KEYS:
         if key in ptab:
+            owner = ("lines and arcs" if key in _TASK_PATH_KEYS else
+                     "task paths" if key in _ORIENTATION_KEYS else _KEY_OWNER[key])
             raise ProblemFileError(
-                f"{where}: path.{key} is for lines and arcs; a joint_waypoints path takes "
+                f"{where}: path.{key} is for {owner}; a joint_waypoints path takes "
                 f"waypoints (and optionally parameter) and starts at its first waypoint: remove "
                 f"path.{key}"
             )

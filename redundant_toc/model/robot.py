@@ -312,6 +312,10 @@ class RobotModel:
             ("xy"); see :func:`task_from_spec`.
         locked_joints: names of joints held fixed at their neutral value (0, clipped into the
             joint's range), e.g. a gripper's fingers; or a mapping name -> value (rad or m).
+        link_radii: the radius (m) of the capsule about each link's segment that obstacle
+            clearance is measured from: None (0, the segments themselves), numbers (one per
+            link of the chain), or "collision" (the capsules enclosing the URDF's collision
+            geometry, :func:`~redundant_toc.model.link_chain.collision_capsule_radii`).
 
     Attributes:
         urdf_path: the URDF file.   package_dirs: folders that ``package://`` URIs resolve
@@ -319,6 +323,7 @@ class RobotModel:
         full_model: the model of every URDF joint.   model: the arm (``full_model`` with the
             locked joints fixed).   locked_joints: {name: value held}.
         task: "position" or "pose".   task_axes: the position axes.
+        link_radii: (n,) capsule radii of the links, m, or None (0).
 
     Raises:
         UrdfError: the URDF is missing, malformed, has no ``tip_frame``, has joints that are
@@ -335,6 +340,7 @@ class RobotModel:
         *,
         task: str | None = None,
         locked_joints: Sequence[str] | dict = (),
+        link_radii: str | Sequence[float] | None = None,
     ) -> None:
         self.urdf_path = resolve_urdf(urdf)
         self.package_dirs = package_dirs(self.urdf_path)
@@ -381,6 +387,30 @@ class RobotModel:
             velocity_rad_s=np.array(self.model.velocityLimit, dtype=float),
         )
         self.check_physical()
+        self.link_radii = self._link_radii(link_radii)
+
+    def _link_radii(self, given) -> np.ndarray | None:
+        """The capsule radius of every link for obstacle clearance (None: 0, the segments).
+
+        Raises:
+            UrdfError: not "collision", None or finite numbers >= 0; the collision geometry
+                cannot be bounded.
+        """
+        if given is None:
+            return None
+        if isinstance(given, str):
+            if given != "collision":
+                raise UrdfError(
+                    f"link_radii must be \"collision\" (capsules enclosing each link's collision "
+                    f"geometry) or numbers (m, one per link); got {given!r}"
+                )
+            from .link_chain import collision_capsule_radii
+
+            return collision_capsule_radii(self)
+        radii = np.asarray(given, dtype=float).ravel()
+        if not np.all(np.isfinite(radii)) or np.any(radii < 0.0):
+            raise UrdfError(f"link_radii must be finite numbers >= 0 m; got {list(given)!r}")
+        return radii
 
     def _reduce(self, locked) -> tuple[pin.Model, dict[str, float]]:
         """The model with the ``locked`` joints fixed, and the values they are held at.

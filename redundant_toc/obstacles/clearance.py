@@ -2,7 +2,8 @@ r"""Clearance between the links and the obstacles (docs/theory.md §4.1).
 
 The clearance of link j from obstacle k is the distance from the link *segment* (joint j to joint
 j + 1, the last joint to the tip; not only its end points) to the obstacle's centre, minus the
-obstacle's radius: the distance to the circle, negative inside it. Along a joint path it is
+obstacle's radius and the link's capsule radius (0 unless the robot has ``link_radii``): the
+distance from the capsule to the circle (a sphere in space), negative inside it. Along a joint path it is
 evaluated on a grid of s and each link's minimum is refined by a bounded scalar search.
 
 For the segment a -> b (e = b - a) and centre c, the closest point is p = a + lambda e with
@@ -37,16 +38,18 @@ def obstacle_arrays(obstacles: Sequence[Obstacle]) -> tuple[np.ndarray, np.ndarr
     return centers, radii
 
 
-def segment_clearances(P: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    r"""Clearance of every link segment from every obstacle circle, in m.
+def segment_clearances(P: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                       link_radii: Optional[np.ndarray] = None) -> np.ndarray:
+    r"""Clearance of every link capsule from every obstacle circle (sphere), in m.
 
     Args:
         P: (..., n + 1, m) joint origins and tip, m.
         centers: (K, m) obstacle centres, m.
         radii: (K,) obstacle radii, m.
+        link_radii: (n,) capsule radius of each link about its segment, m (None: 0).
 
     Returns:
-        (..., n, K) distances from segment j to circle k (negative inside).
+        (..., n, K) distances from capsule j to circle k (negative inside).
     """
     a = P[..., :-1, None, :]  # (..., n, 1, m)
     e = (P[..., 1:, :] - P[..., :-1, :])[..., None, :]
@@ -55,7 +58,8 @@ def segment_clearances(P: np.ndarray, centers: np.ndarray, radii: np.ndarray) ->
     lam = np.where(ee > 0.0, np.sum(rel * e, axis=-1) / np.where(ee > 0.0, ee, 1.0), 0.0)
     lam = np.clip(lam, 0.0, 1.0)
     gap = a + lam[..., None] * e - centers
-    return np.linalg.norm(gap, axis=-1) - radii
+    clear = np.linalg.norm(gap, axis=-1) - radii
+    return clear if link_radii is None else clear - np.asarray(link_radii)[:, None]
 
 
 def segment_distance_terms(
@@ -65,6 +69,7 @@ def segment_distance_terms(
     dq: Optional[np.ndarray],
     center: np.ndarray,
     radius: float,
+    link_radii: Optional[np.ndarray] = None,
 ) -> tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
     r"""Clearances of the n links from one obstacle, their gradients and path derivatives.
 
@@ -73,6 +78,7 @@ def segment_distance_terms(
         dJp: (n + 1, m, nq) the Jacobians' derivative along dq, or None.
         dq: (nq,) q'(s), rad/m (needed with dJp).
         center: (m,) obstacle centre, m.   radius: m.
+        link_radii: (n,) capsule radius of each link, m (None: 0); it shifts d only.
 
     Returns:
         d (n,) in m, grad d (n, nq) in m/rad, d/ds grad d (n, nq) in 1/rad (None without dJp).
@@ -106,6 +112,8 @@ def segment_distance_terms(
         dn = (dp - nrm * (nrm @ dp)) / dist
         dJ_lam = (1.0 - lam) * dJp[j] + lam * dJp[j + 1] + dlam * (Jp[j + 1] - Jp[j])
         dgrad[j] = dn @ J_lam + nrm @ dJ_lam
+    if link_radii is not None:
+        d = d - np.asarray(link_radii)
     return d, grad, dgrad
 
 
@@ -178,7 +186,7 @@ def clearance_on_grid(chain, joint_path, obstacles: Sequence[Obstacle], s: np.nd
     """Joint angles (N, nq) and clearances (N, n, K) of ``joint_path`` on the grid ``s``."""
     centers, radii = obstacle_arrays(obstacles)
     q = np.atleast_2d(joint_path.q(s))
-    return q, segment_clearances(chain.points_many(q), centers, radii)
+    return q, segment_clearances(chain.points_many(q), centers, radii, chain.radii)
 
 
 def compute_clearance(
@@ -203,7 +211,8 @@ def compute_clearance(
 
         def link_clearance(x, j=j):
             return float(
-                segment_clearances(chain.points(joint_path.q(x)), centers, radii)[j].min()
+                segment_clearances(chain.points(joint_path.q(x)), centers, radii,
+                                   chain.radii)[j].min()
             )
 
         lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
@@ -213,13 +222,19 @@ def compute_clearance(
         if res.fun < best:
             best_s, best = float(res.x), float(res.fun)
         q_at = np.asarray(joint_path.q(best_s))
-        obstacle = int(np.argmin(segment_clearances(chain.points(q_at), centers, radii)[j])) + 1
+        obstacle = int(np.argmin(
+            segment_clearances(chain.points(q_at), centers, radii, chain.radii)[j])) + 1
         links.append(LinkClearance(name, best, obstacle, best_s, tuple(q_at.tolist())))
     return ClearanceProfile(tuple(links), s, clear)
 
 
-def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], method: str) -> None:
+def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], method: str,
+                    inverse_function: bool = True) -> None:
     """Refuse a joint path whose clearance goes negative (or reaches 0).
+
+    Args:
+        inverse_function: whether the inverse-kinematic function can take this arm (one degree
+            of redundancy in a position task), so that the advice may name it.
 
     Raises:
         CollisionError: naming the link, the obstacle, s, q, how deep, and what to change.
@@ -228,6 +243,15 @@ def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], me
     if worst.clearance_m > 0.0:  # a link touching a point obstacle (0 m) is a collision too
         return
     obs = obstacles[worst.obstacle - 1]
+    if not inverse_function:
+        advice = {"pseudoinverse": "use [redundancy] method = \"null_space\"",
+                  "null_space": "raise [redundancy] null_space_gain or add \"joint_range\" to "
+                                "redundancy.objectives"}.get(method, "use another resolution")
+        raise CollisionError(
+            f"the {method} joint path collides: {worst.link} enters obstacle {worst.obstacle} "
+            f"({obs.describe()}) by {-worst.clearance_m:.4f} m at s = {worst.s_m:.4f} m, "
+            f"q = {fmt_q(np.asarray(worst.q_rad))}; {advice}, or move the obstacle"
+        )
     advice = {
         "pseudoinverse": "use [redundancy] method = \"inverse_function\" (omit weights, powers "
         "and beta to have them found) or \"null_space\"",

@@ -166,11 +166,14 @@ def check_placement(chain, task_path, q0, obstacles: Sequence[Obstacle]) -> None
     for k, obs in enumerate(obstacles, 1):
         c = np.asarray(obs.center)
         dist, s_at = path_distance(task_path, c)
+        dist -= float(chain.radii[-1])  # the last link's capsule is about the tip
+        capsule = (f" (less the last link's capsule radius {chain.radii[-1]:.4g} m)"
+                   if chain.radii[-1] > 0.0 else "")
         if dist - obs.radius < PATH_MARGIN_M:
             where = "on" if dist - obs.radius < 1e-3 else "next to"
             raise ObstacleError(
                 f"obstacle {k} ({obs.describe()}) is {where} the end-effector path: the path "
-                f"passes {dist - obs.radius:.4f} m from it at s = {s_at:.4f} m "
+                f"passes {dist - obs.radius:.4f} m from it{capsule} at s = {s_at:.4f} m "
                 f"(r = {np.round(task_path.position(s_at), 4).tolist()} m), and the tip must "
                 f"follow the path whatever the redundancy resolution (margin "
                 f"{PATH_MARGIN_M:g} m); move the obstacle or the path"

@@ -84,15 +84,16 @@ def scan_self_motion(
         max_steps: steps per direction.
 
     Returns:
-        The bound, or None when the arm has not exactly one degree of redundancy.
+        The bound, or None when the arm has not exactly one degree of redundancy in a position
+        task.
     """
-    if robot.nq != robot.task_dim + 1:
+    if robot.task != "position" or robot.nq != robot.task_dim + 1:
         return None
     centers, radii = obstacle_arrays(obstacles)
     lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
 
     def clearance(q):
-        return segment_clearances(chain.points(q), centers, radii)
+        return segment_clearances(chain.points(q), centers, radii, chain.radii)
 
     def wrap(q):
         return (q + np.pi) % (2.0 * np.pi) - np.pi

@@ -64,6 +64,13 @@ class JointPath(ABC):
         return self(s, 2)
 
     @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Values of s inside the path where q'' may jump (q and q' stay continuous), e.g. where
+        a blend of a task path starts or ends; the path coefficients are interpolated on each
+        side separately there. None by default."""
+        return ()
+
+    @property
     def q_start(self) -> np.ndarray:
         """q(0), (n,) rad."""
         return self.q(0.0)

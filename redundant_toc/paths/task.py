@@ -2,6 +2,9 @@ r"""Task paths by arc length: r(s), v(s) = dr/ds, w(s) = dv/ds (docs/theory.md Â
 
 s is the arc length in m from 0 to ``length``; v is the unit tangent and w the curvature vector
 (1/m). Every method takes s as a float or an array of shape (N,) and returns (m,) or (N, m).
+Lines work in any number of task coordinates; arcs in the plane or in space (about an axis).
+:mod:`.spatial` adds the path through Cartesian waypoints with circular blends and the pose
+path (position and orientation) of a 6-D task.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ class TaskPath(ABC):
 
     #: kind name used in problem files
     kind: str = ""
+    #: True for a pose path (it has ``rotation(s)``; v and w then have six rows)
+    has_orientation: bool = False
 
     def __init__(self, start, length: float) -> None:
         self.start = _as_vector(start, None, "path start")
@@ -35,8 +40,18 @@ class TaskPath(ABC):
 
     @property
     def dim(self) -> int:
-        """Number of task coordinates m."""
+        """Number of task rows m (of v and w); the position's for a position path."""
         return self.start.shape[0]
+
+    @property
+    def position_dim(self) -> int:
+        """Number of position coordinates (of r)."""
+        return self.start.shape[0]
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Values of s inside the path where the curvature w jumps (v stays continuous)."""
+        return ()
 
     @property
     def end(self) -> np.ndarray:
@@ -116,57 +131,98 @@ class LinePath(TaskPath):
 
 
 class ArcPath(TaskPath):
-    r"""Circular arc in the plane from ``start`` about ``center`` through the signed ``angle``.
+    r"""Circular arc from ``start`` about ``center`` through the signed ``angle`` (rad).
 
-    The radius is |start - center|; angle > 0 turns counter-clockwise (rad). The length is
-    radius * |angle|.
+    In the plane (2-D task) the arc turns about ``center``, counter-clockwise for angle > 0, and
+    its radius is |start - center|. In space (3-D task) it turns ``start`` about the *axis line*
+    through ``center`` along ``axis`` (right-handed for angle > 0): its centre is the point of
+    that line nearest to ``start``, its radius the distance from ``start`` to the line, so
+    ``center`` may be any point on the axis. The length is radius * |angle|.
 
     Raises:
-        PathGeometryError: not a planar (2-D) task, radius below 1 mm, angle zero or not finite.
+        PathGeometryError: not a 2-D or 3-D task, an axis given in the plane or missing in
+            space, a zero axis, radius below 1 mm, angle zero or not finite.
     """
 
     kind = "arc"
 
-    def __init__(self, start, center, angle: float) -> None:
-        start = _as_vector(start, 2, "arc start (an arc is planar)")
-        center = _as_vector(center, 2, "arc center")
+    def __init__(self, start, center, angle: float, axis=None) -> None:
+        start = _as_vector(start, None, "arc start")
+        if start.shape[0] not in (2, 3):
+            raise PathGeometryError(
+                f"an arc needs a planar (2-D) or spatial (3-D) task; the start has "
+                f"{start.shape[0]} coordinates"
+            )
+        center = _as_vector(center, start.shape[0], "arc center")
+        if not np.isfinite(angle) or angle == 0.0:
+            raise PathGeometryError(f"arc angle must be non-zero and finite; got {angle!r} rad")
+        self.axis = None
+        if start.shape[0] == 2:
+            if axis is not None:
+                raise PathGeometryError("a planar arc turns about the plane's normal; give no axis")
+        else:
+            if axis is None:
+                raise PathGeometryError("an arc in space needs an axis (3 numbers)")
+            a = _as_vector(axis, 3, "arc axis")
+            norm = float(np.linalg.norm(a))
+            if norm < 1e-9:
+                raise PathGeometryError(f"arc axis must be a non-zero vector; got {list(a)}")
+            self.axis = a / norm
+            center = center + float((start - center) @ self.axis) * self.axis  # on the axis line
         radius = float(np.linalg.norm(start - center))
         if radius < 1e-3:
             raise PathGeometryError(
                 f"arc radius |start - center| = {radius:.3g} m is below 1 mm; move the center"
+                + ("" if self.axis is None else " or the axis (the start is on the axis line)")
             )
-        if not np.isfinite(angle) or angle == 0.0:
-            raise PathGeometryError(f"arc angle must be non-zero and finite; got {angle!r} rad")
         super().__init__(start, radius * abs(float(angle)))
         self.center = center
         self.radius = radius
         self.angle = float(angle)
         self._sign = 1.0 if angle > 0 else -1.0
         self._phi0 = float(np.arctan2(start[1] - center[1], start[0] - center[0]))
+        if self.axis is not None:  # the basis of the circle's plane: u to the start, v = axis x u
+            self._u = (start - center) / radius
+            self._v = np.cross(self.axis, self._u)
 
     def _phi(self, s):
+        if self.axis is not None:
+            return self._sign * s / self.radius
         return self._phi0 + self._sign * s / self.radius
+
+    def _circle(self, phi):
+        """(cos phi, sin phi) in the arc's plane, (N, dim)."""
+        if self.axis is None:
+            return np.column_stack((np.cos(phi), np.sin(phi)))
+        return np.cos(phi)[:, None] * self._u + np.sin(phi)[:, None] * self._v
+
+    def _circle_normal(self, phi):
+        """(-sin phi, cos phi) in the arc's plane: d/dphi of :meth:`_circle`."""
+        if self.axis is None:
+            return np.column_stack((-np.sin(phi), np.cos(phi)))
+        return -np.sin(phi)[:, None] * self._u + np.cos(phi)[:, None] * self._v
 
     def position(self, s):
         s, scalar = _shape(s)
-        phi = self._phi(s)
-        r = self.center + self.radius * np.column_stack((np.cos(phi), np.sin(phi)))
+        r = self.center + self.radius * self._circle(self._phi(s))
         return r[0] if scalar else r
 
     def tangent(self, s):
         s, scalar = _shape(s)
-        phi = self._phi(s)
-        v = self._sign * np.column_stack((-np.sin(phi), np.cos(phi)))
+        v = self._sign * self._circle_normal(self._phi(s))
         return v[0] if scalar else v
 
     def curvature(self, s):
         s, scalar = _shape(s)
-        phi = self._phi(s)
-        w = -np.column_stack((np.cos(phi), np.sin(phi))) / self.radius
+        w = -self._circle(self._phi(s)) / self.radius
         return w[0] if scalar else w
 
     def describe(self) -> str:
-        turn = "counter-clockwise" if self.angle > 0 else "clockwise"
+        if self.axis is None:
+            turn = "counter-clockwise" if self.angle > 0 else "clockwise"
+        else:
+            a = ", ".join(f"{x:.4g}" for x in self.axis)
+            turn = f"{'right' if self.angle > 0 else 'left'}-handed about ({a})"
         return (
             f"arc from {_fmt(self.start)} about {_fmt(self.center)}, radius {self.radius:.4g} m, "
             f"{abs(self.angle):.4g} rad {turn}, {self.length:.4g} m"

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import (
     JointLimitError,
+    PathGeometryError,
     RedundantTocError,
     SingularConfigurationError,
     WorkspaceError,
@@ -60,7 +61,7 @@ class ResolutionOptions:
     acceleration: str = "consistent"
 
 
-#: reach_annulus results by (URDF file, its mtime, tip frame, task axes)
+#: reach_annulus results by the robot's cache_key (URDF file, its mtime, tip, task, locked joints)
 _ANNULUS_CACHE: dict = {}
 
 #: right-hand-side evaluations after which a joint-path integration is given up (the shipped
@@ -71,8 +72,10 @@ MAX_RATE_EVALUATIONS = 100_000
 def reach_annulus(robot: RobotModel) -> tuple[float, float]:
     r"""Inner and outer radius (m) of the shell around the base that the tip can reach.
 
-    The outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out, with the
-    largest travel of every prismatic joint from its URDF range). The inner one
+    Valid for planar and spatial chains alike (necessary conditions, docs/theory.md §3.6): the
+    outer radius is :meth:`RobotModel.reach_radius` (the chain stretched out, with the largest
+    travel of every prismatic joint from its URDF range), an upper bound of the tip's distance
+    from the first joint in any chain by the triangle inequality. The inner one
     is a guaranteed lower bound of the tip's closest approach to the first joint. For any chain
     of rigid offsets L_i it is max(0, 2 max L_i - sum L_i) (0 for the reference arm: 0.5 m <
     0.43 m + 0.35 m). With the joint ranges it is larger (0.095 m for the reference arm; the true
@@ -83,8 +86,7 @@ def reach_annulus(robot: RobotModel) -> tuple[float, float]:
     task axes do not see the true distance (an arm that leaves the task plane), for prismatic
     joints, or for chains of more than five joints.
     """
-    key = (str(robot.urdf_path), robot.urdf_path.stat().st_mtime_ns, robot.tip_frame,
-           tuple(robot.task_axes))
+    key = robot.cache_key
     if key not in _ANNULUS_CACHE:
         _ANNULUS_CACHE[key] = (_inner_radius(robot), float(robot.reach_radius()))
     return _ANNULUS_CACHE[key]
@@ -226,6 +228,32 @@ def _refuse(guard: Guard, s: float, q: np.ndarray) -> None:
         raise type(exc)(str(exc), s_m=s, q_rad=q) from None
 
 
+def check_task(robot, task_path) -> None:
+    """Refuse a task path whose rows do not match the robot's task.
+
+    Raises:
+        PathGeometryError: a pose path for a position task or the reverse, or a path of another
+            number of coordinates than the task's position axes.
+    """
+    pose = robot.task == "pose"
+    if pose and not task_path.has_orientation:
+        raise PathGeometryError(
+            "the task is a pose (position and orientation, 6 rows) but the path has no "
+            "orientation: give one (a PosePath; in a problem file path.orientation)"
+        )
+    if not pose and task_path.has_orientation:
+        raise PathGeometryError(
+            f"the path has an orientation but the task is a position ({robot.position_dim} "
+            f"rows); use task = \"pose\" or a position path"
+        )
+    if task_path.position_dim != robot.position_dim or task_path.dim != robot.task_dim:
+        raise PathGeometryError(
+            f"the path has {task_path.position_dim} coordinates but the task's position has "
+            f"{robot.position_dim} (axes {''.join('xyz'[a] for a in robot.task_axes)}); give "
+            f"the path in the task's axes"
+        )
+
+
 def integrate_rates(
     robot,
     task_path,
@@ -247,7 +275,9 @@ def integrate_rates(
         WorkspaceError: the path leaves the arm's reach.
         RedundantTocError: a guard fails at q0 or along the path (its own error), or the
             integration fails (SingularConfigurationError).
+        PathGeometryError: the path does not match the task (:func:`check_task`).
     """
+    check_task(robot, task_path)
     check_reach(robot, task_path)
     q0 = np.asarray(q0, dtype=float)
     for guard in guards:
@@ -290,12 +320,23 @@ def integrate_rates(
     return sol.sol
 
 
+def max_orientation_error(robot, task_path, s: np.ndarray, q: np.ndarray) -> float:
+    """Largest |log3(R_d(s) R(q)^T)| (rad) over samples s (N,) and q (N, n) of a pose task."""
+    import pinocchio as pin
+
+    R_d = task_path.rotation(np.atleast_1d(np.asarray(s, dtype=float)))  # (N, 3, 3)
+    return float(max(np.linalg.norm(pin.log3(Rd @ robot.tip_rotation(qi).T))
+                     for Rd, qi in zip(R_d, np.atleast_2d(q))))
+
+
 class ResolvedJointPath(JointPath):
     """A joint path integrated from q0; subclasses give ``_rates(s, q) -> (q', q'')``.
 
     Attributes:
         robot: the arm.   task_path: r(s).   options: the resolution options used.
         max_task_error_m: largest |fk(q(s)) - r(s)| on the check grid, m.
+        max_orientation_error_rad: for a pose task, the largest |log3(R_d(s) R(q(s))^T)| on the
+            check grid, rad (None for a position task).
         min_singular_value: smallest sigma_min(J) on the check grid, m/rad.
     """
 
@@ -309,6 +350,9 @@ class ResolvedJointPath(JointPath):
         q = self._sol(grid).T
         err = np.linalg.norm(robot.fk_many(q) - task_path.position(grid), axis=1)
         self.max_task_error_m = float(err.max())
+        self.max_orientation_error_rad = None
+        if robot.task == "pose":
+            self.max_orientation_error_rad = max_orientation_error(robot, task_path, grid, q)
         self.min_singular_value = float(
             min(np.linalg.svd(robot.jacobian(qi), compute_uv=False)[-1] for qi in q)
         )
@@ -320,6 +364,11 @@ class ResolvedJointPath(JointPath):
     @property
     def dof(self) -> int:
         return self.robot.nq
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Where the task path's curvature jumps: q'' jumps there too."""
+        return tuple(self.task_path.breakpoints)
 
     def q(self, s) -> np.ndarray:
         """Joint angles in rad (dense output only, no rates)."""

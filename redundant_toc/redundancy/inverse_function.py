@@ -136,6 +136,26 @@ class ObstacleFunction:
         )
 
 
+def check_one_degree(robot) -> None:
+    """Refuse an arm and task without exactly one degree of redundancy, or a pose task.
+
+    Raises:
+        ObstacleSpecError: naming the joints and task rows, and the method to use instead.
+    """
+    if robot.task == "pose":
+        raise ObstacleSpecError(
+            "the inverse-kinematic function is for position tasks; for a pose task use "
+            "[redundancy] method = \"null_space\""
+        )
+    if robot.nq != robot.task_dim + 1:
+        raise ObstacleSpecError(
+            f"the inverse-kinematic function adds one equation, so it needs exactly one degree "
+            f"of redundancy; {robot.name} has {robot.nq} joints for {robot.task_dim} task "
+            f"coordinates ({robot.nq - robot.task_dim} degrees of redundancy): use [redundancy] "
+            f"method = \"null_space\""
+        )
+
+
 def conditioning(J: np.ndarray, grad: np.ndarray) -> float:
     r"""kappa = |grad F . n| / |grad F| with n the unit null vector of J (n = m + 1)."""
     norm = float(np.linalg.norm(grad))
@@ -228,12 +248,7 @@ def resolve_inverse_function(
         JointLimitError: a joint leaves its range.
         WorkspaceError: the path leaves the arm's reach.
     """
-    if robot.nq != robot.task_dim + 1:
-        raise ObstacleSpecError(
-            f"the inverse-kinematic function adds one equation, so it needs exactly one degree "
-            f"of redundancy; {robot.name} has {robot.nq} joints for {robot.task_dim} task "
-            f"coordinates: use [redundancy] method = \"null_space\""
-        )
+    check_one_degree(robot)
     chain = chain or LinkChain(robot)
     function = ObstacleFunction(obstacles)
     q0 = np.asarray(q0, dtype=float)

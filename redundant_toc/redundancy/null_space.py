@@ -1,14 +1,22 @@
-r"""Obstacle avoidance in the null space of the task Jacobian (gradient projection, Liegeois 1977).
+r"""Null-space motion: the self-motion climbs an objective (gradient projection, Liegeois 1977).
 
-The tip follows the path by the pseudoinverse; the self-motion climbs a clearance potential
+The tip follows the path by the pseudoinverse; the self-motion climbs a potential H(q):
 
 .. math::
-    q' = J^+ (u - J z) + z,\quad u = v + K (r - \mathrm{fk}(q)),\quad z = k\,\nabla H(q)^T,
-    \qquad H(q) = \sum_{\text{obstacles}} \sum_{\text{links}} \ln d_{jk}(q),
+    q' = J^+ (u - J z) + z,\quad u = v + K e(s, q),\quad z = k\,\nabla H(q)^T,
 
-i.e. q' = J^+ u + (I - J^+ J) z, with d_{jk} the clearance of link segment j from obstacle k
-(:mod:`.clearance`), so that the nearest links are pushed hardest (grad ln d = grad d / d). Any
-number of obstacles and any degree of redundancy. k (``gain``, rad^2/m) sets how hard.
+i.e. q' = J^+ u + (I - J^+ J) z (e the task error of
+:meth:`~redundant_toc.model.robot.RobotModel.task_error`: position, or position and orientation).
+H is the sum of the chosen ``objectives``:
+
+- ``"clearance"``: :class:`ClearancePotential`, H = sum over obstacles k and links j of
+  ln d_jk(q), d_jk the clearance of link segment j from obstacle k (:mod:`.clearance`), so that
+  the nearest links are pushed hardest (grad ln d = grad d / d);
+- ``"joint_range"``: :class:`JointRangePotential`, H = -sum_i ((q_i - mid_i) / h_i)^2 over the
+  joints with a finite range, h_i the half-range (Liegeois's joint-range criterion), pulling
+  every joint toward the middle of its range.
+
+Any number of obstacles and any degree of redundancy. k (``gain``, rad^2/m) sets how hard.
 
 With y = (J J^T)^{-1} (u - J z), q' = J^T y + z and its consistent derivative along the path is
 
@@ -43,14 +51,19 @@ DEFAULT_NULL_SPACE_GAIN = 3.0
 #: an integration failure with a link closer than this to an obstacle is reported as a collision
 NEAR_CONTACT_M = 0.02
 
+#: the objectives the self-motion can climb
+OBJECTIVES = ("clearance", "joint_range")
+
 
 class ClearancePotential:
-    r"""H(q) = sum_k sum_j ln d_jk(q) over the link segments j and the obstacles k."""
+    r"""H(q) = sum_k sum_j ln d_jk(q) over the link capsules j (segments of radius
+    ``link_radii``, 0 by default) and the obstacles k."""
 
-    def __init__(self, obstacles: Sequence[Obstacle]) -> None:
+    def __init__(self, obstacles: Sequence[Obstacle], link_radii=None) -> None:
         if not obstacles:
             raise ObstacleSpecError("the null-space resolution needs at least one obstacle")
         self.obstacles = tuple(obstacles)
+        self.link_radii = None if link_radii is None else np.asarray(link_radii, dtype=float)
 
     def terms(self, P, Jp, dJp=None, dq=None):
         """H, grad H (nq,) and (grad H)' along dq (nq,) or None; smallest clearance d (m)."""
@@ -59,7 +72,8 @@ class ClearancePotential:
         dgrad = None if dJp is None else np.zeros(nq)
         d_min = np.inf
         for obs in self.obstacles:
-            d, g, dg = segment_distance_terms(P, Jp, dJp, dq, np.asarray(obs.center), obs.radius)
+            d, g, dg = segment_distance_terms(P, Jp, dJp, dq, np.asarray(obs.center), obs.radius,
+                                              self.link_radii)
             d_min = min(d_min, float(d.min()))
             if np.any(d <= 0.0):
                 return -np.inf, grad, dgrad, d_min
@@ -71,29 +85,124 @@ class ClearancePotential:
         return H, grad, dgrad, d_min
 
 
-class NullSpaceJointPath(ResolvedJointPath):
-    """Joint path of the null-space resolution; build it with :func:`resolve_null_space`."""
+class JointRangePotential:
+    r"""H(q) = -sum_i ((q_i - mid_i) / h_i)^2 with h_i = (hi_i - lo_i) / 2 the half-range (a term
+    0 for an unbounded joint): 0 with every joint at the middle of its range, -1 for each joint at
+    an end of its range.
 
-    def __init__(self, robot, task_path, solution, options, chain, potential, gain,
+    Args:
+        lower, upper: (n,) joint ranges, rad (or m).
+    """
+
+    def __init__(self, lower, upper) -> None:
+        lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        finite = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
+        span = np.where(finite, upper - lower, 1.0)
+        self.mid = np.where(finite, 0.5 * (lower + upper), 0.0)
+        self.weight = np.where(finite, 4.0 / span**2, 0.0)  # 1 / half-range^2
+
+    def terms(self, q, dq=None):
+        """H, grad H (n,) in 1/rad and (grad H)' = Hess H q' along dq (n,) or None."""
+        d = np.asarray(q, dtype=float) - self.mid
+        grad = -2.0 * self.weight * d
+        dgrad = None if dq is None else -2.0 * self.weight * np.asarray(dq, dtype=float)
+        return float(-np.sum(self.weight * d * d)), grad, dgrad
+
+
+class NullSpaceObjective:
+    """The sum of the chosen objectives: z = k grad H, its derivative along the path, the
+    smallest clearance (inf without obstacles).
+
+    Args:
+        robot: the arm.   chain: its link chain (needed with "clearance").
+        obstacles: the obstacles ("clearance" needs at least one).
+        objectives: names among :data:`OBJECTIVES`.
+
+    Raises:
+        ObstacleSpecError: an unknown or repeated objective, none, or "clearance" without
+            obstacles.
+    """
+
+    def __init__(self, robot, chain, obstacles, objectives) -> None:
+        objectives = tuple(objectives)
+        unknown = [o for o in objectives if o not in OBJECTIVES]
+        if not objectives or unknown or len(set(objectives)) != len(objectives):
+            raise ObstacleSpecError(
+                f"the null-space objectives must be distinct names among "
+                f"{', '.join(map(repr, OBJECTIVES))}; got {list(objectives)}"
+            )
+        if "clearance" in objectives and not obstacles:
+            raise ObstacleSpecError(
+                "the null-space objective \"clearance\" needs at least one obstacle; add one or "
+                "use objectives = [\"joint_range\"]"
+            )
+        if obstacles and "clearance" not in objectives:
+            raise ObstacleSpecError(
+                "obstacles are given but the null-space objectives do not include "
+                "\"clearance\": add it (the motion would ignore the obstacles)"
+            )
+        self.objectives = objectives
+        self.chain = chain
+        self.clearance = (ClearancePotential(obstacles, chain.radii)
+                          if "clearance" in objectives else None)
+        self.joint_range = (JointRangePotential(robot.joints.lower_rad, robot.joints.upper_rad)
+                            if "joint_range" in objectives else None)
+
+    def gradient(self, q, dq=None):
+        """grad H (n,), (grad H)' along dq (n,) or None, and the smallest clearance (m)."""
+        q = np.asarray(q, dtype=float)
+        grad = np.zeros(q.shape[0])
+        dgrad = None if dq is None else np.zeros(q.shape[0])
+        d_min = np.inf
+        if self.clearance is not None:
+            P, Jp, dJp = self.chain.jacobians(q, dq)
+            _, g, dg, d_min = self.clearance.terms(P, Jp, dJp, dq)
+            grad = grad + g
+            if dgrad is not None:
+                dgrad = dgrad + dg
+        if self.joint_range is not None:
+            _, g, dg = self.joint_range.terms(q, dq)
+            grad = grad + g
+            if dgrad is not None:
+                dgrad = dgrad + dg
+        return grad, dgrad, d_min
+
+    def min_clearance(self, q) -> float:
+        """Smallest clearance of any link from any obstacle at q, m (inf without obstacles)."""
+        if self.clearance is None:
+            return np.inf
+        P, Jp, _ = self.chain.jacobians(q)
+        return self.clearance.terms(P, Jp)[3]
+
+
+class NullSpaceJointPath(ResolvedJointPath):
+    """Joint path of the null-space resolution; build it with :func:`resolve_null_space`.
+
+    Attributes:
+        objective: the objectives climbed (:class:`NullSpaceObjective`).   gain: k, rad^2/m.
+        chain: the link chain (None without the clearance objective).
+        potential: the clearance potential (None without it).
+    """
+
+    def __init__(self, robot, task_path, solution, options, chain, objective, gain,
                  check_points: int = 2001) -> None:
         super().__init__(robot, task_path, solution, options, check_points)
         self.chain = chain
-        self.potential = potential
+        self.objective = objective
+        self.potential = objective.clearance
         self.gain = float(gain)
 
     def _rates(self, s, q):
         K, k = self.options.correction_gain, self.gain
-        path = self.task_path
-        r, v, w = path.position(s), path.tangent(s), path.curvature(s)
-        P, Jp, _ = self.chain.jacobians(q)
-        J = Jp[-1]
-        z = k * self.potential.terms(P, Jp)[1]
+        path, robot = self.task_path, self.robot
+        v, w = path.tangent(s), path.curvature(s)
+        fk, J, _ = robot.kinematics(q)
+        z = k * self.objective.gradient(q)[0]
         JJt = J @ J.T
-        y = np.linalg.solve(JJt, v + K * (r - P[-1]) - J @ z)
+        y = np.linalg.solve(JJt, v + K * robot.task_error(path, s, q, fk) - J @ z)
         dq = J.T @ y + z
-        _, _, dJp = self.chain.jacobians(q, dq)
-        dJ = dJp[-1]
-        dz = k * self.potential.terms(P, Jp, dJp, dq)[2]
+        _, _, dJ = robot.kinematics(q, dq)
+        dz = k * self.objective.gradient(q, dq)[1]
         du = w + K * (v - J @ dq)
         dy = np.linalg.solve(JJt, du - dJ @ z - J @ dz - (dJ @ J.T + J @ dJ.T) @ y)
         return dq, dJ.T @ y + J.T @ dy + dz
@@ -103,45 +212,51 @@ def resolve_null_space(
     robot,
     task_path,
     q0,
-    obstacles: Sequence[Obstacle],
+    obstacles: Sequence[Obstacle] = (),
     options: ResolutionOptions = ResolutionOptions(),
     gain: float = DEFAULT_NULL_SPACE_GAIN,
     check_points: int = 2001,
     chain: Optional[LinkChain] = None,
+    objectives: Optional[Sequence[str]] = None,
 ) -> NullSpaceJointPath:
     r"""Integrate q' = J^+ u + (I - J^+ J) k grad H from q0 along ``task_path``.
 
     Args:
-        robot: the arm (any degree of redundancy).
+        robot: the arm (any degree of redundancy; a position or a pose task).
         task_path: r(s), starting at fk(q0).
         q0: (n,) initial joint angles, rad.
-        obstacles: at least one obstacle (weights, powers and beta are not used).
+        obstacles: the obstacles of the "clearance" objective (weights, powers and beta are not
+            used).
         options: tolerances, task correction gain K (1/m), singularity threshold.
         gain: k, rad^2/m; positive.
         check_points: grid on which the tracking error is recorded.
-        chain: the arm's link chain (built when omitted).
+        chain: the arm's link chain (built when omitted and needed).
+        objectives: names among :data:`OBJECTIVES`; default ("clearance",) with obstacles,
+            ("joint_range",) without.
 
     Raises:
-        ObstacleSpecError: no obstacle or a gain that is not positive.
+        ObstacleSpecError: a gain that is not positive, bad objectives (see
+            :class:`NullSpaceObjective`).
         CollisionError: a link reaches an obstacle (s, q named).
         SingularConfigurationError, JointLimitError, WorkspaceError: as the pseudoinverse.
     """
     if not np.isfinite(gain) or gain <= 0.0:
         raise ObstacleSpecError(f"the null-space gain must be positive (rad^2/m); got {gain!r}")
-    chain = chain or LinkChain(robot)
-    potential = ClearancePotential(obstacles)
+    obstacles = tuple(obstacles)
+    if objectives is None:
+        objectives = ("clearance",) if obstacles else ("joint_range",)
+    if "clearance" in tuple(objectives):
+        chain = chain or LinkChain(robot)
+    objective = NullSpaceObjective(robot, chain, obstacles, objectives)
     K = options.correction_gain
 
     def rate(s, q):
-        P, Jp, _ = chain.jacobians(q)
-        J = Jp[-1]
-        z = gain * potential.terms(P, Jp)[1]
-        u = task_path.tangent(s) + K * (task_path.position(s) - P[-1])
+        fk, J, _ = robot.kinematics(q)
+        z = gain * objective.gradient(q)[0]
+        u = task_path.tangent(s) + K * robot.task_error(task_path, s, q, fk)
         return J.T @ np.linalg.solve(J @ J.T, u - J @ z) + z
 
-    def d_min(q):
-        P, Jp, _ = chain.jacobians(q)
-        return potential.terms(P, Jp)[3]
+    d_min = objective.min_clearance
 
     def refuse_contact(s, q):
         raise CollisionError(
@@ -159,6 +274,8 @@ def resolve_null_space(
                 f"method = \"inverse_function\", change null_space_gain, or move the obstacle"
             )
 
-    guards = standard_guards(robot, options) + [Guard(lambda s, q: d_min(q), refuse_contact)]
+    guards = standard_guards(robot, options)
+    if objective.clearance is not None:
+        guards.append(Guard(lambda s, q: d_min(q), refuse_contact))
     sol = integrate_rates(robot, task_path, q0, rate, guards, options, explain_failure)
-    return NullSpaceJointPath(robot, task_path, sol, options, chain, potential, gain, check_points)
+    return NullSpaceJointPath(robot, task_path, sol, options, chain, objective, gain, check_points)

@@ -3,7 +3,12 @@ r"""Redundancy resolution: from a task path r(s) to a joint path q(s) (docs/theo
 Pseudoinverse resolution [4.11] with a closed-loop correction on the task error:
 
 .. math::
-    q'(s) = J^+(q)\,\bigl(v(s) + K\,(r(s) - \mathrm{fk}(q))\bigr),\qquad q(0) = q_0,
+    q'(s) = J^+(q)\,\bigl(v(s) + K\,e(s, q)\bigr),\qquad q(0) = q_0,
+
+with e = r(s) - fk(q) for a position task, and e = [r - fk; log3(R_d R^T)] for a pose task
+(:meth:`~redundant_toc.model.robot.RobotModel.task_error`; its derivative along the path is taken
+as v - J q', exact at e = 0, and e stays near 1e-12 along the path). Any degree of redundancy
+n - m >= 0 with J of full row rank.
 
 integrated with an adaptive 8th-order Runge-Kutta method (DOP853) with dense output, so that
 |fk(q(s)) - r(s)| stays far below 1e-6 m (the source's first-order increments [4.11.4] drift).
@@ -66,9 +71,9 @@ class PseudoinverseJointPath(ResolvedJointPath):
     def _rates(self, s: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         gain = self.options.correction_gain
         path = self.task_path
-        r, v, w = path.position(s), path.tangent(s), path.curvature(s)
+        v, w = path.tangent(s), path.curvature(s)
         fk, J, _ = self.robot.kinematics(q)
-        u = v + gain * (r - fk)
+        u = v + gain * self.robot.task_error(path, s, q, fk)
         y = np.linalg.solve(J @ J.T, u)
         dq = J.T @ y
         _, _, dJ = self.robot.kinematics(q, dq)
@@ -110,7 +115,7 @@ def resolve_pseudoinverse(
 
     def rate(s, q):
         fk, J, _ = robot.kinematics(q)
-        u = task_path.tangent(s) + gain * (task_path.position(s) - fk)
+        u = task_path.tangent(s) + gain * robot.task_error(task_path, s, q, fk)
         return J.T @ np.linalg.solve(J @ J.T, u)
 
     guards = standard_guards(robot, options, _HINT)

@@ -45,7 +45,11 @@ from ..obstacles.self_motion import (
     scan_self_motion,
 )
 from ..paths.joint import JointPath
-from .inverse_function import DEFAULT_CONDITIONING_THRESHOLD, resolve_inverse_function
+from .inverse_function import (
+    DEFAULT_CONDITIONING_THRESHOLD,
+    check_one_degree,
+    resolve_inverse_function,
+)
 from .null_space import DEFAULT_NULL_SPACE_GAIN, resolve_null_space
 from .pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .tuning import DEFAULT_BUDGET, TuningResult, tune_obstacle_constants
@@ -63,7 +67,7 @@ class AvoidanceResult:
         obstacles: the obstacles with the constants used (found ones included).
         clearance: each link's smallest clearance along the path (t_s not yet filled).
         tuning: what the search for constants did, or None when none was searched.
-        chain: the arm's link chain.
+        chain: the arm's link chain (None without obstacles, for null-space motion).
     """
 
     method: str
@@ -71,7 +75,7 @@ class AvoidanceResult:
     obstacles: tuple[Obstacle, ...]
     clearance: Optional[ClearanceProfile]
     tuning: Optional[TuningResult]
-    chain: LinkChain
+    chain: Optional[LinkChain]
 
     def report_fields(self, profile=None) -> dict:
         """The Report's clearance fields; with a timing ``profile`` the t of each minimum."""
@@ -105,7 +109,7 @@ def check_start_clearance(chain: LinkChain, q0, obstacles: Sequence[Obstacle]) -
         ObstacleError: naming the link, the obstacle and q0.
     """
     centers, radii = obstacle_arrays(obstacles)
-    clear = segment_clearances(chain.points(q0), centers, radii)
+    clear = segment_clearances(chain.points(q0), centers, radii, chain.radii)
     j, k = np.unravel_index(int(np.argmin(clear)), clear.shape)
     if clear[j, k] <= 0.0:
         raise ObstacleError(
@@ -126,6 +130,7 @@ def resolve_with_obstacles(
     conditioning_threshold: float = DEFAULT_CONDITIONING_THRESHOLD,
     search_budget: int = DEFAULT_BUDGET,
     progress: Optional[bool] = None,
+    objectives: Optional[Sequence[str]] = None,
 ) -> AvoidanceResult:
     """The joint path of ``method`` among ``obstacles``, checked for clearance.
 
@@ -138,6 +143,8 @@ def resolve_with_obstacles(
         conditioning_threshold: smallest admissible kappa of [J; grad F].
         search_budget: joint paths the search for omitted constants may try.
         progress: progress bar of the search on stderr (None: when stderr is a terminal).
+        objectives: what the null-space motion climbs (``"clearance"``, ``"joint_range"``;
+            default: clearance with obstacles, the joint ranges without).
 
     Raises:
         ObstacleSpecError: an obstacle has the wrong size, or the method cannot take this arm.
@@ -150,9 +157,17 @@ def resolve_with_obstacles(
         raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
     q0 = np.asarray(q0, dtype=float)
     obstacles = tuple(obstacles)
-    chain = LinkChain(robot)
+    if objectives is not None and method != "null_space":
+        raise ObstacleSpecError(
+            f"objectives are what the null-space motion climbs; the {method} resolution takes "
+            f"none (use method = \"null_space\")"
+        )
+    if method == "inverse_function":
+        check_one_degree(robot)
+    # the link chain measures clearance and builds F; a joint-range objective needs neither
+    chain = LinkChain(robot) if obstacles or method == "inverse_function" else None
     if obstacles:
-        check_obstacle_sizes(obstacles, chain.links, robot.task_dim)
+        check_obstacle_sizes(obstacles, chain.links, robot.position_dim)
         check_placement(chain, task_path, q0, obstacles)
         check_start_clearance(chain, q0, obstacles)
     tuning = None
@@ -161,7 +176,8 @@ def resolve_with_obstacles(
     elif method == "null_space":
         try:
             joint_path = resolve_null_space(
-                robot, task_path, q0, obstacles, options, null_space_gain, chain=chain
+                robot, task_path, q0, obstacles, options, null_space_gain, chain=chain,
+                objectives=objectives,
             )
         except CollisionError:
             _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options)
@@ -181,7 +197,8 @@ def resolve_with_obstacles(
     if clearance is not None and clearance.min_clearance_m <= 0.0:
         if tuning is None:
             _refuse_if_unclearable(robot, chain, task_path, q0, obstacles, options)
-        check_collision(clearance, obstacles, method)
+        check_collision(clearance, obstacles, method,
+                        robot.task == "position" and robot.nq == robot.task_dim + 1)
     return AvoidanceResult(method, joint_path, obstacles, clearance, tuning, chain)
 
 
@@ -217,10 +234,11 @@ def resolve(
         task_path: r(s), starting at fk(q0).
         q0: (n,) start joint angles, rad.
         method: "pseudoinverse", "inverse_function" or "null_space".
-        obstacles: obstacles in the task plane (the obstacle-avoiding methods need at least one).
+        obstacles: obstacles in the task space (inverse_function needs at least one; null_space
+            climbs their clearance, or the joint ranges without any).
         options: tolerances, task correction gain, singularity threshold.
-        **method_options: ``null_space_gain``, ``conditioning_threshold``, ``search_budget``,
-            ``progress`` of :func:`resolve_with_obstacles`.
+        **method_options: ``null_space_gain``, ``objectives``, ``conditioning_threshold``,
+            ``search_budget``, ``progress`` of :func:`resolve_with_obstacles`.
 
     Raises:
         ObstacleSpecError: unknown method, or options of the wrong method.

@@ -347,7 +347,11 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
         s_hit = profile.reach
         if candidates is None:
             candidates = find_switch_points(plane)
-        for point in (p for p in candidates if p.s_left_m > s_hit + 1e-9 * s_f):
+        # a point counts when it lies ahead of the hit, or when the hit lies inside its gap (a
+        # singular point's, or the break interval of a jump in the rows)
+        ahead = [p for p in candidates if p.s_left_m > s_hit + 1e-9 * s_f
+                 or p.s_left_m < p.s_right_m and p.s_left_m <= s_hit < p.s_right_m]
+        for point in ahead:
             dec, s_dec = _decelerate(plane, point.s_left_m, point.sd_start_m_per_s, profile, options)
             if s_dec is not None:
                 break

@@ -29,7 +29,7 @@ import math
 from bisect import bisect_right
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from ..constraints.base import (
     Constraint,
@@ -70,15 +70,37 @@ def _compiled():
 VLC_CAP = 1e12
 
 
+def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks=()) -> PPoly:
+    """Not-a-knot cubic splines of y (N, P) over x (N,), fitted separately on each side of every
+    break interval [x_k, x_k+1] (k in ``breaks``) and linear across it: a jump of the data
+    inside such an interval rings nowhere. Without breaks, scipy's CubicSpline."""
+    if not breaks:
+        return CubicSpline(x, y, axis=0)
+    n = x.shape[0]
+    coef = np.zeros((4, n - 1, y.shape[1]))
+    edges = [-1] + sorted(int(k) for k in breaks) + [n - 1]
+    for lo, hi in zip(edges[:-1], edges[1:]):  # the smooth run x[lo + 1] ... x[hi]
+        i0, i1 = lo + 1, hi
+        if i1 > i0:
+            coef[:, i0:i1] = CubicSpline(x[i0:i1 + 1], y[i0:i1 + 1], axis=0).c
+        if hi < n - 1:  # the break interval [x_hi, x_hi+1]: a straight line
+            coef[2, hi] = (y[hi + 1] - y[hi]) / (x[hi + 1] - x[hi])
+            coef[3, hi] = y[hi]
+    return PPoly(coef, x)
+
+
 class PhasePlane:
     """Continuous view of the rows: f, g, feasibility margin, MVC and VLC at any (s, sd).
 
     Args:
         rows: the second-order rows (at least one).
         velocity: the first-order rows, or None.
+        breaks: grid intervals across which the rows jump (:attr:`PathDynamics.breaks`); the
+            rows are interpolated on each side separately (:func:`piecewise_cubic`).
     """
 
-    def __init__(self, rows: ConstraintRows, velocity: VelocityRows | None = None) -> None:
+    def __init__(self, rows: ConstraintRows, velocity: VelocityRows | None = None,
+                 breaks=()) -> None:
         self.rows = rows
         self.velocity = velocity
         self.s_grid = np.asarray(rows.s, dtype=float)
@@ -88,15 +110,16 @@ class PhasePlane:
         packed = [rows.a, rows.b, rows.e, rows.c]
         if self.affine:
             packed += [rows.lo, rows.hi]
-        self._spline = CubicSpline(self.s_grid, np.hstack(packed), axis=0)
+        self.breaks = tuple(breaks)
+        self._spline = piecewise_cubic(self.s_grid, np.hstack(packed), self.breaks)
         # for the scalar fast path: breakpoints as a list (bisect) and the cubic coefficients
         self._knots = self.s_grid.tolist()
         self._coef = np.ascontiguousarray(self._spline.c.transpose(1, 0, 2))  # (N-1, 4, P)
         self._a_eps = ZERO_INERTIA_RTOL * max(float(np.abs(rows.a).max()), 1e-300)
         self.mv = 0 if velocity is None else velocity.m
         if velocity is not None:
-            self._vspline = CubicSpline(
-                self.s_grid, np.hstack((velocity.e, velocity.lo, velocity.hi)), axis=0
+            self._vspline = piecewise_cubic(
+                self.s_grid, np.hstack((velocity.e, velocity.lo, velocity.hi)), self.breaks
             )
             self._vcoef = np.ascontiguousarray(self._vspline.c.transpose(1, 0, 2))
 
@@ -128,7 +151,7 @@ class PhasePlane:
             )
         rows = [_checked_rows(c, dyn, ConstraintRows) for c in second]
         vrows = [_checked_rows(c, dyn, VelocityRows) for c in first]
-        return cls(stack_rows(rows), stack_velocity_rows(vrows))
+        return cls(stack_rows(rows), stack_velocity_rows(vrows), getattr(dyn, "breaks", ()))
 
     # ------------------------------------------------------------------ velocity-limit curve
     @property

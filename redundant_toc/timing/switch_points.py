@@ -17,6 +17,13 @@ therefore where Delta changes sign from + to - as s grows (Pfeiffer & Johanni 19
 - ``singular``: a zero-inertia point, some a_j(s) = 0, where alpha is 0/0 and the MVC dips to the
   speed that row j alone allows. The curves are started just beside it, at the dip's speed.
 
+Where the rows jump (a break interval of the plane: the path's curvature jumps, as where a
+circular blend starts or ends), the MVC jumps too; a ``discontinuity`` point sits there at the
+lower of the two one-sided limits (Kunz & Stilman 2012's discontinuity switching points): the
+deceleration curve is integrated backward from the left end of the interval, the acceleration
+curve forward from its right end, bridged at that speed. Points the Delta scan finds within
+:data:`JUMP_MARGIN` of a break interval (its central differences straddle the jump) are dropped.
+
 On the velocity-limit curve (VLC) sd_v(s) of first-order rows, the profile can slide where
 f <= p = sd_v sd_v' <= g. Where p < f the VLC falls faster than the arm can decelerate; a
 ``velocity_limit`` switch point is where that ends as s grows (p - f turns from - to +): a
@@ -61,6 +68,8 @@ class SwitchPoint:
 START_BELOW_MVC = 1e-7
 #: half-width of the gap left around a singular point, as a fraction of the path length
 SINGULAR_GAP = 1e-6
+#: Delta-scan points closer than this fraction of the path length to a break interval are dropped
+JUMP_MARGIN = 1e-6
 
 
 def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float):
@@ -95,9 +104,31 @@ def find_switch_points(
     n = samples or max(2000, 4 * plane.s_grid.shape[0])
     s = np.linspace(0.0, length, n)
     points = _mvc_points(plane, s, sd_cap)
+    jumps = _jump_points(plane, sd_cap)
+    if jumps:
+        margin = JUMP_MARGIN * length
+        spans = [(plane.s_grid[k] - margin, plane.s_grid[k + 1] + margin) for k in plane.breaks]
+        points = sorted([p for p in points if not any(lo <= p.s_m <= hi for lo, hi in spans)]
+                        + jumps, key=lambda p: p.s_m)
     if plane.has_velocity_limits:
         below = [p for p in points if p.sd_m_per_s <= float(plane.vlc(p.s_m)[0])]
         points = sorted(below + _vlc_points(plane, s, sd_cap), key=lambda p: p.s_m)
+    return points
+
+
+def _jump_points(plane: PhasePlane, sd_cap: float) -> list[SwitchPoint]:
+    """Switch points where the MVC jumps, one per break interval below the cap."""
+    points = []
+    for k in getattr(plane, "breaks", ()):
+        s_l, s_r = float(plane.s_grid[k]), float(plane.s_grid[k + 1])
+        if s_l <= 0.0 or s_r >= plane.length:
+            continue
+        v = plane.mvc(np.array([s_l, s_r]))
+        sd = float(v.min())
+        if not 0.0 < sd < 0.999 * sd_cap:
+            continue
+        points.append(SwitchPoint(0.5 * (s_l + s_r), sd, "discontinuity", s_l, s_r,
+                                  sd * (1.0 - START_BELOW_MVC)))
     return points
 
 
