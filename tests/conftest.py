@@ -76,3 +76,18 @@ def panda() -> RobotModel:
 def panda_pose() -> RobotModel:
     """The Panda with its fingers locked, a 6-D pose task on the hand TCP."""
     return RobotModel(PANDA, PANDA_TIP, task="pose", locked_joints=PANDA_FINGERS)
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "robot_data: needs example-robot-data (in the test extra; fails if missing)")
+
+
+def pytest_runtest_setup(item):
+    """A test on example-robot-data fails, never skips, when the package is missing: the test
+    extra installs it, so its absence is an install failure to see, not to hide."""
+    if item.get_closest_marker("robot_data") is not None:
+        from marks import installed
+
+        if not installed("example-robot-data"):
+            pytest.fail("example-robot-data is not installed: pip install -e '.[test]'")

@@ -1,8 +1,8 @@
-"""Skip marks for the optional extras, in one place.
+"""Marks for the tests of the optional extras, in one place.
 
 The Panda tests need example-robot-data (the ``robots`` extra). The ``test`` extra installs it,
-so ``.ci/run`` (the README's test line) runs them and skips none; elsewhere they are skipped with
-the install hint when the package is missing.
+so the README's test line (which ``.ci/run`` runs) has it: a missing package is an install
+failure, and the tests fail with the install hint instead of being skipped.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from importlib import metadata
 import pytest
 
 
-def _installed(distribution: str) -> bool:
+def installed(distribution: str) -> bool:
     try:
         metadata.distribution(distribution)
     except metadata.PackageNotFoundError:
@@ -21,7 +21,4 @@ def _installed(distribution: str) -> bool:
 
 
 #: tests on the robots of example-robot-data (the Panda)
-robot_data = pytest.mark.skipif(
-    not _installed("example-robot-data"),
-    reason="example-robot-data is not installed: pip install 'redundant_toc[robots]'",
-)
+robot_data = pytest.mark.robot_data  # conftest fails these when the package is missing

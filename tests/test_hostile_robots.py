@@ -439,7 +439,6 @@ def _ndc(page, node: str) -> list[float]:
 
 
 def test_planar_replay_opens_down_the_joint_axes(example_problems, tmp_path):
-    pytest.importorskip("playwright")
     if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
         pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
     from playwright.sync_api import sync_playwright

@@ -86,15 +86,13 @@ def _panda_urdf() -> Path | None:
 
 
 PANDA_URDF = _panda_urdf()
-needs_panda = pytest.mark.skipif(
-    PANDA_URDF is None, reason="example-robot-data is not installed (pip install "
-                               "'redundant_toc[robots]'): no Panda to draw")
+needs_panda = pytest.mark.robot_data  # fails (never skips) without example-robot-data
 
 
 @pytest.fixture(scope="module")
 def panda():
     if PANDA_URDF is None:
-        pytest.skip("example-robot-data is not installed")
+        pytest.fail("example-robot-data is not installed: pip install -e '.[test]'")
     return RobotModel(PANDA_URDF, tip_frame="panda_hand_tcp", task_axes=(0, 1, 2))
 
 
