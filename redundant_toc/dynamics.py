@@ -22,7 +22,6 @@ from .constraints.base import PathDynamics
 from .model.robot import RobotModel
 from .paths.joint import JointPath
 
-
 #: a breakpoint b of the path is bracketed by the grid points b -/+ this fraction of the length
 BREAK_GAP = 1e-9
 

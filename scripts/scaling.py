@@ -89,8 +89,8 @@ def main(argv=None) -> None:
         print(f"| {n} | {row[1] * 1e3:.2f} | {row[2] * 1e3:.2f} | {row[3] * 1e3:.2f} |")
 
     dof_rows = []
-    print(f"\n| joints | floor (ms) | ours (ms) | toppra (ms) | duration ours / toppra (s) |\n"
-          f"|---:|---:|---:|---:|---|")
+    print("\n| joints | floor (ms) | ours (ms) | toppra (ms) | duration ours / toppra (s) |\n"
+          "|---:|---:|---:|---:|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.dofs:
             chain = chain_parts(n, Path(tmp), parts)

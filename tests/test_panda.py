@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from marks import robot_data
 
 import redundant_toc as rt
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
 from redundant_toc.redundancy.null_space import JointRangePotential
 from redundant_toc.simulation import simulate_solution
-
-from marks import robot_data
 
 pytestmark = robot_data
 

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from marks import robot_data
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"

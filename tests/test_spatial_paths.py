@@ -9,14 +9,13 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import PANDA, PANDA_FINGERS, PANDA_TIP
+from marks import robot_data
 
 import redundant_toc as rt
 from redundant_toc.errors import PathGeometryError, ProblemFileError
 from redundant_toc.io.problem import problem_from_dict
 from redundant_toc.paths.spatial import BlendedWaypointPath, PosePath
-
-from conftest import PANDA, PANDA_FINGERS, PANDA_TIP
-from marks import robot_data
 
 #: the waypoints of examples/panda_waypoints.toml, after the start
 START = np.array([0.4649, 0.0, 0.4812])

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import PANDA, PANDA_FINGERS, PANDA_TIP
+from marks import robot_data
 
 import redundant_toc as rt
 from redundant_toc.errors import (
@@ -25,9 +27,6 @@ from redundant_toc.io import resources
 from redundant_toc.model.robot import RobotModel, task_from_spec
 from redundant_toc.paths.spatial import PosePath
 from redundant_toc.redundancy.base import check_reach, reach_annulus
-
-from conftest import PANDA, PANDA_FINGERS, PANDA_TIP
-from marks import robot_data
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -216,7 +216,9 @@ def compute_clearance(
             )
 
         lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
-        from scipy.optimize import minimize_scalar  # imported here: only this step needs it
+        from scipy.optimize import (
+            minimize_scalar,  # imported here: only this step needs it
+        )
         res = minimize_scalar(link_clearance, bounds=(lo, hi), method="bounded",
                               options={"xatol": 1e-8})
         if res.fun < best:

@@ -144,7 +144,9 @@ def scan_self_motion(
                     return _OUTSIDE
                 return -float(clearance(qt).min())
 
-            from scipy.optimize import minimize_scalar  # imported here: only this step needs it
+            from scipy.optimize import (
+                minimize_scalar,  # imported here: only this step needs it
+            )
             res = minimize_scalar(neg, bounds=(-step, step), method="bounded",
                                   options={"xatol": 1e-6})
             if res.fun < _OUTSIDE and -res.fun > top:
