@@ -46,11 +46,10 @@ EPS = float(np.finfo(float).eps)
 # right-hand-side modes
 MODE_MAX, MODE_MIN, MODE_SLIDE = 0, 1, 2
 from .events import DIRECTION as _DIRECTION
-from .events import (  # noqa: F401  (re-exported for the compiled functions' globals)
+from .events import (
     EV_END,
     EV_LEAVE,
     EV_MVC,
-    EV_PROFILE,
     EV_STALL,
     EV_START,
     EV_STUCK,
@@ -168,8 +167,9 @@ def _dense_eval(F, y_old, x, comp):
 
 
 @njit(cache=True)
-def _curve_sd_at(ts, ys, Fs, hs, s):
-    """sd of a compiled curve at path position s (s monotonic along the curve)."""
+def _lookup_one(ts, ys, Fs, hs, s):
+    """Curve time tau and speed sd where a compiled curve passes s (s monotonic along the curve;
+    clipped to the curve's ends)."""
     k_max = ts.shape[0] - 2
     increasing = ys[k_max + 1, 0] >= ys[0, 0]
     lo, hi = 0, k_max
@@ -181,18 +181,14 @@ def _curve_sd_at(ts, ys, Fs, hs, s):
         else:
             hi = mid
     k = lo
-    s0, s1 = ys[k, 0], ys[k + 1, 0]
-    if s1 == s0:
-        return ys[k, 1]
-    # bisection on x in [0, x_end]: s(x) is monotonic within a step
     x_end = (ts[k + 1] - ts[k]) / hs[k]
     sgn = 1.0 if increasing else -1.0
-    if sgn * (s0 - s) >= 0.0:
-        return ys[k, 1]
+    if sgn * (ys[k, 0] - s) >= 0.0:  # g(x) = sgn (s(x) - s) grows along the step
+        return ts[k], ys[k, 1]
     if sgn * (_dense_eval(Fs[k], ys[k], x_end, 0) - s) <= 0.0:
-        return _dense_eval(Fs[k], ys[k], x_end, 1)
+        return ts[k + 1], _dense_eval(Fs[k], ys[k], x_end, 1)
     a, b = 0.0, x_end
-    for _ in range(64):
+    for _ in range(64):  # bisection on x: s(x) is monotonic within a step
         x = 0.5 * (a + b)
         if sgn * (_dense_eval(Fs[k], ys[k], x, 0) - s) < 0.0:
             a = x
@@ -201,7 +197,7 @@ def _curve_sd_at(ts, ys, Fs, hs, s):
         if b - a <= 1e-16:
             break
     x = 0.5 * (a + b)
-    return _dense_eval(Fs[k], ys[k], x, 1)
+    return ts[k] + x * hs[k], _dense_eval(Fs[k], ys[k], x, 1)
 
 
 @njit(cache=True)
@@ -220,8 +216,8 @@ def _profile_sd(p_kind, p_lo, p_hi, p_off, p_len, p_bridge, all_ts, all_ys, all_
         s0, sd0, sdd = p_bridge[i, 0], p_bridge[i, 1], p_bridge[i, 2]
         return math.sqrt(max(sd0 * sd0 + 2.0 * sdd * (x - s0), 0.0))
     o, L = p_off[i], p_len[i]
-    return _curve_sd_at(all_ts[o:o + L + 1], all_ys[o:o + L + 1], all_Fs[o:o + L],
-                        all_hs[o:o + L], x)
+    return _lookup_one(all_ts[o:o + L + 1], all_ys[o:o + L + 1], all_Fs[o:o + L],
+                       all_hs[o:o + L], x)[1]
 
 
 # ------------------------------------------------------------------ the integration
@@ -640,42 +636,8 @@ def curve_lookup(ts, ys, Fs, hs, s_arr):
     n = s_arr.shape[0]
     tau = np.empty(n)
     sd = np.empty(n)
-    k_max = ts.shape[0] - 2
-    increasing = ys[k_max + 1, 0] >= ys[0, 0]
     for i in range(n):
-        s = s_arr[i]
-        lo, hi = 0, k_max
-        while lo < hi:
-            mid = (lo + hi) // 2
-            s_end = ys[mid + 1, 0]
-            if (s_end < s) if increasing else (s_end > s):
-                lo = mid + 1
-            else:
-                hi = mid
-        k = lo
-        x_end = (ts[k + 1] - ts[k]) / hs[k]
-        sgn = 1.0 if increasing else -1.0
-        ga = sgn * (ys[k, 0] - s)  # g(x) = sgn (s(x) - s) grows along the step
-        if ga >= 0.0:  # at or before the step's start (the curve's start: clipped)
-            tau[i], sd[i] = ts[k], ys[k, 1]
-            continue
-        gb = sgn * (_dense_eval(Fs[k], ys[k], x_end, 0) - s)
-        if gb <= 0.0:  # at or beyond the step's end
-            tau[i] = ts[k + 1]
-            sd[i] = _dense_eval(Fs[k], ys[k], x_end, 1)
-            continue
-        a, b = 0.0, x_end
-        for _ in range(64):
-            x = 0.5 * (a + b)
-            if sgn * (_dense_eval(Fs[k], ys[k], x, 0) - s) < 0.0:
-                a = x
-            else:
-                b = x
-            if b - a <= 1e-16:
-                break
-        x = 0.5 * (a + b)
-        tau[i] = ts[k] + x * hs[k]
-        sd[i] = _dense_eval(Fs[k], ys[k], x, 1)
+        tau[i], sd[i] = _lookup_one(ts, ys, Fs, hs, s_arr[i])
     return tau, sd
 
 
