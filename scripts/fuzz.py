@@ -348,7 +348,73 @@ def toml_text(draw):
     return Case("toml_text", f"{name}: " + "; ".join(steps), text=text)
 
 
-CASES = st.one_of(perturbed(), valid_odd(), toml_text())
+#: the reference arm's URDF, the base of the hostile URDFs
+URDF_TEXT = (Path(__file__).resolve().parent.parent / "models" / "three_link_planar.urdf").read_text(
+    encoding="utf-8")
+HOSTILE_VALUES = st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e300", "-1e-300", "abc", "",
+                                  "1e-30", "12345678901234567890123"])
+HOSTILE_MESHES = st.sampled_from(["/etc/passwd", "/dev/zero", "../../../etc/hostname",
+                                  "package://nopkg/m.stl", "file:///etc/passwd", "x.stl",
+                                  "meshes/\x00.dae", "a" * 300 + ".stl"])
+HOSTILE_NAMES = st.sampled_from(["a\nerror: forged", "\x1b[31mred", "ünï", "a b", "", "x" * 500,
+                                 "link1", "joint1"])
+
+
+@st.composite
+def hostile_urdf(draw):
+    """Example 1 on a mutated copy of the reference arm's URDF: impossible masses or inertias,
+    bad limits, missing or duplicated links, foreign mesh files, odd names, broken markup,
+    entity declarations."""
+    text = URDF_TEXT
+    steps = []
+    for _ in range(draw(st.integers(1, 2))):
+        op = draw(st.sampled_from(["mass", "inertia", "limit", "parent", "mesh", "name",
+                                   "truncate", "entity", "duplicate"]))
+        if op in ("mass", "inertia", "limit"):
+            attr = {"mass": 'value="', "inertia": 'izz="', "limit": 'effort="'}[op]
+            count = text.count(attr)
+            k = draw(st.integers(0, max(count - 1, 0)))
+            value = draw(HOSTILE_VALUES)
+            pieces = text.split(attr)
+            if len(pieces) > k + 1:
+                rest = pieces[k + 1]
+                pieces[k + 1] = value + rest[rest.index('"'):]
+                text = attr.join(pieces)
+            steps.append(f"{op} {k} = {value!r}")
+        elif op == "parent":
+            text = text.replace('<parent link="link1"/>', '<parent link="nolink"/>', 1)
+            steps.append("a joint's parent link missing")
+        elif op == "mesh":
+            mesh = draw(HOSTILE_MESHES)
+            text = text.replace('<geometry><sphere radius="0.035"/></geometry>',
+                                f'<geometry><mesh filename="{mesh}"/></geometry>', 1)
+            steps.append(f"mesh {mesh!r}")
+        elif op == "name":
+            name = draw(HOSTILE_NAMES)
+            text = text.replace('<robot name="three_link_planar">', f'<robot name="{name}">', 1)
+            steps.append(f"robot name {name!r}")
+        elif op == "truncate":
+            k = draw(st.integers(0, len(text)))
+            text = text[:k]
+            steps.append(f"cut at {k}")
+        elif op == "entity":
+            text = text.replace("<robot ", '<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]>'
+                                "\n<robot ", 1).replace("</robot>", "&x;</robot>", 1)
+            steps.append("external entity")
+        else:
+            start = text.find('  <link name="link2">')
+            end = text.find("</link>", max(start, 0))
+            if start < 0 or end < 0:  # an earlier step cut it away
+                continue
+            end += len("</link>")
+            text = text[:end] + "\n" + text[start:end] + text[end:]
+            steps.append("link2 twice")
+    problem = EXAMPLES["example1"].replace('urdf = "three_link_planar"', 'urdf = "arm.urdf"')
+    problem = problem.replace("grid_points = 1000", f"grid_points = {draw(st.integers(*GRID))}")
+    return Case("hostile_urdf", "; ".join(steps), text=problem, urdf=text)
+
+
+CASES = st.one_of(perturbed(), valid_odd(), toml_text(), hostile_urdf())
 
 
 # ----------------------------------------------------------------------------- running a case
@@ -360,6 +426,8 @@ class Case:
     description: str
     data: dict | None = None
     text: str | None = None
+    #: with ``text``: the URDF the problem names (``arm.urdf`` beside it)
+    urdf: str | None = None
 
 
 @dataclass(frozen=True)
@@ -418,10 +486,13 @@ def run_case(case: Case, hang_s: int = HANG_S) -> Outcome:
             with tempfile.TemporaryDirectory() as folder:
                 path = Path(folder) / "fuzz.toml"
                 path.write_text(case.text, encoding="utf-8", errors="surrogatepass")
+                if case.urdf is not None:
+                    (Path(folder) / "arm.urdf").write_text(case.urdf, encoding="utf-8",
+                                                            errors="surrogatepass")
                 problem = load_problem(path)
+                solution = solve(problem)  # while the URDF still exists
         else:
-            problem = problem_from_dict(copy.deepcopy(case.data))
-        solution = solve(problem)
+            solution = solve(problem_from_dict(copy.deepcopy(case.data)))
         wrong = _check_solution(solution)
         if wrong:
             status, cls, message = "failed", "BadResult", wrong
@@ -459,14 +530,15 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=3000, help="cases to run (default 3000)")
     parser.add_argument("--seed", type=int, default=0, help="hypothesis seed (default 0)")
-    parser.add_argument("--kinds", nargs="+", default=["perturbed", "valid_odd", "toml_text"],
-                        choices=["perturbed", "valid_odd", "toml_text"],
-                        help="kinds of cases (default all three, mixed)")
+    kinds = ["perturbed", "valid_odd", "toml_text", "hostile_urdf"]
+    parser.add_argument("--kinds", nargs="+", default=kinds, choices=kinds,
+                        help="kinds of cases (default all four, mixed)")
     parser.add_argument("--bound-s", type=float, default=BOUND_S,
                         help=f"a case taking longer fails (default {BOUND_S:g} s)")
     parser.add_argument("--json", metavar="OUT.json", help="write the counts and failures")
     args = parser.parse_args(argv)
-    strategies = {"perturbed": perturbed(), "valid_odd": valid_odd(), "toml_text": toml_text()}
+    strategies = {"perturbed": perturbed(), "valid_odd": valid_odd(), "toml_text": toml_text(),
+                  "hostile_urdf": hostile_urdf()}
     strategy = st.one_of(*(strategies[k] for k in args.kinds))
     outcomes: list[Outcome] = []
     t0 = time.perf_counter()

@@ -51,6 +51,12 @@ def test_garbled_toml_ends_in_a_result_or_a_refusal(case):
     check(fuzz.run_case(case))
 
 
+@settings(FUZZ, max_examples=80)
+@given(fuzz.hostile_urdf())
+def test_hostile_urdfs_end_in_a_result_or_a_refusal(case):
+    check(fuzz.run_case(case))
+
+
 @settings(FUZZ, max_examples=130)
 @given(fuzz.valid_odd())
 def test_valid_but_odd_problems_end_in_a_result_or_a_refusal(case):
