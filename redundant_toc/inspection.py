@@ -507,7 +507,7 @@ def _bare_robot(path: Path) -> tuple[RobotModel, Optional[str]]:
     """The arm of a bare URDF: its frame ``tip``, or else its last frame (with a note)."""
     import pinocchio as pin
 
-    from .model.robot import captured_stderr_fd
+    from .model.native_output import captured_stderr_fd
 
     try:
         with captured_stderr_fd():

@@ -29,9 +29,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
-import sys
-import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,6 +38,7 @@ import pinocchio as pin
 
 from ..errors import UrdfError, fmt_q
 from ..io.resources import package_dirs, resolve_urdf
+from .native_output import captured_stderr_fd
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -190,33 +189,6 @@ def _remember_validated(key: str) -> None:
         write_atomic(_cache_file(), lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-@contextlib.contextmanager
-def captured_stderr_fd() -> Iterator[list[str]]:
-    """Send file descriptor 2 (where urdfdom's C++ code prints) into a temporary file.
-
-    Yields a list that holds the captured lines once the block has ended; Python's own
-    ``sys.stderr`` is flushed first so nothing of ours lands in the capture.
-    """
-    lines: list[str] = []
-    with contextlib.suppress(Exception):
-        sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:  # no fd 2 at all (a daemon): nothing to capture
-        yield lines
-        return
-    with tempfile.TemporaryFile() as tmp:
-        try:
-            os.dup2(tmp.fileno(), 2)
-            yield lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            text = tmp.read().decode("utf-8", "replace")
-            lines.extend(line.strip() for line in text.splitlines() if line.strip())
-
-
 def _urdfdom_errors(lines: list[str]) -> str:
     """urdfdom's error lines folded into one sentence (its "at line N in file.cpp" dropped)."""
     errors = [line.removeprefix("Error:").strip() for line in lines
@@ -315,7 +287,7 @@ class RobotModel:
         link_radii: the radius (m) of the capsule about each link's segment that obstacle
             clearance is measured from: None (0, the segments themselves), numbers (one per
             link of the chain), or "collision" (the capsules enclosing the URDF's collision
-            geometry, :func:`~redundant_toc.model.link_chain.collision_capsule_radii`).
+            geometry, :func:`~redundant_toc.model.collision.collision_capsule_radii`).
 
     Attributes:
         urdf_path: the URDF file.   package_dirs: folders that ``package://`` URIs resolve
@@ -404,7 +376,7 @@ class RobotModel:
                     f"link_radii must be \"collision\" (capsules enclosing each link's collision "
                     f"geometry) or numbers (m, one per link); got {given!r}"
                 )
-            from .link_chain import collision_capsule_radii
+            from .collision import collision_capsule_radii
 
             return collision_capsule_radii(self)
         radii = np.asarray(given, dtype=float).ravel()

@@ -470,7 +470,7 @@ class _Scene:
     def __init__(self, robot, root_node: str, foreign_assets: str = "refuse") -> None:
         from pinocchio.visualize import MeshcatVisualizer
 
-        from ..model.robot import captured_stderr_fd
+        from ..model.native_output import captured_stderr_fd
 
         self.robot = robot
         self.assets = visual_assets(robot.urdf_path, foreign_assets)
