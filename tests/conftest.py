@@ -91,3 +91,24 @@ def pytest_runtest_setup(item):
 
         if not installed("example-robot-data"):
             pytest.fail("example-robot-data is not installed: pip install -e '.[test]'")
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Debian's headless Chromium through Playwright, for the replay tests (fails, never skips,
+    when either is missing)."""
+    import shutil
+
+    from marks import CHROMIUM, CHROMIUM_ARGS
+
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.fail("playwright is required for the browser test: pip install playwright "
+                    "(do not run `playwright install`; the test uses Debian's chromium)")
+    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
+        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()

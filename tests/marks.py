@@ -22,3 +22,13 @@ def installed(distribution: str) -> bool:
 
 #: tests on the robots of example-robot-data (the Panda)
 robot_data = pytest.mark.robot_data  # conftest fails these when the package is missing
+
+
+#: Debian's headless Chromium, which the browser tests drive through Playwright (never a
+#: browser that Playwright downloads)
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--headless", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--no-first-run", "--disable-quic",
+]

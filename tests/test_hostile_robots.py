@@ -22,7 +22,6 @@ from __future__ import annotations
 import base64
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -418,12 +417,6 @@ def test_long_motion_replay_is_downsampled_with_a_note(tmp_path):
 
 
 # ------------------------------------------------------------------------------ planar camera
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--headless", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--no-first-run", "--disable-quic",
-]
 REPLAY_ROOT = "viewer.scene_tree.children.meshcat.children.replay"
 
 
@@ -438,44 +431,39 @@ def _ndc(page, node: str) -> list[float]:
     }}""")
 
 
-def test_planar_replay_opens_down_the_joint_axes(example_problems, tmp_path):
-    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
-        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
-    from playwright.sync_api import sync_playwright
-
+def test_planar_replay_opens_down_the_joint_axes(example_problems, tmp_path, browser):
     from redundant_toc.pipeline import solve
 
     solution = solve(example_problems["example1"], grid_points=300)
     path, info = export_replay(solution, tmp_path / "example1.html", ReplayOptions(fps=30.0))
     assert info["views"]["initial"] == "top"
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport={"width": 900, "height": 600})
-        errors = []
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(path.as_uri())
-        page.wait_for_function("window.replayReady === true")
-        page.evaluate("() => { viewer.animator.pause(); viewer.animator.seek(0); }")
-        camera = page.evaluate("""() => {
-            const d = viewer.camera.getWorldDirection(new MeshCat.THREE.Vector3());
-            return [window.replayView, viewer.camera.type, d.toArray()];
-        }""")
-        assert camera[:2] == ["top", "OrthographicCamera"], camera
-        # three.js's world has y up (meshcat's z): the camera looks straight down world -z
-        np.testing.assert_allclose(camera[2], [0.0, -1.0, 0.0], atol=1e-3)
-        start, end = _ndc(page, "children.task.children.start"), _ndc(page, "children.task.children.end")
-        # the 0.5 m line in -y: vertical on screen, not foreshortened (x equal, y apart)
-        assert abs(start[0] - end[0]) < 1e-3 and start[1] - end[1] > 0.5, (start, end)
-        visuals = "children.robot.children.visuals.children"
-        for node in ("base_link_0", "link2_1", "link3_1", "tip_0"):
-            x, y, _ = _ndc(page, f"{visuals}['{node}']")
-            assert -0.98 < x < 0.98 and -0.98 < y < 0.98, (node, x, y)  # framed on the arm
-        assert page.locator("#view-toggle").inner_text() == "3-D view (V)"
-        page.keyboard.press("v")
-        assert page.evaluate("() => [window.replayView, viewer.camera.type]") == [
-            "orbit", "PerspectiveCamera"]
-        assert page.locator("#view-toggle").inner_text() == "plane view (V)"
-        page.locator("#view-toggle").click()
-        assert page.evaluate("() => window.replayView") == "top"
-        assert not errors, errors
-        browser.close()
+    # the shared Chromium (conftest's browser fixture)
+    page = browser.new_page(viewport={"width": 900, "height": 600})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(path.as_uri())
+    page.wait_for_function("window.replayReady === true")
+    page.evaluate("() => { viewer.animator.pause(); viewer.animator.seek(0); }")
+    camera = page.evaluate("""() => {
+        const d = viewer.camera.getWorldDirection(new MeshCat.THREE.Vector3());
+        return [window.replayView, viewer.camera.type, d.toArray()];
+    }""")
+    assert camera[:2] == ["top", "OrthographicCamera"], camera
+    # three.js's world has y up (meshcat's z): the camera looks straight down world -z
+    np.testing.assert_allclose(camera[2], [0.0, -1.0, 0.0], atol=1e-3)
+    start, end = _ndc(page, "children.task.children.start"), _ndc(page, "children.task.children.end")
+    # the 0.5 m line in -y: vertical on screen, not foreshortened (x equal, y apart)
+    assert abs(start[0] - end[0]) < 1e-3 and start[1] - end[1] > 0.5, (start, end)
+    visuals = "children.robot.children.visuals.children"
+    for node in ("base_link_0", "link2_1", "link3_1", "tip_0"):
+        x, y, _ = _ndc(page, f"{visuals}['{node}']")
+        assert -0.98 < x < 0.98 and -0.98 < y < 0.98, (node, x, y)  # framed on the arm
+    assert page.locator("#view-toggle").inner_text() == "3-D view (V)"
+    page.keyboard.press("v")
+    assert page.evaluate("() => [window.replayView, viewer.camera.type]") == [
+        "orbit", "PerspectiveCamera"]
+    assert page.locator("#view-toggle").inner_text() == "plane view (V)"
+    page.locator("#view-toggle").click()
+    assert page.evaluate("() => window.replayView") == "top"
+    assert not errors, errors
+    page.close()

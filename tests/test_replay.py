@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import io
 import re
-import shutil
 import socket
 import urllib.request
 from pathlib import Path
@@ -27,30 +26,9 @@ from redundant_toc.viz.replay import (
 )
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--headless", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--no-first-run", "--disable-quic",
-]
 ARM_NODES = {"base_link_0", "link1_0", "link1_1", "link2_0", "link2_1", "link3_0", "link3_1",
              "tip_0"}
 VISUALS = "viewer.scene_tree.children.meshcat.children.replay.children.robot.children.visuals"
-
-
-@pytest.fixture(scope="module")
-def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.fail("playwright is required for the browser test: pip install playwright "
-                    "(do not run `playwright install`; the test uses Debian's chromium)")
-    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
-        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 @pytest.fixture(scope="module")

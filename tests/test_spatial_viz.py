@@ -21,7 +21,6 @@ from __future__ import annotations
 import base64
 import io
 import re
-import shutil
 from importlib import metadata
 from pathlib import Path
 
@@ -52,12 +51,6 @@ from redundant_toc.viz.replay import (
     visual_assets,
 )
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox", "--headless", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--no-first-run", "--disable-quic",
-]
 VISUALS = "viewer.scene_tree.children.meshcat.children.replay.children.robot.children.visuals"
 #: the Panda's visual geometries (one COLLADA mesh each), as Pinocchio names them
 PANDA_NODES = {f"panda_link{k}_0" for k in range(8)} | {
@@ -122,21 +115,6 @@ def line_motion(panda):
 def panda_replay(line_motion, tmp_path_factory):
     return export_replay(line_motion, tmp_path_factory.mktemp("panda") / "panda.html",
                          ReplayOptions(fps=30.0))
-
-
-@pytest.fixture(scope="module")
-def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.fail("playwright is required for the browser test: pip install playwright "
-                    "(do not run `playwright install`; the test uses Debian's chromium)")
-    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
-        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 def _pixels(png: bytes) -> np.ndarray:
