@@ -58,12 +58,6 @@ def entries(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir())
 
 
-def timed(args, **kwargs) -> tuple[subprocess.CompletedProcess, float]:
-    start = time.monotonic()
-    proc = run(args, **kwargs)
-    return proc, time.monotonic() - start
-
-
 def char_device(path: Path, like: str) -> Path:
     """A character device node at ``path`` with the device numbers of ``like`` (/dev/null,
     /dev/full): the same driver, outside /dev."""
@@ -103,14 +97,13 @@ def test_json_target_that_is_not_a_regular_file_is_refused_before_solving(tmp_pa
             os.mkfifo(real)
         target.symlink_to(real)
     before = os.lstat(target)
-    proc, elapsed = timed(["solve", "example1", "--json", target], timeout=REFUSAL_S)
+    proc = run(["solve", "example1", "--json", target], timeout=REFUSAL_S)
     assert_refused(proc, r"^error: cannot write .*out\.json: it is (a character device|a FIFO "
                          r"\(named pipe\)|a socket|a folder), not a regular file; give --json a "
                          r"file name or - for standard output$")
     after = os.lstat(target)
     assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)  # left as it was
     assert not [n for n in entries(tmp_path) if n.startswith(".")]
-    assert elapsed < REFUSAL_S
     if keep is not None:
         keep.close()
 
@@ -153,10 +146,10 @@ def test_output_that_is_the_problem_file_is_refused(tmp_path, how):
         target.symlink_to(problem)
     elif how == "hard-link":
         os.link(problem, target)
-    proc, elapsed = timed(["solve", problem, "--json", target], timeout=REFUSAL_S)
+    proc = run(["solve", problem, "--json", target], timeout=REFUSAL_S)
     assert_refused(proc, r"it is the problem file .*p\.toml, an input of this run; give --json "
                          r"another name")
-    assert problem.read_text() == text and elapsed < REFUSAL_S
+    assert problem.read_text() == text
 
 
 def test_replay_html_onto_its_own_problem_file_is_refused(tmp_path):
@@ -199,20 +192,25 @@ def test_two_options_naming_one_file_are_refused(tmp_path):
 
 
 # ------------------------------------------------------------------ outputs: folders and speed
-def test_unwritable_output_path_ends_in_under_a_second_without_a_summary():
-    """``/proc`` takes no new files: refused before the problem file is even read. The bound is
-    the issue's one second; the best of three runs counts, because on this shared machine a
-    single interpreter start can stall for longer (a solve never fits: example 1 alone takes
-    more than a second)."""
-    best = None
-    for _ in range(3):
-        proc, elapsed = timed(["solve", "example1", "--json", "/proc/x.json"], timeout=REFUSAL_S)
-        assert_refused(proc, r"^error: cannot write /proc/x\.json: cannot create files in /proc "
-                             r"\(.*\); choose another path$")
-        best = elapsed if best is None else min(best, elapsed)
-        if best < 1.0:
-            break
-    assert best < 1.0, f"the refusal took {best:.2f} s"
+def test_unwritable_output_path_is_refused_before_any_work():
+    """``/proc`` takes no new files: refused before the problem file is even read. "Before any
+    work" is checked by what the refused run imported (``-X importtime``), not by a wall-time
+    bound: neither the pipeline, Pinocchio nor the solver core was loaded, so no robot was built
+    and nothing was solved."""
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "redundant_toc.cli", "solve", "example1",
+         "--json", "/proc/x.json"], capture_output=True, text=True, timeout=REFUSAL_S)
+    imported = {line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines()
+                if line.startswith("import time:")}
+    errors = [line for line in proc.stderr.splitlines() if not line.startswith("import time:")]
+    assert proc.returncode == 2 and proc.stdout == "", proc.stderr
+    assert len(errors) == 1 and re.match(
+        r"^error: cannot write /proc/x\.json: cannot create files in /proc \(.*\); choose "
+        r"another path$", errors[0]), errors
+    assert "redundant_toc.io.output" in imported  # the CLI ran (its output checks)
+    loaded = imported & {"redundant_toc.pipeline", "pinocchio", "redundant_toc.timing.compiled",
+                         "scipy.integrate"}
+    assert not loaded, f"the refused run loaded {sorted(loaded)}"
 
 
 def test_missing_parent_folders_are_created_and_reported(tmp_path):
@@ -301,10 +299,10 @@ def test_plot_refuses_a_folder_in_the_way_of_one_figure_before_solving(tmp_path)
     out = tmp_path / "figs"
     (out / "example1_torques.svg").mkdir(parents=True)
     (out / "old.txt").write_text("old")
-    proc, elapsed = timed(["plot", "example1", "--out", out], timeout=REFUSAL_S)
+    proc = run(["plot", "example1", "--out", out], timeout=REFUSAL_S)
     assert_refused(proc, r"cannot write .*example1_torques\.svg: it is a folder, not a regular "
                          r"file; move it away or give --out another folder")
-    assert entries(out) == ["example1_torques.svg", "old.txt"] and elapsed < REFUSAL_S
+    assert entries(out) == ["example1_torques.svg", "old.txt"]
 
 
 def test_plot_refuses_a_file_as_its_folder(tmp_path):
@@ -416,7 +414,7 @@ def test_plot_with_math_markup_and_escapes_in_the_name(tmp_path):
 def test_hostile_problem_files_are_problem_file_errors(tmp_path, text, pattern):
     problem = tmp_path / "p.toml"
     problem.write_text(text)
-    proc, elapsed = timed(["solve", problem, "--json", tmp_path / "out.json"], timeout=60)
+    proc = run(["solve", problem, "--json", tmp_path / "out.json"], timeout=60)
     assert_refused(proc, pattern)
     assert len(proc.stderr) < 1200
     assert entries(tmp_path) == ["p.toml"]
