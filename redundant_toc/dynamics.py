@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import pinocchio as pin
 
 from .constraints.base import PathDynamics
 from .model.robot import RobotModel
@@ -73,9 +72,8 @@ def dynamics_from_samples(robot: RobotModel, s, q, dq, ddq) -> PathDynamics:
         robot: the arm.
         s: (N,) grid.   q, dq, ddq: (N, n) q, q', q'' on it.
     """
-    rnea, model, data = pin.rnea, robot.model, robot.data
-    zero = np.zeros(q.shape[1])
-    c = np.array([rnea(model, data, qk, zero, zero) for qk in q])
-    a = np.array([rnea(model, data, qk, zero, dqk) for qk, dqk in zip(q, dq)]) - c
-    b = np.array([rnea(model, data, qk, dqk, ddqk) for qk, dqk, ddqk in zip(q, dq, ddq)]) - c
+    zero = np.zeros_like(q)
+    c = robot.rnea_many(q, zero, zero)
+    a = robot.rnea_many(q, zero, dq) - c
+    b = robot.rnea_many(q, dq, ddq) - c
     return PathDynamics(s=np.asarray(s, dtype=float), q=q, dq=dq, ddq=ddq, a=a, b=b, c=c)
