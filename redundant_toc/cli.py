@@ -263,6 +263,109 @@ def _cmd_solve(args) -> int:
     return 0
 
 
+#: folder of ``optimize``'s winner problem file and evaluations table when --out is not given
+OPTIMIZE_OUTPUT_DIR = "redundant_toc_output"
+
+
+def _search_settings(args, problem):
+    """The problem's [search] table with the command line's --space, --budget and --seed."""
+    from .search.settings import MAX_BUDGET, SearchSettings
+
+    settings = problem.search or SearchSettings()
+    given = {k: getattr(args, k) for k in ("space", "budget", "seed") if getattr(args, k) is not None}
+    if "budget" in given and not 1 <= given["budget"] <= MAX_BUDGET:
+        raise OptionError(f"--budget must be in [1, {MAX_BUDGET}]; got {given['budget']}")
+    if "seed" in given and not 0 <= given["seed"] <= 2**31 - 2:
+        raise OptionError(f"--seed must be in [0, {2**31 - 2}]; got {given['seed']}")
+    return replace(settings, **given)
+
+
+def _optimize_files(problem) -> list[str]:
+    stem = Path(problem.source).stem if problem.source is not None else "problem"
+    return [f"{stem}_optimized.toml", f"{stem}_evaluations.csv"]
+
+
+def _cmd_optimize(args) -> int:
+    from .search.executors import make_executor
+
+    def check(inputs, problem):
+        out = _file_options(args, inputs, [("json", "--json", True),
+                                           ("trajectory", "--trajectory", False)])
+        files = [] if problem is None else _optimize_files(problem)
+        out["out"] = check_output_folder(args.out, "--out", inputs, files)
+        return out
+
+    if args.trajectory:  # refuse a bad extension before minutes of searching
+        from .io.trajectory_file import check_trajectory_output
+
+        check_trajectory_output(args.trajectory, TRAJECTORY_RATE_HZ)
+    problem, out = _checked_problem(args.problem, check)
+    settings = _search_settings(args, problem)
+    from .pipeline import build
+    from .search.optimize import search
+    from .search.report import evaluations_csv, summary, verify, winner_toml, write_text
+    from .search.spaces import make_space
+
+    parts = build(problem)
+    space = make_space(problem, parts.robot, parts.task_path, settings)
+    with make_executor(args.workers, args.scheduler) as executor:
+        result = search(space, settings, executor)
+    check_ = verify(result)
+    say = _summary_stream(out["json"])
+    print(format_search(result, check_), file=say)
+    folder = Path(out["out"].given)
+    toml_name, csv_name = _optimize_files(problem)
+    write_text(folder / toml_name, winner_toml(result, check_.problem))
+    write_text(folder / csv_name, evaluations_csv(result))
+    print(f"  wrote             {_text(str(folder / toml_name))} (the winner: redundant-toc "
+          f"solve it to reproduce)", file=say)
+    print(f"  wrote             {_text(str(folder / csv_name))} ({len(result.evaluations)} "
+          f"evaluations)", file=say)
+    if out["json"] is not None:
+        write_json(out["json"].path or "-", summary(result, check_))
+        if not out["json"].is_stdout:
+            print(_wrote(out["json"]), file=say)
+    if out["trajectory"] is not None:
+        from .io.trajectory_file import write_trajectory
+
+        rows = write_trajectory(check_.winner.trajectory, out["trajectory"].given,
+                                TRAJECTORY_RATE_HZ)
+        print(_wrote(out["trajectory"], f" ({rows} samples at {TRAJECTORY_RATE_HZ:g} Hz)"),
+              file=say)
+    return 0
+
+
+def format_search(result, check) -> str:
+    """The human summary of a search and its verified winner."""
+    space, best, base = result.space, result.best, result.baseline
+    refused = sum(not e.feasible for e in result.evaluations)
+    w, b = check.winner.report, check.baseline.report
+    lines = [
+        f"{_text(space.base.name)}: {space.name} search, {space.dim} dimension(s), "
+        f"{result.optimizer}, seed {result.settings.seed}",
+        f"  evaluated         {len(result.evaluations)} candidates on {result.executor} in "
+        f"{result.wall_time_s:.2f} s ({refused} refused"
+        + ("" if not refused else ": " + ", ".join(
+            f"{n} {name}" for name, n in sorted(result.refusals.items()))) + ")",
+        f"  given             {b.duration_s:.6f} s ({b.resolution_method} from the given start"
+        + (")" if base.feasible else f"; refused on the search grid: {base.refusal})"),
+        f"  best              {w.duration_s:.6f} s, {100 * (1 - w.duration_s / b.duration_s):.2f} % "
+        f"shorter (candidate {result.best_index}; {w.grid_points} grid points, "
+        f"{best.duration_s:.6f} s on the search grid of {result.settings.grid_points})",
+        f"  initial angles    {_fmt_vec(check.problem.joint_angles)} rad",
+        f"  max torque ratio  {w.max_torque_ratio:.6f} (checked at 1 kHz)",
+        f"  check (constant limits +/-T): bobrow {check.constant_ours_s:.6f} s, toppra "
+        f"(4000 points) {check.constant_toppra_s:.6f} s, difference "
+        f"{100 * check.toppra_difference:.3f} %",
+    ]
+    if check.simulation is not None:
+        sim = check.simulation
+        lines.append(f"  simulation        open loop (ABA): max joint error "
+                     f"{sim.max_joint_error_rad:.3e} rad, max path deviation "
+                     f"{sim.max_path_deviation_m:.3e} m")
+    return "\n".join(lines)
+
+
 def _folder_option(option: str, given, simulation: bool, replay: bool = False) -> Callable:
     """The check of a ``--out DIR`` option: the folder, and every file it will get."""
 
@@ -633,6 +736,28 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a visual mesh or texture outside the model's own folder or package: "
                      "refuse the replay (default) or draw that link's primitive geometry instead")
     rep.set_defaults(run=_cmd_replay)
+    opt = sub.add_parser("optimize", parents=[common], help="search the redundancy resolution "
+                         "for the shortest time-optimal motion")
+    opt.add_argument("problem", help="problem file (TOML) or a shipped example name")
+    opt.add_argument("--space", choices=("start_configuration", "null_space",
+                                         "obstacle_constants"),
+                     help="override search.space (default: the file's, else null_space)")
+    opt.add_argument("--budget", type=int, metavar="N", help="candidates to evaluate at most "
+                     "(override search.budget, default 200)")
+    opt.add_argument("--seed", type=int, help="the optimizer's seed (override search.seed)")
+    where = opt.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="K", help="evaluate on K local processes "
+                       "(default 1: in this process)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="evaluate on a Dask cluster through its scheduler")
+    opt.add_argument("--json", metavar="OUT.json", help="write the search and its winner as JSON")
+    opt.add_argument("--out", metavar="DIR", default=OPTIMIZE_OUTPUT_DIR,
+                     help="folder of the winner's problem file and the evaluations table "
+                     f"(default ./{OPTIMIZE_OUTPUT_DIR})")
+    opt.add_argument("--trajectory", metavar="OUT", help="write the winner's trajectory "
+                     "(.csv or .npz) at 1 kHz")
+    opt.set_defaults(run=_cmd_optimize)
+
     examples = sub.add_parser("examples", parents=[common], help="list the shipped example problem files")
     examples.set_defaults(run=_cmd_examples)
     insp = sub.add_parser("inspect", parents=[common], help="print an arm's joints, links, "

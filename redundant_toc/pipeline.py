@@ -223,15 +223,19 @@ def check_stated_start(where, robot: RobotModel, start: np.ndarray) -> None:
         )
 
 
-def build(problem: Problem) -> Parts:
+def build(problem: Problem, robot: Optional[RobotModel] = None) -> Parts:
     """Robot, task path, limits and joint path of a problem.
+
+    Args:
+        problem: the problem.
+        robot: its arm when already built (:func:`make_robot` of the same problem).
 
     Raises:
         RedundantTocError: the URDF, joint angles, start point or path are refused.
     """
     where = problem.source or "problem"
     t_load = time.perf_counter()
-    robot = make_robot(problem)
+    robot = make_robot(problem) if robot is None else robot
     load_time = time.perf_counter() - t_load
     if problem.path.kind == JOINT_WAYPOINTS:
         return replace(_build_joint_path(problem, robot), load_time_s=load_time)

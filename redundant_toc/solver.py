@@ -195,6 +195,34 @@ def solve_time_optimal(
                        max_refinements, bar, int(grid_points))
 
 
+def solve_profile(robot: RobotModel, path: JointPath, constraints: Sequence[Constraint],
+                  grid_points: int, options: BobrowOptions = BobrowOptions()):
+    """The phase-plane solution on ``grid_points`` points, not resampled or checked between
+    them: the path dynamics, the holding check, our solver.
+
+    Returns:
+        (PathDynamics, PhasePlaneSolution).
+
+    Raises:
+        TorqueInfeasibleError: the arm cannot be held somewhere on the path, or started or
+            stopped at an end (the joint named).
+        SolverError: the solution is not a positive finite duration.
+    """
+    n = int(grid_points)
+    dyn = compute_path_dynamics(robot, path, path_grid(path, n))
+    check_holding(robot, constraints, dyn.s, dyn.q, dyn.c)
+    try:
+        profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
+    except TorqueInfeasibleError as exc:
+        raise _name_joint(exc, robot, path) from None
+    if not (np.isfinite(profile.duration_s) and profile.duration_s > 0.0):
+        raise SolverError(
+            f"the phase-plane solution has duration {profile.duration_s!r} s on {n} grid "
+            f"points; check the limits"
+        )
+    return dyn, profile
+
+
 def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_refinements,
             bar, requested) -> TimeOptimalResult:
     """The refinement loop of :func:`solve_time_optimal`, one ``bar`` step a pass."""
@@ -203,17 +231,7 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
     for _ in range(max_refinements + 1):
         bar.set_postfix_str(f"{n} grid points", refresh=False)
         t0 = time.perf_counter()
-        dyn = compute_path_dynamics(robot, path, path_grid(path, n))
-        check_holding(robot, constraints, dyn.s, dyn.q, dyn.c)
-        try:
-            profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
-        except TorqueInfeasibleError as exc:
-            raise _name_joint(exc, robot, path) from None
-        if not (np.isfinite(profile.duration_s) and profile.duration_s > 0.0):
-            raise SolverError(
-                f"the phase-plane solution has duration {profile.duration_s!r} s on {n} grid "
-                f"points; check the limits"
-            )
+        dyn, profile = solve_profile(robot, path, constraints, n, options)
         t1 = time.perf_counter()
         trajectory = Trajectory(robot, path, constraints, profile)
         check = trajectory.resample(check_rate(profile.duration_s, check_rate_hz))

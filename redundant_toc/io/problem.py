@@ -31,6 +31,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
+from ..search.settings import SearchSettings, search_from_table
 from .resources import examples_dir
 
 if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file never needs
@@ -63,7 +64,7 @@ TASKS = ("position", "pose")
 _JOINT_PATH_KEYS = ("waypoints", "parameter")
 LIMIT_KINDS = ("constant", "velocity_dependent")
 SOLVERS = ("bobrow", "toppra")
-RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space")
+RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space", "null_space_spline")
 ACCELERATION_FORMS = ("consistent", "minimum_norm")
 GRID_POINTS_RANGE = (10, 200_000)
 #: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
@@ -114,8 +115,19 @@ _SCHEMA: dict[str, Any] = {
         "conditioning_threshold": float,
         "search_budget": int,
         "objectives": list,
+        "coefficients": list,
     },
     "obstacles": list,
+    "search": {
+        "space": str,
+        "budget": int,
+        "seed": int,
+        "optimizer": str,
+        "grid_points": int,
+        "control_points": int,
+        "coefficient_bound": float,
+        "clearance_margin": float,
+    },
 }
 
 #: keys of one [[obstacles]] table
@@ -187,8 +199,11 @@ class Problem:
         resolution: options of the pseudoinverse resolution (``ResolutionOptions`` fields).
         resolution_method: "pseudoinverse", "inverse_function" or "null_space".
         avoidance: options of the obstacle-avoiding resolutions (null_space_gain,
-            conditioning_threshold, search_budget) that the file sets.
+            conditioning_threshold, search_budget) that the file sets, and the coefficients
+            (m, n) of ``null_space_spline`` in rad/m.
         obstacles: the [[obstacles]] tables.
+        search: the [search] table (the time-optimal redundancy search of ``optimize``), or
+            None without one.
     """
 
     name: str
@@ -211,6 +226,7 @@ class Problem:
     resolution_method: str = "pseudoinverse"
     avoidance: dict = field(default_factory=dict)
     obstacles: tuple[Obstacle, ...] = ()
+    search: Optional[SearchSettings] = None
 
     @property
     def folder(self) -> Optional[Path]:
@@ -465,6 +481,8 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
 
     if "objectives" in rtab:
         avoidance["objectives"] = _objectives(rtab["objectives"], where, method)
+    if "coefficients" in rtab or method == "null_space_spline":
+        avoidance["coefficients"] = _coefficients(rtab, where, method, len(q0))
     obstacles = _obstacles(data.get("obstacles", []), where, dim)
     if method == "inverse_function" and not obstacles:
         raise ProblemFileError(
@@ -512,7 +530,32 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         resolution_method=method,
         avoidance=avoidance,
         obstacles=obstacles,
+        search=search_from_table(data["search"], where) if "search" in data else None,
     )
+
+
+def _coefficients(rtab: dict, where: str, method: str, joints: int) -> tuple:
+    """redundancy.coefficients: (m, n) numbers, rad/m, of method = "null_space_spline"."""
+    if method != "null_space_spline":
+        raise ProblemFileError(
+            f"{where}: redundancy.coefficients belong to method = \"null_space_spline\"; the "
+            f"{method} resolution takes none"
+        )
+    raw = rtab.get("coefficients")
+    if raw is None:
+        raise ProblemFileError(
+            f"{where}: redundancy.method = \"null_space_spline\" needs redundancy.coefficients, "
+            f"a list of at least 4 rows of {joints} numbers (rad/m), the control points of the "
+            f"null-space rate z(s)"
+        )
+    if not isinstance(raw, list) or len(raw) < 4 or len(raw) > 1000:
+        raise ProblemFileError(
+            f"{where}: redundancy.coefficients must be a list of 4 to 1000 rows (control points) "
+            f"of {joints} numbers; got {_show(raw)}"
+        )
+    rows = tuple(_vector(row, where, f"redundancy.coefficients[{k}]", joints)
+                 for k, row in enumerate(raw))
+    return rows
 
 
 def _task(robot: dict, where: str) -> tuple[str, tuple[int, ...]]:

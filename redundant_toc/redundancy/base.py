@@ -10,11 +10,13 @@ derivative of the same q' along the path.
 
 from __future__ import annotations
 
+import functools
 from abc import abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
+from scipy.integrate import OdeSolution
 
 from ..errors import (
     JointLimitError,
@@ -262,14 +264,20 @@ def integrate_rates(
     guards: Sequence[Guard],
     options: ResolutionOptions,
     explain_failure: Optional[Callable[[float, np.ndarray], None]] = None,
+    breakpoints: Sequence[float] = (),
 ):
     """Integrate q' = rate(s, q) from q0 over [0, length] with DOP853 and dense output.
 
     ``explain_failure(s, q)``, when given, may raise a more precise error where the integrator
     gives up (a step size collapse) before the generic one is raised.
 
+    ``breakpoints`` (m, inside (0, length)) are where the rate is less smooth in s (a spline's
+    knots): the integration restarts there instead of stepping across, so that its error
+    estimate holds (a step across a jump of the rate's second derivative costs the 8th-order
+    method about three digits).
+
     Returns:
-        scipy's dense ``OdeSolution`` of q(s).
+        scipy's dense ``OdeSolution`` of q(s) over [0, length] (the pieces joined).
 
     Raises:
         WorkspaceError: the path leaves the arm's reach.
@@ -290,10 +298,38 @@ def integrate_rates(
 
         event.terminal = True
         events.append(event)
+    length = float(task_path.length)
+    inner = sorted(float(b) for b in breakpoints if 0.0 < b < length)
+    ends = [0.0] + inner + [length]
+    pieces, q_start, evaluations = [], q0, 0
+    for lo, hi in zip(ends[:-1], ends[1:]):
+        sol = _integrate_piece(robot, task_path, rate, (lo, hi), q_start, events, options,
+                               explain_failure, MAX_RATE_EVALUATIONS - evaluations)
+        evaluations += sol.nfev
+        for guard, s_hit, q_hit in zip(guards, sol.t_events, sol.y_events):
+            if s_hit.size:
+                _refuse(guard, float(s_hit[0]), q_hit[0])
+        if sol.status != 0:
+            if explain_failure is not None:
+                explain_failure(float(sol.t[-1]), sol.y[:, -1])
+            raise SingularConfigurationError(
+                f"the joint path integration failed at s = {sol.t[-1]:.4f} m, "
+                f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
+            )
+        pieces.append(sol.sol)
+        q_start = sol.y[:, -1]
+    if len(pieces) == 1:
+        return pieces[0]
+    ts = np.concatenate([pieces[0].ts] + [piece.ts[1:] for piece in pieces[1:]])
+    return OdeSolution(ts, [f for piece in pieces for f in piece.interpolants])
+
+
+def _integrate_piece(robot, task_path, rate, span, q_start, events, options, explain_failure,
+                     budget):
+    """One DOP853 integration over ``span`` on a budget of ``budget`` rate evaluations."""
     try:
-        sol = integrate_budgeted(
-            rate, (0.0, task_path.length), q0, options.rtol, options.atol, events,
-            MAX_RATE_EVALUATIONS,
+        return integrate_budgeted(
+            rate, span, q_start, options.rtol, options.atol, events, max(budget, 1),
         )
     except BudgetExceeded as crawl:
         s_at, q_at = crawl.t, crawl.y
@@ -307,17 +343,6 @@ def integrate_rates(
             f"singularity, or stiff [redundancy] gains); change the path, the initial joint "
             f"angles or the gains"
         ) from None
-    for guard, s_hit, q_hit in zip(guards, sol.t_events, sol.y_events):
-        if s_hit.size:
-            _refuse(guard, float(s_hit[0]), q_hit[0])
-    if sol.status != 0:
-        if explain_failure is not None:
-            explain_failure(float(sol.t[-1]), sol.y[:, -1])
-        raise SingularConfigurationError(
-            f"the joint path integration failed at s = {sol.t[-1]:.4f} m, "
-            f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
-        )
-    return sol.sol
 
 
 def max_orientation_error(robot, task_path, s: np.ndarray, q: np.ndarray) -> float:
@@ -353,9 +378,13 @@ class ResolvedJointPath(JointPath):
         self.max_orientation_error_rad = None
         if robot.task == "pose":
             self.max_orientation_error_rad = max_orientation_error(robot, task_path, grid, q)
-        self.min_singular_value = float(
-            min(np.linalg.svd(robot.jacobian(qi), compute_uv=False)[-1] for qi in q)
-        )
+        self._check_q = q
+
+    @functools.cached_property
+    def min_singular_value(self) -> float:
+        """Smallest sigma_min(J) on the check grid, m/rad (computed when first asked)."""
+        J = np.array([self.robot.jacobian(qi) for qi in self._check_q])
+        return float(np.linalg.svd(J, compute_uv=False)[:, -1].min())
 
     @property
     def length(self) -> float:

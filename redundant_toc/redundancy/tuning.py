@@ -84,12 +84,19 @@ class TuningResult:
         }
 
 
-class _Space:
-    """The searched constants as a vector x in [0, 1]^d and back to obstacles."""
+class ConstantSpace:
+    """The searched constants as a vector x in [0, 1]^d and back to obstacles.
 
-    def __init__(self, obstacles: Sequence[Obstacle], links: int) -> None:
+    Args:
+        obstacles: the obstacles; the constants that are None are searched.
+        links: number of link end points (n).
+        P0: (n + 1, dim) the chain's points at q0, m (they size beta, see :meth:`F_scale`).
+    """
+
+    def __init__(self, obstacles: Sequence[Obstacle], links: int, P0: np.ndarray) -> None:
         self.obstacles = tuple(obstacles)
         self.links = links
+        self.P0 = np.asarray(P0, dtype=float)
         self.slots: list[tuple[int, str]] = []  # (obstacle index, "weights"|"powers"|"beta")
         beta_taken = False
         for k, obs in enumerate(obstacles):
@@ -111,8 +118,16 @@ class _Space:
                 names[k].append("beta (set to 0: only the sum over obstacles matters)")
         return tuple(tuple(x) for x in names)
 
-    def decode(self, x: np.ndarray, F_scale, length: float) -> tuple[Obstacle, ...]:
-        """Obstacles with the constants of x; ``F_scale(obstacles) -> F_s`` sizes beta."""
+    def F_scale(self, obstacles: Sequence[Obstacle]) -> float:
+        """F_s = sum over obstacles and link end points of |alpha_i| d_i(q0)^a_i (> 0)."""
+        total = 0.0
+        for obs in obstacles:
+            dist = np.linalg.norm(self.P0[1:] - np.asarray(obs.center), axis=1)
+            total += float(np.sum(np.abs(obs.weights) * dist ** np.asarray(obs.powers)))
+        return max(total, 1e-9)
+
+    def decode(self, x: np.ndarray, length: float) -> tuple[Obstacle, ...]:
+        """Obstacles with the constants of x (beta sized by :meth:`F_scale`, L = ``length``)."""
         x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
         values: dict[tuple[int, str], tuple] = {}
         pos = 0
@@ -136,9 +151,28 @@ class _Space:
         for k, what in self.slots:
             if what == "beta":
                 b1, b2 = values[(k, what)]
-                scale = F_scale(out)
+                scale = self.F_scale(out)
                 out[k] = replace(out[k], beta=(b1 * scale / length, b2 * scale / length**2))
         return tuple(out)
+
+    def encode(self, obstacles: Sequence[Obstacle], length: float) -> np.ndarray:
+        """x of obstacles whose constants are all given (clipped into the box: weights to
+        [-1, 1], powers to [1/4, 3], beta to +/- F_s / L and F_s / L^2); the betas of all
+        obstacles go, summed, into the one beta slot."""
+        lo, hi = _LOG2_POWER
+        beta = np.sum([obs.beta for obs in obstacles], axis=0)
+        scale = self.F_scale(obstacles)
+        x = []
+        for k, what in self.slots:
+            obs = obstacles[k]
+            if what == "weights":
+                x += list((np.asarray(obs.weights) + 1.0) / 2.0)
+            elif what == "powers":
+                x += list((np.log2(np.abs(obs.powers)) - lo) / (hi - lo))
+            else:
+                x += [(beta[0] * length / scale + 1.0) / 2.0,
+                      (beta[1] * length**2 / scale + 1.0) / 2.0]
+        return np.clip(np.array(x), 0.0, 1.0)
 
     def encode_rule(self, signs: Sequence[float]) -> np.ndarray:
         """x of the source's rule: alpha = signs, a = 1, beta = 0 in every searched slot."""
@@ -190,26 +224,18 @@ def tune_obstacle_constants(
     """
     start = time.perf_counter()
     obstacles = tuple(obstacles)
-    space = _Space(obstacles, chain.links)
+    space = ConstantSpace(obstacles, chain.links, chain.points(q0))
     if space.dim == 0:
         raise ValueError("nothing to search: every obstacle gives weights, powers and beta")
     budget = max(int(budget), 8)
     search_options = replace(options, rtol=max(options.rtol, 1e-8), atol=max(options.atol, 1e-10))
     s_grid = np.linspace(0.0, task_path.length, grid_points)
-    P0 = chain.points(q0)
-
-    def F_scale(obs_list):
-        total = 0.0
-        for obs in obs_list:
-            dist = np.linalg.norm(P0[1:] - np.asarray(obs.center), axis=1)
-            total += float(np.sum(np.abs(obs.weights) * dist ** np.asarray(obs.powers)))
-        return max(total, 1e-9)
 
     failed = 0
 
     def score(x) -> float:
         nonlocal failed
-        candidate = space.decode(x, F_scale, task_path.length)
+        candidate = space.decode(x, task_path.length)
         try:
             jp = resolve_inverse_function(
                 robot, task_path, q0, candidate, search_options, conditioning_threshold,
@@ -271,5 +297,5 @@ def tune_obstacle_constants(
             f"give weights, powers and beta by hand, raise [redundancy] search_budget, or use "
             f"method = \"null_space\""
         )
-    chosen = space.decode(best_x, F_scale, task_path.length)
+    chosen = space.decode(best_x, task_path.length)
     return TuningResult(chosen, best, done, failed, space.searched(), time.perf_counter() - start)

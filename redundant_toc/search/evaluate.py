@@ -1,0 +1,140 @@
+"""One candidate of the search: its problem, its joint path, its time-optimal duration.
+
+:func:`evaluate` is what the workers run. It is a plain function of picklable arguments (the
+space, which carries the problem, the settings and x), so that a local process pool and a Dask
+cluster run the very same code; a worker builds the arm once and keeps it
+(:data:`_ROBOTS`). A candidate is feasible when its joint path is built (the path tracked, every
+joint in range, away from singularities, no link on an obstacle), its links keep
+``clearance_margin`` from every obstacle, and the time-optimal solve succeeds with every torque
+within its limits (the arm can be held along the whole path); otherwise the refusal's class and
+message are recorded and the candidate is never chosen. A candidate's duration is the
+phase-plane solution on the search grid, within its limits at every grid point; the winner is
+re-solved on the problem's own grid and checked at 1 kHz (:mod:`.report`).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import RedundantTocError
+from .settings import SearchSettings
+
+#: a candidate whose tracking error exceeds this is infeasible, m
+TRACKING_TOLERANCE_M = 1e-6
+#: arms kept per worker thread (a Dask worker runs several threads; an arm's Pinocchio data is
+#: not shared between them), by the problem's robot keys
+_LOCAL = threading.local()
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """What one candidate gave.
+
+    Attributes:
+        x: (d,) its coordinates.
+        duration_s: its time-optimal duration on the search grid, s (nan when infeasible).
+        refusal: the class of the refusal ("" when feasible).   message: its message.
+        min_clearance_m: smallest clearance from any obstacle, m (nan without obstacles or
+            before the joint path exists).
+        wall_time_s: the evaluation's wall time, s (recorded only; the search never uses it).
+    """
+
+    x: tuple[float, ...]
+    duration_s: float
+    refusal: str = ""
+    message: str = ""
+    min_clearance_m: float = math.nan
+    wall_time_s: float = 0.0
+
+    @property
+    def feasible(self) -> bool:
+        return not self.refusal
+
+
+class ClearanceMarginError(RedundantTocError):
+    """A candidate's links come closer to an obstacle than the search's clearance margin."""
+
+
+class TrackingError(RedundantTocError):
+    """A candidate's joint path leaves the task path by more than the tracking tolerance."""
+
+
+def robot_for(problem):
+    """The problem's arm, built once per worker thread."""
+    from ..pipeline import make_robot
+
+    robots = _LOCAL.__dict__.setdefault("robots", {})
+    key = (problem.urdf, str(problem.folder), problem.tip_frame, problem.task_axes, problem.task,
+           problem.locked_joints, problem.link_radii)
+    if key not in robots:
+        robots[key] = make_robot(problem)
+    return robots[key]
+
+
+def candidate_parts(space, x, robot):
+    """The problem of x, its parts (:func:`~redundant_toc.pipeline.build`) and clearance (m).
+
+    Raises:
+        RedundantTocError: the candidate is infeasible before any timing.
+    """
+    from ..pipeline import build
+
+    problem = space.problem(np.asarray(x, dtype=float))
+    parts = build(problem, robot=robot)
+    clearance = math.nan
+    if parts.avoidance is not None and parts.avoidance.clearance is not None:
+        clearance = float(parts.avoidance.clearance.min_clearance_m)
+    error = getattr(parts.joint_path, "max_task_error_m", 0.0)
+    if error > TRACKING_TOLERANCE_M:
+        raise TrackingError(
+            f"the joint path leaves the task path by {error:.3g} m (tolerance "
+            f"{TRACKING_TOLERANCE_M:g} m)"
+        )
+    return problem, parts, clearance
+
+
+def evaluate(space, settings: SearchSettings, x) -> Evaluation:
+    """Build and time the candidate x of ``space`` (a worker's whole job)."""
+    from ..solver import solve_profile
+
+    t0 = time.perf_counter()
+    x = tuple(float(v) for v in np.asarray(x, dtype=float).ravel())
+    clearance = math.nan
+    try:
+        robot = robot_for(space.base)
+        _, parts, clearance = candidate_parts(space, x, robot)
+        if clearance < settings.clearance_margin:
+            raise ClearanceMarginError(
+                f"a link comes within {clearance:.4f} m of an obstacle, below the margin "
+                f"{settings.clearance_margin:g} m"
+            )
+        _, profile = solve_profile(robot, parts.joint_path, parts.constraints,
+                                   settings.grid_points)
+        duration = float(profile.duration_s)
+    except RedundantTocError as exc:
+        return Evaluation(x, math.nan, type(exc).__name__, _short(str(exc)), clearance,
+                          time.perf_counter() - t0)
+    return Evaluation(x, duration, "", "", clearance, time.perf_counter() - t0)
+
+
+def _short(text: str, limit: int = 300) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def penalty(e: Evaluation, reference_s: Optional[float], x0, scale) -> float:
+    """The objective value of an infeasible candidate: above every feasible duration (ten times
+    the given problem's), growing with the distance from the given problem's x0 so that the
+    optimizer is led back toward admissible ground; a feasible candidate's value is its
+    duration."""
+    if e.feasible:
+        return e.duration_s
+    ref = reference_s if reference_s is not None and math.isfinite(reference_s) else 1.0
+    dist = float(np.linalg.norm((np.asarray(e.x) - x0) / scale))
+    return 10.0 * ref * (1.0 + dist)

@@ -1,0 +1,117 @@
+"""What a time-optimal redundancy search is asked to do: the ``[search]`` table of a problem file.
+
+Kept free of numerical imports so that the problem-file reader can check the table without
+loading the search itself.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+from ..errors import ProblemFileError
+
+#: the search spaces (docs/theory.md §15)
+SPACES = ("start_configuration", "null_space", "obstacle_constants")
+#: the optimizers: CMA-ES (the ``cma`` package) and scipy's differential evolution
+OPTIMIZERS = ("cma", "differential_evolution")
+
+#: default number of candidate motions evaluated (the pseudoinverse one included)
+DEFAULT_BUDGET = 200
+#: grid of the path coefficients on which a candidate's duration is computed; the shipped
+#: examples' durations agree with the converged ones to about 1e-6 at this grid
+DEFAULT_SEARCH_GRID = 200
+#: control points of each joint's null-space rate z_i(s), a clamped cubic B-spline
+DEFAULT_CONTROL_POINTS = 4
+#: bound of the null-space coefficients, rad/m (joint rate per metre of path)
+DEFAULT_COEFFICIENT_BOUND = 2.0
+#: bounds of the null-space gain searched with method = "null_space", rad^2/m
+GAIN_BOUNDS = (0.1, 30.0)
+#: largest budget a problem file or the command line may ask for
+MAX_BUDGET = 100_000
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """How to search.
+
+    Attributes:
+        space: one of :data:`SPACES`.
+        budget: candidate motions evaluated at most (the pseudoinverse one included).
+        seed: seed of the optimizer; the same seed gives the same search on any number of
+            workers.
+        optimizer: one of :data:`OPTIMIZERS`, or None (CMA-ES, or differential evolution when
+            the space has one dimension, which CMA-ES does not handle).
+        grid_points: grid of each candidate's time-optimal solve.
+        control_points: control points of each z_i(s) (``null_space``).
+        coefficient_bound: |coefficient| bound of z(s), rad/m (``null_space``).
+        clearance_margin: a candidate whose links come closer than this to an obstacle is
+            infeasible, m.
+    """
+
+    space: str = "null_space"
+    budget: int = DEFAULT_BUDGET
+    seed: int = 0
+    optimizer: Optional[str] = None
+    grid_points: int = DEFAULT_SEARCH_GRID
+    control_points: int = DEFAULT_CONTROL_POINTS
+    coefficient_bound: float = DEFAULT_COEFFICIENT_BOUND
+    clearance_margin: float = 0.0
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _integer(table: dict, key: str, where: str, lo: int, hi: int, what: str) -> Optional[int]:
+    if key not in table:
+        return None
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ProblemFileError(
+            f"{where}: search.{key} must be an integer in [{lo}, {hi}] ({what}); got {value!r}"
+        )
+    return value
+
+
+def _real(table: dict, key: str, where: str, lo: float, hi: float, what: str) -> Optional[float]:
+    if key not in table:
+        return None
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            math.isfinite(value) and lo <= value <= hi):
+        raise ProblemFileError(
+            f"{where}: search.{key} must be a number in [{lo:g}, {hi:g}] ({what}); got {value!r}"
+        )
+    return float(value)
+
+
+def search_from_table(table, where: str) -> SearchSettings:
+    """The settings of a problem file's [search] table (its keys already known to be allowed).
+
+    Raises:
+        ProblemFileError: a value of the wrong type or out of range, naming the key.
+    """
+    if not isinstance(table, dict):
+        raise ProblemFileError(f"{where}: [search] must be a table")
+    given: dict = {}
+    for key, choices in (("space", SPACES), ("optimizer", OPTIMIZERS)):
+        if key in table:
+            if table[key] not in choices:
+                raise ProblemFileError(
+                    f"{where}: search.{key} must be one of {', '.join(map(repr, choices))}; got "
+                    f"{table[key]!r}"
+                )
+            given[key] = table[key]
+    checks = {
+        "budget": _integer(table, "budget", where, 1, MAX_BUDGET, "candidates evaluated"),
+        "seed": _integer(table, "seed", where, 0, 2**31 - 2, "the optimizer's seed"),
+        "grid_points": _integer(table, "grid_points", where, 10, 200_000,
+                                "grid of each candidate's solve"),
+        "control_points": _integer(table, "control_points", where, 4, 64,
+                                   "control points of each z_i(s)"),
+        "coefficient_bound": _real(table, "coefficient_bound", where, 1e-6, 1e3, "rad/m"),
+        "clearance_margin": _real(table, "clearance_margin", where, 0.0, 1e3, "m"),
+    }
+    given.update({k: v for k, v in checks.items() if v is not None})
+    return SearchSettings(**given)
