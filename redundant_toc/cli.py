@@ -267,17 +267,16 @@ def _cmd_solve(args) -> int:
 OPTIMIZE_OUTPUT_DIR = "redundant_toc_output"
 
 
-def _search_settings(args, problem):
-    """The problem's [search] table with the command line's --space, --budget and --seed."""
-    from .search.settings import MAX_BUDGET, SearchSettings
+def _search_options(args) -> dict:
+    """The command line's --space, --budget and --seed, checked."""
+    from .search.settings import MAX_BUDGET
 
-    settings = problem.search or SearchSettings()
     given = {k: getattr(args, k) for k in ("space", "budget", "seed") if getattr(args, k) is not None}
     if "budget" in given and not 1 <= given["budget"] <= MAX_BUDGET:
         raise OptionError(f"--budget must be in [1, {MAX_BUDGET}]; got {given['budget']}")
     if "seed" in given and not 0 <= given["seed"] <= 2**31 - 2:
         raise OptionError(f"--seed must be in [0, {2**31 - 2}]; got {given['seed']}")
-    return replace(settings, **given)
+    return given
 
 
 def _optimize_files(problem) -> list[str]:
@@ -287,48 +286,52 @@ def _optimize_files(problem) -> list[str]:
 
 def _cmd_optimize(args) -> int:
     from .search.executors import make_executor
+    from .search.settings import SearchSettings
 
-    def check(inputs, problem):
-        out = _file_options(args, inputs, [("json", "--json", True),
-                                           ("trajectory", "--trajectory", False)])
-        files = [] if problem is None else _optimize_files(problem)
-        out["out"] = check_output_folder(args.out, "--out", inputs, files)
-        return out
-
+    given = _search_options(args)
     if args.trajectory:  # refuse a bad extension before minutes of searching
         from .io.trajectory_file import check_trajectory_output
 
         check_trajectory_output(args.trajectory, TRAJECTORY_RATE_HZ)
-    problem, out = _checked_problem(args.problem, check)
-    settings = _search_settings(args, problem)
-    from .pipeline import build
-    from .search.optimize import search
-    from .search.report import evaluations_csv, summary, verify, winner_toml, write_text
-    from .search.spaces import make_space
 
-    parts = build(problem)
-    space = make_space(problem, parts.robot, parts.task_path, settings)
-    with make_executor(args.workers, args.scheduler) as executor:
+    def check(inputs, problem):
+        out = _file_options(args, inputs, [("json", "--json", True),
+                                           ("trajectory", "--trajectory", False)])
+        if problem is not None:
+            out["out"] = check_output_folder(args.out, "--out", inputs, _optimize_files(problem))
+        return out
+
+    with make_executor(args.workers, args.scheduler) as executor:  # a Dask address: checked now
+        problem, out = _checked_problem(args.problem, check)
+        settings = replace(problem.search or SearchSettings(), **given)
+        from .pipeline import build
+        from .search.optimize import search
+        from .search.spaces import make_space
+
+        parts = build(problem)
+        space = make_space(problem, parts.robot, parts.task_path, settings)
         result = search(space, settings, executor)
-    check_ = verify(result)
+    from .search.report import evaluations_csv, summary, verify, winner_toml, write_text
+
+    verified = verify(result)
     say = _summary_stream(out["json"])
-    print(format_search(result, check_), file=say)
+    print(format_search(result, verified), file=say)
     folder = Path(out["out"].given)
     toml_name, csv_name = _optimize_files(problem)
-    write_text(folder / toml_name, winner_toml(result, check_.problem))
+    write_text(folder / toml_name, winner_toml(result, verified.problem))
     write_text(folder / csv_name, evaluations_csv(result))
     print(f"  wrote             {_text(str(folder / toml_name))} (the winner: redundant-toc "
           f"solve it to reproduce)", file=say)
     print(f"  wrote             {_text(str(folder / csv_name))} ({len(result.evaluations)} "
           f"evaluations)", file=say)
     if out["json"] is not None:
-        write_json(out["json"].path or "-", summary(result, check_))
+        write_json(out["json"].path or "-", summary(result, verified))
         if not out["json"].is_stdout:
             print(_wrote(out["json"]), file=say)
     if out["trajectory"] is not None:
         from .io.trajectory_file import write_trajectory
 
-        rows = write_trajectory(check_.winner.trajectory, out["trajectory"].given,
+        rows = write_trajectory(verified.winner.trajectory, out["trajectory"].given,
                                 TRAJECTORY_RATE_HZ)
         print(_wrote(out["trajectory"], f" ({rows} samples at {TRAJECTORY_RATE_HZ:g} Hz)"),
               file=say)
@@ -358,6 +361,9 @@ def format_search(result, check) -> str:
         f"(4000 points) {check.constant_toppra_s:.6f} s, difference "
         f"{100 * check.toppra_difference:.3f} %",
     ]
+    if w.min_clearance_m is not None:
+        lines.append(f"  min clearance     {w.min_clearance_m:.4f} m (given: "
+                     f"{b.min_clearance_m:.4f} m; margin {result.settings.clearance_margin:g} m)")
     if check.simulation is not None:
         sim = check.simulation
         lines.append(f"  simulation        open loop (ABA): max joint error "

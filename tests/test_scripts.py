@@ -26,6 +26,8 @@ RUNS = {
                            "--toppra-grids", "300"],
     "obstacle_figures.py": ["example3", "--methods", "pseudoinverse", "--toppra-grid", "200",
                             "--grid-points", "200"],
+    "search_results.py": ["--cases", "example1:start_configuration", "--budget", "12",
+                          "--no-parallel"],
     "panda_results.py": ["--examples", "panda_line", "--grid-points", "200", "--toppra-grids",
                          "300", "--repeats", "1"],
 }

@@ -530,7 +530,8 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         resolution_method=method,
         avoidance=avoidance,
         obstacles=obstacles,
-        search=search_from_table(data["search"], where) if "search" in data else None,
+        search=(search_from_table(_table(data, "search", where, required=False), where)
+                if "search" in data else None),
     )
 
 

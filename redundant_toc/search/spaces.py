@@ -9,7 +9,8 @@ file and ``solve`` reproduces it exactly. Each space contains the problem as giv
   pseudoinverse, or the obstacle-avoiding one). x0 = 0 is the given start.
 - ``null_space``: the start fixed, q' = J^+ u + (I - J^+ J) z(s) with z(s) a clamped cubic
   B-spline of ``control_points`` coefficients per joint, each in +/- ``coefficient_bound`` rad/m
-  (redundancy method ``null_space_spline``); x0 = 0 is the pseudoinverse.
+  (redundancy method ``null_space_spline``, which replaces the problem's method; obstacles are
+  kept, their clearance measured); x0 = 0 is the pseudoinverse.
 - ``obstacle_constants``: with method ``inverse_function``, the weights alpha_i in [-1, 1], the
   powers a_i in [1/4, 3] (log scale) and beta of every obstacle (only the sum of the betas over
   obstacles matters, so one pair is searched); with method ``null_space``, log10 of the gain in
@@ -173,12 +174,6 @@ def make_space(problem: Problem, robot, task_path, settings: SearchSettings) -> 
     if settings.space == "start_configuration":
         return StartConfigurationSpace(problem, robot, task_path)
     if settings.space == "null_space":
-        if problem.resolution_method not in ("pseudoinverse", "null_space_spline"):
-            raise ProblemFileError(
-                f"{where}: search.space = \"null_space\" replaces the resolution by a searched "
-                f"null-space motion, but redundancy.method is {problem.resolution_method!r}; use "
-                f"space = \"obstacle_constants\" to search its constants, or drop the method"
-            )
         return NullSpaceSpace(problem, robot, settings)
     if problem.resolution_method not in ("inverse_function", "null_space") or (
             problem.resolution_method == "inverse_function" and not problem.obstacles):
