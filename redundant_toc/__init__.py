@@ -9,7 +9,8 @@ The package's stages, in the order data flows (one subpackage or module each):
   or in space; pose paths with an orientation) and joint paths q(s) (the :class:`JointPath`
   contract, waypoint splines, any callable);
 - ``redundancy``: task path -> joint path (pseudoinverse, null-space obstacle avoidance, the
-  inverse-kinematic function); ``obstacles``: obstacle circles and clearance;
+  inverse-kinematic function, a self-motion prescribed by a B-spline); ``obstacles``: obstacle
+  circles and clearance;
 - ``dynamics``: the path coefficients a(s), b(s), c(s) on a grid;
 - ``constraints``: torque, joint-velocity and joint-acceleration limits, and the base class of a
   user's own, each turning the path into phase-plane rows;
@@ -41,6 +42,8 @@ _EXPORTS = {
     "CallableJointPath": "paths.joint",
     # redundancy resolution
     "resolve": "redundancy.resolve",
+    "resolve_null_space_spline": "redundancy.null_space_spline",
+    "NullSpaceSpline": "redundancy.null_space_spline",
     "ResolutionOptions": "redundancy.base",
     "Obstacle": "obstacles.obstacle",
     # constraints

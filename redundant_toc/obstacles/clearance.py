@@ -246,9 +246,12 @@ def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], me
         return
     obs = obstacles[worst.obstacle - 1]
     if not inverse_function:
-        advice = {"pseudoinverse": "use [redundancy] method = \"null_space\"",
-                  "null_space": "raise [redundancy] null_space_gain or add \"joint_range\" to "
-                                "redundancy.objectives"}.get(method, "use another resolution")
+        advice = {
+            "pseudoinverse": "use [redundancy] method = \"null_space\"",
+            "null_space": "raise [redundancy] null_space_gain or add \"joint_range\" to "
+                          "redundancy.objectives",
+            "null_space_spline": "change the null-space spline coefficients",
+        }.get(method, "use another resolution")
         raise CollisionError(
             f"the {method} joint path collides: {worst.link} enters obstacle {worst.obstacle} "
             f"({obs.describe()}) by {-worst.clearance_m:.4f} m at s = {worst.s_m:.4f} m, "
@@ -260,6 +263,7 @@ def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], me
         "inverse_function": "omit the obstacles' weights, powers and beta to have them found, "
         "change them, or use [redundancy] method = \"null_space\"",
         "null_space": "raise [redundancy] null_space_gain or use method = \"inverse_function\"",
+        "null_space_spline": "change the null-space spline coefficients",
     }.get(method, "use another redundancy resolution")
     raise CollisionError(
         f"the {method} joint path collides: {worst.link} enters obstacle {worst.obstacle} "

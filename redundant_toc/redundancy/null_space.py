@@ -28,11 +28,14 @@ With y = (J J^T)^{-1} (u - J z), q' = J^T y + z and its consistent derivative al
 which satisfies J q'' + J' q' = u'; z' = k (grad H)' with
 (grad H)' = sum [(grad d)'/d - grad d (grad d . q')/d^2]. z' jumps where a segment's closest
 point reaches or leaves a joint (the clamp of :mod:`.clearance`), so q'' can jump there.
+
+:func:`null_space_rate` and :func:`null_space_rates` hold this algebra for any z(s, q); the
+self-motion prescribed along the path by a B-spline (:mod:`.null_space_spline`) uses them too.
 """
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 
@@ -53,6 +56,53 @@ NEAR_CONTACT_M = 0.02
 
 #: the objectives the self-motion can climb
 OBJECTIVES = ("clearance", "joint_range")
+
+
+def _task_rate(robot, task_path, correction_gain, s, q, z):
+    """v, J, J J^T, y = (J J^T)^{-1} (u - J z) and q' = J^T y + z at (s, q), for z (n,)."""
+    fk, J, _ = robot.kinematics(q)
+    v = task_path.tangent(s)
+    u = v + correction_gain * robot.task_error(task_path, s, q, fk)
+    JJt = J @ J.T
+    y = np.linalg.solve(JJt, u - J @ z)
+    return v, J, JJt, y, J.T @ y + z
+
+
+def null_space_rate(robot, task_path, correction_gain: float, s: float, q: np.ndarray,
+                    z: Callable[[float, np.ndarray], np.ndarray]) -> np.ndarray:
+    r"""q' = J^+ u + (I - J^+ J) z(s, q), u = v + K e(s, q): the rate of every null-space
+    resolution (rad/m).
+
+    Args:
+        robot: the arm.   task_path: r(s).   correction_gain: K, 1/m.
+        s: path parameter, m.   q: (n,) joint angles, rad.
+        z: (s, q) -> (n,) the self-motion term, rad/m.
+    """
+    return _task_rate(robot, task_path, correction_gain, s, q, z(s, q))[-1]
+
+
+def null_space_rates(
+    robot, task_path, correction_gain: float, s: float, q: np.ndarray,
+    z: Callable[[float, np.ndarray], np.ndarray],
+    dz: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""q' (rad/m) of :func:`null_space_rate` and its consistent derivative q'' (rad/m^2).
+
+    With y = (J J^T)^{-1} (u - J z), q' = J^T y + z and
+    q'' = J'^T y + J^T y' + z', y' = (J J^T)^{-1} (u' - J' z - J z' - (J' J^T + J J'^T) y),
+    u' = w + K (v - J q'), so that J q'' + J' q' = u'.
+
+    Args:
+        robot, task_path, correction_gain, s, q, z: as :func:`null_space_rate`.
+        dz: (s, q, q') -> (n,) z' = dz/ds along the path, rad/m^2.
+    """
+    zq = z(s, q)
+    v, J, JJt, y, dq = _task_rate(robot, task_path, correction_gain, s, q, zq)
+    _, _, dJ = robot.kinematics(q, dq)
+    dzq = dz(s, q, dq)
+    du = task_path.curvature(s) + correction_gain * (v - J @ dq)
+    dy = np.linalg.solve(JJt, du - dJ @ zq - J @ dzq - (dJ @ J.T + J @ dJ.T) @ y)
+    return dq, dJ.T @ y + J.T @ dy + dzq
 
 
 class ClearancePotential:
@@ -193,19 +243,12 @@ class NullSpaceJointPath(ResolvedJointPath):
         self.gain = float(gain)
 
     def _rates(self, s, q):
-        K, k = self.options.correction_gain, self.gain
-        path, robot = self.task_path, self.robot
-        v, w = path.tangent(s), path.curvature(s)
-        fk, J, _ = robot.kinematics(q)
-        z = k * self.objective.gradient(q)[0]
-        JJt = J @ J.T
-        y = np.linalg.solve(JJt, v + K * robot.task_error(path, s, q, fk) - J @ z)
-        dq = J.T @ y + z
-        _, _, dJ = robot.kinematics(q, dq)
-        dz = k * self.objective.gradient(q, dq)[1]
-        du = w + K * (v - J @ dq)
-        dy = np.linalg.solve(JJt, du - dJ @ z - J @ dz - (dJ @ J.T + J @ dJ.T) @ y)
-        return dq, dJ.T @ y + J.T @ dy + dz
+        k, objective = self.gain, self.objective
+        return null_space_rates(
+            self.robot, self.task_path, self.options.correction_gain, s, q,
+            lambda s, q: k * objective.gradient(q)[0],
+            lambda s, q, dq: k * objective.gradient(q, dq)[1],
+        )
 
 
 def resolve_null_space(
@@ -251,10 +294,8 @@ def resolve_null_space(
     K = options.correction_gain
 
     def rate(s, q):
-        fk, J, _ = robot.kinematics(q)
-        z = gain * objective.gradient(q)[0]
-        u = task_path.tangent(s) + K * robot.task_error(task_path, s, q, fk)
-        return J.T @ np.linalg.solve(J @ J.T, u - J @ z) + z
+        return null_space_rate(robot, task_path, K, s, q,
+                               lambda s, q: gain * objective.gradient(q)[0])
 
     d_min = objective.min_clearance
 

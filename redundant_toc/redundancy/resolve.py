@@ -7,8 +7,10 @@ has obstacles (or asks for an obstacle-avoiding method):
    of the start configuration (:func:`.obstacles.check_placement`), and a start configuration
    that already touches one;
 2. resolve: ``pseudoinverse`` (:mod:`.redundancy`), ``inverse_function``
-   (:mod:`.inverse_function`; omitted constants found by :mod:`.obstacle_tuning` first) or
-   ``null_space`` (:mod:`.null_space`);
+   (:mod:`.inverse_function`; omitted constants found by :mod:`.obstacle_tuning` first),
+   ``null_space`` (:mod:`.null_space`) or ``null_space_spline`` (:mod:`.null_space_spline`: the
+   self-motion prescribed by B-spline coefficients, blind to the obstacles like the
+   pseudoinverse);
 3. measure the clearance of every link along the joint path (:mod:`.clearance`); a negative one
    is refused, as :class:`~.errors.ObstacleError` when the self-motion scan (:mod:`.self_motion`)
    shows that no resolution can clear the obstacles, as :class:`~.errors.CollisionError`
@@ -26,6 +28,7 @@ from ..errors import (
     CollisionError,
     ObstacleError,
     ObstacleSpecError,
+    OptionError,
     RedundantTocError,
     fmt_q,
 )
@@ -51,10 +54,11 @@ from .inverse_function import (
     resolve_inverse_function,
 )
 from .null_space import DEFAULT_NULL_SPACE_GAIN, resolve_null_space
+from .null_space_spline import resolve_null_space_spline
 from .pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .tuning import DEFAULT_BUDGET, TuningResult, tune_obstacle_constants
 
-METHODS = ("pseudoinverse", "inverse_function", "null_space")
+METHODS = ("pseudoinverse", "inverse_function", "null_space", "null_space_spline")
 
 
 @dataclass(frozen=True)
@@ -131,13 +135,14 @@ def resolve_with_obstacles(
     search_budget: int = DEFAULT_BUDGET,
     progress: Optional[bool] = None,
     objectives: Optional[Sequence[str]] = None,
+    coefficients=None,
 ) -> AvoidanceResult:
     """The joint path of ``method`` among ``obstacles``, checked for clearance.
 
     Args:
         robot: the arm.   task_path: r(s) from fk(q0).   q0: (n,) start joint angles, rad.
         obstacles: the obstacles (may be empty for the pseudoinverse).
-        method: "pseudoinverse", "inverse_function" or "null_space".
+        method: "pseudoinverse", "inverse_function", "null_space" or "null_space_spline".
         options: tolerances, task correction gain, singularity threshold.
         null_space_gain: k of the null-space resolution, rad^2/m.
         conditioning_threshold: smallest admissible kappa of [J; grad F].
@@ -145,9 +150,13 @@ def resolve_with_obstacles(
         progress: progress bar of the search on stderr (None: when stderr is a terminal).
         objectives: what the null-space motion climbs (``"clearance"``, ``"joint_range"``;
             default: clearance with obstacles, the joint ranges without).
+        coefficients: (m, n) control points of z(s) for "null_space_spline", rad/m
+            (:func:`~.null_space_spline.resolve_null_space_spline`).
 
     Raises:
-        ObstacleSpecError: an obstacle has the wrong size, or the method cannot take this arm.
+        ObstacleSpecError: an obstacle has the wrong size, the method cannot take this arm, or
+            coefficients for another method than "null_space_spline".
+        OptionError: "null_space_spline" without coefficients, or bad ones.
         ObstacleError: an obstacle on or next to the path, on top of a joint, touching the start
             configuration, or one that no resolution can clear.
         CollisionError: the joint path of this method comes onto an obstacle.
@@ -162,6 +171,16 @@ def resolve_with_obstacles(
             f"objectives are what the null-space motion climbs; the {method} resolution takes "
             f"none (use method = \"null_space\")"
         )
+    if coefficients is not None and method != "null_space_spline":
+        raise ObstacleSpecError(
+            f"coefficients are the control points of the null_space_spline self-motion; the "
+            f"{method} resolution takes none (use method = \"null_space_spline\")"
+        )
+    if coefficients is None and method == "null_space_spline":
+        raise OptionError(
+            "the null_space_spline resolution needs coefficients: an (m, n) array of the "
+            "spline's control points, rad/m (all zero: the pseudoinverse)"
+        )
     if method == "inverse_function":
         check_one_degree(robot)
     # the link chain measures clearance and builds F; a joint-range objective needs neither
@@ -173,6 +192,8 @@ def resolve_with_obstacles(
     tuning = None
     if method == "pseudoinverse":
         joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    elif method == "null_space_spline":
+        joint_path = resolve_null_space_spline(robot, task_path, q0, coefficients, options)
     elif method == "null_space":
         try:
             joint_path = resolve_null_space(
@@ -233,15 +254,19 @@ def resolve(
         robot: the arm.
         task_path: r(s), starting at fk(q0).
         q0: (n,) start joint angles, rad.
-        method: "pseudoinverse", "inverse_function" or "null_space".
+        method: "pseudoinverse", "inverse_function", "null_space" or "null_space_spline".
         obstacles: obstacles in the task space (inverse_function needs at least one; null_space
-            climbs their clearance, or the joint ranges without any).
+            climbs their clearance, or the joint ranges without any; the pseudoinverse and
+            null_space_spline ignore them, and their clearance is checked).
         options: tolerances, task correction gain, singularity threshold.
         **method_options: ``null_space_gain``, ``objectives``, ``conditioning_threshold``,
-            ``search_budget``, ``progress`` of :func:`resolve_with_obstacles`.
+            ``search_budget``, ``progress`` of :func:`resolve_with_obstacles`; for
+            "null_space_spline" only ``coefficients``, the (m, n) control points of the
+            self-motion z(s), rad/m (:func:`~.null_space_spline.resolve_null_space_spline`).
 
     Raises:
         ObstacleSpecError: unknown method, or options of the wrong method.
+        OptionError: "null_space_spline" without coefficients, or bad ones.
         RedundantTocError: the resolution is refused (singular, out of range, collision, ...).
     """
     if method not in METHODS:
@@ -255,6 +280,12 @@ def resolve(
                 f"options of the obstacle-avoiding methods"
             )
         return resolve_pseudoinverse(robot, task_path, q0, options)
+    others = sorted(set(method_options) - {"coefficients"})
+    if method == "null_space_spline" and others:
+        raise ObstacleSpecError(
+            f"the null_space_spline resolution takes no {', '.join(others)}; it takes "
+            f"coefficients only"
+        )
     return resolve_with_obstacles(
         robot, task_path, q0, obstacles, method, options, **method_options
     ).joint_path
