@@ -68,6 +68,10 @@ _EXPORTS = {
     # problem files, end to end
     "load_problem": "io.problem",
     "solve": "pipeline",
+    # the time-optimal redundancy search
+    "optimize": "search.report",
+    "SearchSettings": "search.settings",
+    "make_executor": "search.executors",
     # errors
     "RedundantTocError": "errors",
     "ConstraintError": "errors",

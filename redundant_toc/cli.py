@@ -303,17 +303,12 @@ def _cmd_optimize(args) -> int:
 
     with make_executor(args.workers, args.scheduler) as executor:  # a Dask address: checked now
         problem, out = _checked_problem(args.problem, check)
+        from .search.report import optimize
+
         settings = replace(problem.search or SearchSettings(), **given)
-        from .pipeline import build
-        from .search.optimize import search
-        from .search.spaces import make_space
+        result, verified = optimize(problem, settings, executor)
+    from .search.report import evaluations_csv, summary, winner_toml, write_text
 
-        parts = build(problem)
-        space = make_space(problem, parts.robot, parts.task_path, settings)
-        result = search(space, settings, executor)
-    from .search.report import evaluations_csv, summary, verify, winner_toml, write_text
-
-    verified = verify(result)
     say = _summary_stream(out["json"])
     print(format_search(result, verified), file=say)
     folder = Path(out["out"].given)

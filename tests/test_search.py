@@ -116,9 +116,9 @@ def test_null_space_search_never_loses_to_the_pseudoinverse_and_improves_it():
     settings = SearchSettings(space="null_space", budget=60, seed=1, control_points=4)
     result = _search("example1", settings)
     base = result.baseline
-    assert base.x == (0.0,) * 12 and base.feasible
+    assert base.x == (0.0,) * 4 and base.feasible  # 4 control points, one null direction
     assert result.best.duration_s <= base.duration_s
-    assert result.best.duration_s < 0.99 * base.duration_s  # it does find a faster motion
+    assert result.best.duration_s < 0.95 * base.duration_s  # it does find a faster motion
     pinv = solve(load_problem("example1")).report.duration_s
     assert abs(base.duration_s - solve(load_problem("example1"), grid_points=200)
                .report.duration_s) < 1e-9 * pinv  # C = 0 is the pseudoinverse
@@ -225,3 +225,25 @@ def test_bad_search_tables_are_refused_by_key(tmp_path, table, words):
     path.write_text(text)
     with pytest.raises(ProblemFileError, match=words.replace(".", r"\.")):
         load_problem(path)
+
+
+def test_command_line_pool_and_dask_scheduler_give_the_same_winner(tmp_path):
+    from distributed import LocalCluster
+
+    def run(*extra, tag):
+        out = tmp_path / tag
+        done = subprocess.run(CLI + ["optimize", "example1_search", "--space", "null_space",
+                                     "--budget", "16", "--seed", "5", "--out", str(out),
+                                     "--json", str(out / "s.json"), *extra],
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr
+        return json.loads((out / "s.json").read_text()), done.stdout
+
+    pool, text = run("--workers", "2", tag="pool")
+    assert "processes, 2 worker(s)" in text
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, processes=True) as cluster:
+        dask, text = run("--scheduler", cluster.scheduler_address, tag="dask")
+    assert f"dask at {cluster.scheduler_address}" in text
+    assert pool["best_x"] == dask["best_x"] and pool["evaluations"] == dask["evaluations"]
+    assert pool["best_duration_s"] == dask["best_duration_s"]

@@ -210,3 +210,37 @@ def summary(result: SearchResult, check: Optional[Verification]) -> dict:
             "best_report": w.to_dict(),
         })
     return out
+
+
+def optimize(problem: Problem, settings=None, executor=None, progress: Optional[bool] = None,
+             check: bool = True):
+    """Search a problem's redundancy for the shortest time-optimal motion, and verify the winner:
+    what ``redundant-toc optimize`` does, without the files.
+
+    Args:
+        problem: the problem (:func:`~redundant_toc.load_problem`).
+        settings: a :class:`~.settings.SearchSettings` (default: the problem's [search] table,
+            else the defaults).
+        executor: where candidates are evaluated (:func:`~.executors.make_executor`; default
+            this process). A process pool starts its workers with "spawn": call this under
+            ``if __name__ == "__main__":`` in a script, as concurrent.futures requires.
+        progress: progress bar on stderr (None: on a terminal only).
+        check: verify the winner (:func:`verify`).
+
+    Returns:
+        (SearchResult, Verification or None).
+
+    Raises:
+        RedundantTocError: the problem or the space is refused; InfeasibleError when no
+            candidate is feasible (with ``check``).
+    """
+    from ..pipeline import build
+    from .optimize import search
+    from .settings import SearchSettings
+    from .spaces import make_space
+
+    settings = settings or problem.search or SearchSettings()
+    parts = build(problem)
+    space = make_space(problem, parts.robot, parts.task_path, settings)
+    result = search(space, settings, executor, progress)
+    return result, (verify(result) if check else None)

@@ -24,8 +24,9 @@ DEFAULT_BUDGET = 200
 DEFAULT_SEARCH_GRID = 200
 #: control points of each joint's null-space rate z_i(s), a clamped cubic B-spline
 DEFAULT_CONTROL_POINTS = 4
-#: bound of the null-space coefficients, rad/m (joint rate per metre of path)
-DEFAULT_COEFFICIENT_BOUND = 2.0
+#: bound of the null-space control points, rad/m (joint rate per metre of path): over the
+#: reference arm's half-metre paths the self-motion can then turn the arm by a few radians
+DEFAULT_COEFFICIENT_BOUND = 8.0
 #: bounds of the null-space gain searched with method = "null_space", rad^2/m
 GAIN_BOUNDS = (0.1, 30.0)
 #: largest budget a problem file or the command line may ask for
@@ -45,7 +46,7 @@ class SearchSettings:
             the space has one dimension, which CMA-ES does not handle).
         grid_points: grid of each candidate's time-optimal solve.
         control_points: control points of each z_i(s) (``null_space``).
-        coefficient_bound: |coefficient| bound of z(s), rad/m (``null_space``).
+        coefficient_bound: bound of the control points of w(s), z = N0 w, rad/m (``null_space``).
         clearance_margin: a candidate whose links come closer than this to an obstacle is
             infeasible, m.
     """

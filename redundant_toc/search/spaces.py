@@ -8,9 +8,12 @@ file and ``solve`` reproduces it exactly. Each space contains the problem as giv
   (:class:`~.start.StartManifold`), the problem's own resolution method from there (the
   pseudoinverse, or the obstacle-avoiding one). x0 = 0 is the given start.
 - ``null_space``: the start fixed, q' = J^+ u + (I - J^+ J) z(s) with z(s) a clamped cubic
-  B-spline of ``control_points`` coefficients per joint, each in +/- ``coefficient_bound`` rad/m
-  (redundancy method ``null_space_spline``, which replaces the problem's method; obstacles are
-  kept, their clearance measured); x0 = 0 is the pseudoinverse.
+  B-spline of ``control_points`` control points (redundancy method ``null_space_spline``, which
+  replaces the problem's method; obstacles are kept, their clearance measured). Only the part of
+  z in the null space moves the arm, so z is searched in it: z(s) = N0 w(s), N0 (n, r) an
+  orthonormal basis of the null space of J(q0), w's control points in +/- ``coefficient_bound``
+  rad/m; m r coordinates instead of m n (4 instead of 12 on the reference arm). x0 = 0 is the
+  pseudoinverse.
 - ``obstacle_constants``: with method ``inverse_function``, the weights alpha_i in [-1, 1], the
   powers a_i in [1/4, 3] (log scale) and beta of every obstacle (only the sum of the betas over
   obstacles matters, so one pair is searched); with method ``null_space``, log10 of the gain in
@@ -92,20 +95,28 @@ class StartConfigurationSpace(SearchSpace):
 
 
 class NullSpaceSpace(SearchSpace):
-    """The coefficients C (m, n) of the null-space rate z(s), in rad/m."""
+    """The null-space rate z(s) = N0 w(s): w (m, r) control points, rad/m, with N0 (n, r) an
+    orthonormal basis of the null space of J(q0); the coefficients of z are C = w N0^T (m, n)."""
 
     name = "null_space"
     unit = "rad/m"
 
     def __init__(self, problem: Problem, robot, settings: SearchSettings) -> None:
-        m, n, bound = settings.control_points, robot.nq, settings.coefficient_bound
-        labels = [f"z{j}_{robot.joints.names[i]}" for j in range(m) for i in range(n)]
-        self.shape = (m, n)
-        super().__init__(problem, np.full(m * n, -bound), np.full(m * n, bound),
-                         np.zeros(m * n), labels)
+        from .start import null_basis
+
+        self.basis = null_basis(robot.jacobian(np.asarray(problem.joint_angles, dtype=float)))
+        m, r, bound = settings.control_points, self.basis.shape[1], settings.coefficient_bound
+        labels = [f"w{j}_{i}" for j in range(m) for i in range(r)]
+        self.shape = (m, r)
+        super().__init__(problem, np.full(m * r, -bound), np.full(m * r, bound),
+                         np.zeros(m * r), labels)
+
+    def coefficients(self, x) -> np.ndarray:
+        """C (m, n) of x, rad/m."""
+        return np.asarray(x, dtype=float).reshape(self.shape) @ self.basis.T
 
     def problem(self, x) -> Problem:
-        C = np.asarray(x, dtype=float).reshape(self.shape)
+        C = self.coefficients(x)
         return replace(self.base, resolution_method="null_space_spline",
                        avoidance={"coefficients": tuple(tuple(float(v) for v in row)
                                                         for row in C)})
