@@ -247,3 +247,21 @@ def test_command_line_pool_and_dask_scheduler_give_the_same_winner(tmp_path):
     assert f"dask at {cluster.scheduler_address}" in text
     assert pool["best_x"] == dask["best_x"] and pool["evaluations"] == dask["evaluations"]
     assert pool["best_duration_s"] == dask["best_duration_s"]
+
+
+def test_the_readme_search_block_runs_as_written(tmp_path):
+    """The README's third Python block (rt.optimize) runs and prints what it says."""
+    import re
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Python API"):]
+    block = re.findall(r"```python\n(.*?)```", section, re.S)[2]
+    script = tmp_path / "search_block.py"
+    script.write_text(block, encoding="utf-8")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert re.search(r"^start: 1\.212 s -> 0\.8\d\d s, toppra agrees to 0\.\d\d %$", run.stdout,
+                     re.M), run.stdout
+    found = re.search(r"^null space: (\d\.\d{3}) s after (\d+) candidates$", run.stdout, re.M)
+    assert found and float(found.group(1)) < 1.212 and int(found.group(2)) <= 100
