@@ -18,7 +18,11 @@ from dataclasses import replace
 
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build
-from redundant_toc.search.executors import ProcessExecutor, SerialExecutor, make_executor
+from redundant_toc.search.executors import (
+    ProcessExecutor,
+    SerialExecutor,
+    make_executor,
+)
 from redundant_toc.search.optimize import search
 from redundant_toc.search.report import verify
 from redundant_toc.search.settings import SearchSettings

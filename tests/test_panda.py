@@ -184,20 +184,12 @@ def test_joint_range_gradient_equals_finite_differences(panda, seed):
 def test_the_readme_panda_block_runs_as_written(tmp_path):
     """The README's second Python block (a spatial arm) runs and prints what it says."""
     import re
-    import subprocess
-    import sys
-    from pathlib import Path
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Python API"):]
-    block = re.findall(r"```python\n(.*?)```", section, re.S)[1]
-    script = tmp_path / "panda_block.py"
-    script.write_text(block, encoding="utf-8")
-    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=300)
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert re.search(r"^panda pose: 0\.39\d\d s, torque ratio 1\.0000$", run.stdout, re.M)
-    assert re.search(r"^blended: \d\.\d{4} s$", run.stdout, re.M), run.stdout
+    from readme_blocks import run_block
+
+    out = run_block(1, tmp_path, timeout=300)
+    assert re.search(r"^panda pose: 0\.39\d\d s, torque ratio 1\.0000$", out, re.M)
+    assert re.search(r"^blended: \d\.\d{4} s$", out, re.M), out
 
 
 # ----------------------------------------------------------------------- obstacles

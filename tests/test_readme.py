@@ -5,27 +5,15 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-from pathlib import Path
+
+from readme_blocks import run_block
 
 import redundant_toc
 
-README = Path(__file__).resolve().parent.parent / "README.md"
-
-
-def python_block() -> str:
-    """The first ```python block under the README's "Python API" heading."""
-    text = README.read_text(encoding="utf-8")
-    section = text[text.index("## Python API"):]
-    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
-
 
 def test_the_readme_python_block_runs_as_written(tmp_path):
-    script = tmp_path / "readme_block.py"
-    script.write_text(python_block(), encoding="utf-8")
-    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=600)
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert re.search(r"^\d\.\d{4} s \(toppra \d\.\d{4} s\)$", run.stdout, re.M), run.stdout
+    out = run_block(0, tmp_path)
+    assert re.search(r"^\d\.\d{4} s \(toppra \d\.\d{4} s\)$", out, re.M), out
     assert (tmp_path / "trajectory.csv").is_file()
 
 

@@ -24,7 +24,11 @@ from redundant_toc.errors import ProblemFileError
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
 from redundant_toc.search.evaluate import evaluate
-from redundant_toc.search.executors import ProcessExecutor, SerialExecutor, make_executor
+from redundant_toc.search.executors import (
+    ProcessExecutor,
+    SerialExecutor,
+    make_executor,
+)
 from redundant_toc.search.optimize import search
 from redundant_toc.search.report import verify, winner_toml
 from redundant_toc.search.settings import SearchSettings
@@ -253,15 +257,9 @@ def test_the_readme_search_block_runs_as_written(tmp_path):
     """The README's third Python block (rt.optimize) runs and prints what it says."""
     import re
 
-    text = (REPO / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Python API"):]
-    block = re.findall(r"```python\n(.*?)```", section, re.S)[2]
-    script = tmp_path / "search_block.py"
-    script.write_text(block, encoding="utf-8")
-    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=600)
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert re.search(r"^start: 1\.212 s -> 0\.8\d\d s, toppra agrees to 0\.\d\d %$", run.stdout,
-                     re.M), run.stdout
-    found = re.search(r"^null space: (\d\.\d{3}) s after (\d+) candidates$", run.stdout, re.M)
+    from readme_blocks import run_block
+
+    out = run_block(2, tmp_path)
+    assert re.search(r"^start: 1\.212 s -> 0\.8\d\d s, toppra agrees to 0\.\d\d %$", out, re.M), out
+    found = re.search(r"^null space: (\d\.\d{3}) s after (\d+) candidates$", out, re.M)
     assert found and float(found.group(1)) < 1.212 and int(found.group(2)) <= 100

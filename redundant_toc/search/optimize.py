@@ -177,7 +177,9 @@ def _run_cma(objective: _Objective, y0: np.ndarray, settings: SearchSettings) ->
 
 
 def _run_de(objective: _Objective, y0: np.ndarray, settings: SearchSettings, dim: int) -> None:
-    from scipy.optimize import differential_evolution  # imported here: only this one needs it
+    from scipy.optimize import (
+        differential_evolution,  # imported here: only this one needs it
+    )
 
     population = DE_POPSIZE * dim
     generations = (settings.budget - objective.used - population) // population

@@ -95,7 +95,8 @@ def verify(result: SearchResult, simulate: bool = True) -> Verification:
     theirs = solve(const_problem, parts=const, solver="toppra", grid_points=TOPPRA_CHECK_GRID)
     sim = None
     if simulate and parts.task_path is not None:
-        from ..simulation import SimulationMode, simulate as run
+        from ..simulation import SimulationMode
+        from ..simulation import simulate as run
 
         sim = run(winner.trajectory, parts.task_path, SimulationMode.OPEN_LOOP)
     return Verification(problem, winner, baseline, ours.report.duration_s,
