@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import re
+import signal
 from abc import ABC, abstractmethod
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Optional, Sequence
@@ -60,16 +61,24 @@ class SerialExecutor(Executor):
         return [fn(item) for item in items]
 
 
+def _worker_start() -> None:
+    """A pool worker leaves Ctrl-C to its parent, which stops the pool (no worker tracebacks)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class ProcessExecutor(Executor):
     """A local pool of ``workers`` processes (concurrent.futures, started with "spawn": a fresh
-    interpreter per worker, safe whatever threads this process runs)."""
+    interpreter per worker, safe whatever threads this process runs; a script that makes one
+    runs it under ``if __name__ == "__main__":``). The workers ignore Ctrl-C: the parent gets it
+    and shuts the pool down."""
 
     kind = "processes"
 
     def __init__(self, workers: int) -> None:
         self.workers = int(workers)
         self._pool = ProcessPoolExecutor(self.workers,
-                                         mp_context=multiprocessing.get_context("spawn"))
+                                         mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_worker_start)
 
     def map(self, fn, items):
         return list(self._pool.map(fn, items))
