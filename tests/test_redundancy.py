@@ -67,6 +67,23 @@ def test_derivatives_equal_finite_differences(paths, name):
     np.testing.assert_allclose(ddq, (jp.dq(s + h) - jp.dq(s - h)) / (2 * h), atol=1e-7)
 
 
+@pytest.mark.parametrize("acceleration", ["consistent", "minimum_norm"])
+@pytest.mark.parametrize("name", NAMES)
+def test_rates_of_all_samples_at_once_are_the_rates_of_each(robot, paths, name, acceleration):
+    """derivatives() evaluates q', q'' for a whole array of s at once (stacked solves and
+    products): the values of the one-sample formula, to round-off."""
+    task, jp = paths[name]
+    if acceleration != "consistent":
+        jp = resolve_pseudoinverse(robot, task, jp.q_start,
+                                   ResolutionOptions(acceleration=acceleration))
+    s = np.random.default_rng(NAMES.index(name)).uniform(0.0, task.length, 300)
+    q, dq, ddq = jp.derivatives(s)
+    for k in range(s.shape[0]):
+        dq_k, ddq_k = jp._rates(float(s[k]), q[k])
+        np.testing.assert_allclose(dq[k], dq_k, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(ddq[k], ddq_k, rtol=1e-13, atol=1e-12)
+
+
 def test_minimum_norm_acceleration_differs_by_a_null_space_term(robot, paths):
     """The source's q'' = J+ (w - J' q') [4.7.3] is not the derivative of q' = J+ v."""
     task, consistent = paths["arc ccw"]

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from typing import Callable, Optional, Protocol, Sequence, Union
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..errors import ConstraintError
+from ..splines import PiecewisePolynomial, cubic_spline
 
 BoundsFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -233,7 +233,7 @@ def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
             if r.bounds_fn is not None:
                 parts.append(r.bounds_fn)
             else:
-                spline = CubicSpline(s, np.hstack((r.lo, r.hi)), axis=0)
+                spline = cubic_spline(s, np.hstack((r.lo, r.hi)))
                 parts.append(_affine_bounds(spline, r.m))
 
         def combined(s_q, sd_q):
@@ -259,7 +259,7 @@ def stack_velocity_rows(rows: Sequence[VelocityRows]) -> Optional[VelocityRows]:
     )
 
 
-def _affine_bounds(spline: CubicSpline, m: int) -> BoundsFn:
+def _affine_bounds(spline: PiecewisePolynomial, m: int) -> BoundsFn:
     def fn(s, sd):
         vals = spline(np.atleast_1d(s))
         return vals[:, :m], vals[:, m:]

@@ -20,9 +20,9 @@ from abc import abstractmethod
 from typing import Callable
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..errors import ConstraintError
+from ..splines import cubic_spline
 from .base import Constraint, ConstraintRows, interval_ratio, not_for_toppra
 
 
@@ -182,7 +182,7 @@ class CallableTorqueLimits(TorqueLimits):
 
     def rows(self, dyn):
         shape = dyn.a.shape
-        spline = CubicSpline(dyn.s, np.hstack((dyn.q, dyn.dq)), axis=0)
+        spline = cubic_spline(dyn.s, np.hstack((dyn.q, dyn.dq)))
         n = dyn.q.shape[1]
 
         def bounds_fn(s, sd):

@@ -19,6 +19,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..brent import fminbound
 from ..errors import ObstacleError, ObstacleSpecError, fmt_q
 
 #: An obstacle circle closer than this to the end-effector path is refused, in m: the tip passes
@@ -131,21 +132,15 @@ def check_obstacle_sizes(obstacles: Sequence[Obstacle], links: int, task_dim: in
 
 def path_distance(task_path, center: np.ndarray, samples: int = 2001) -> tuple[float, float]:
     """Smallest distance (m) from the task path to ``center`` and the s (m) where it occurs."""
-    from scipy.optimize import minimize_scalar
-
     s = np.linspace(0.0, task_path.length, samples)
     dist = np.linalg.norm(task_path.position(s) - center, axis=1)
     k = int(np.argmin(dist))
     lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
-    if hi > lo:
-        res = minimize_scalar(
-            lambda x: float(np.linalg.norm(task_path.position(x) - center)),
-            bounds=(lo, hi),
-            method="bounded",
-            options={"xatol": 1e-9},
-        )
-        if res.fun < dist[k]:
-            return float(res.fun), float(res.x)
+    if hi > lo:  # refined between the neighbouring samples (scipy's bounded minimize_scalar)
+        x, fun = fminbound(lambda x: float(np.linalg.norm(task_path.position(x) - center)),
+                           lo, hi, xatol=1e-9)
+        if fun < dist[k]:
+            return float(fun), float(x)
     return float(dist[k]), float(s[k])
 
 

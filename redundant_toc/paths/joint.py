@@ -23,9 +23,9 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..errors import PathGeometryError
+from ..splines import cubic_spline
 
 
 class JointPath(ABC):
@@ -235,7 +235,8 @@ class WaypointJointPath(JointPath):
     r"""The not-a-knot cubic spline q(s) through joint waypoints, as toppra interpolates them.
 
     The spline is scipy's ``CubicSpline(parameter, waypoints, bc_type="not-a-knot", axis=0)``
-    with q' and q'' from ``derivative()``: exactly the construction of toppra's
+    with q' and q'' from ``derivative()``, built by :func:`redundant_toc.splines.cubic_spline` in
+    the same floating-point operations (without importing scipy): the construction of toppra's
     ``SplineInterpolator(parameter, waypoints)`` (:meth:`to_toppra` gives that object), so both
     solvers see the same path. Not-a-knot makes q''' continuous at the second and second-last
     waypoints (K >= 4). With 2 waypoints scipy replaces both end conditions by the chord's slope,
@@ -267,7 +268,7 @@ class WaypointJointPath(JointPath):
         w = _waypoint_array(waypoints)
         s = _chord_parameter(w) if parameter is None else _given_parameter(parameter, w.shape[0])
         _check_spline_finite(w, s)
-        spline = CubicSpline(s, w, bc_type="not-a-knot", axis=0)
+        spline = cubic_spline(s, w)
         _check_spline_finite(w, s, spline.c)
         self._waypoints = _read_only(w)
         self._parameter = _read_only(s)

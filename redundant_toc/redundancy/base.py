@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
-from scipy.integrate import OdeSolution
 
 from ..errors import (
     JointLimitError,
@@ -26,7 +25,7 @@ from ..errors import (
     WorkspaceError,
     fmt_q,
 )
-from ..integration import BudgetExceeded, integrate_budgeted
+from ..integration import BudgetExceeded, DenseSolution, integrate_budgeted
 from ..obstacles.obstacle import path_distance
 from ..paths.joint import JointPath
 
@@ -277,7 +276,8 @@ def integrate_rates(
     method about three digits).
 
     Returns:
-        scipy's dense ``OdeSolution`` of q(s) over [0, length] (the pieces joined).
+        the dense output of q(s) over [0, length] (a
+        :class:`~redundant_toc.integration.DenseSolution`, the pieces joined).
 
     Raises:
         WorkspaceError: the path leaves the arm's reach.
@@ -321,7 +321,7 @@ def integrate_rates(
     if len(pieces) == 1:
         return pieces[0]
     ts = np.concatenate([pieces[0].ts] + [piece.ts[1:] for piece in pieces[1:]])
-    return OdeSolution(ts, [f for piece in pieces for f in piece.interpolants])
+    return DenseSolution(ts, [f for piece in pieces for f in piece.interpolants])
 
 
 def _integrate_piece(robot, task_path, rate, span, q_start, events, options, explain_failure,
@@ -410,10 +410,7 @@ class ResolvedJointPath(JointPath):
         scalar = s_arr.ndim == 0
         s_arr = np.clip(np.atleast_1d(s_arr), 0.0, self._length)
         q = np.atleast_2d(self._sol(s_arr).T)
-        dq = np.empty_like(q)
-        ddq = np.empty_like(q)
-        for k in range(s_arr.shape[0]):
-            dq[k], ddq[k] = self._rates(float(s_arr[k]), q[k])
+        dq, ddq = self._rates_many(s_arr, q)
         if scalar:
             return q[0], dq[0], ddq[0]
         return q, dq, ddq
@@ -421,3 +418,12 @@ class ResolvedJointPath(JointPath):
     @abstractmethod
     def _rates(self, s: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """q'(s) (rad/m) and the consistent q''(s) (rad/m^2) at (s, q)."""
+
+    def _rates_many(self, s: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_rates` at every (s_k, q_k), s (N,), q (N, n): q' and q'' (N, n) each. A
+        subclass may do all samples at once, with the same values."""
+        dq = np.empty_like(q)
+        ddq = np.empty_like(q)
+        for k in range(s.shape[0]):
+            dq[k], ddq[k] = self._rates(float(s[k]), q[k])
+        return dq, ddq

@@ -4,17 +4,19 @@ Python overhead.
 scipy's ``solve_ivp(method="DOP853")`` spends most of a phase-plane solve in Python: a call of
 the right-hand side, of every event function and of the step logic costs microseconds each,
 while the arithmetic of one evaluation of f, g is tens of nanoseconds. This module runs the whole
-curve in compiled code: the 12-stage Dormand-Prince 8(5,3) step with scipy's coefficients, error
-norm, step-size control, initial step and 7th-order dense output, and the events of
-:mod:`.bobrow` (path end, MVC, stall, velocity-limit curve, sliding limits, crossing the profile
-built so far) located by Brent's method on the dense output, as scipy does. The curves it returns
-are ordinary :class:`~.curves.PhaseCurve` objects, so everything downstream is unchanged.
+curve in compiled code: the 12-stage Dormand-Prince 8(5,3) step with scipy's coefficients
+(:mod:`redundant_toc.dop853_coefficients`), error norm, step-size control, initial step and
+7th-order dense output, and the events of :mod:`.bobrow` (path end, MVC, stall, velocity-limit
+curve, sliding limits, crossing the profile built so far) located by Brent's method on the dense
+output, as scipy does. The curves it returns are ordinary :class:`~.curves.PhaseCurve` objects,
+so everything downstream is unchanged.
 
 Rows are read from the plane's cubic-spline coefficients (:class:`~.phase_plane.PhasePlane`),
-so a compiled curve and a scipy curve integrate the same function; they agree to the
-integration tolerance (tests compare durations to 1e-10). Callable bounds (a Python function)
-cannot be compiled: such planes use scipy. Functions are compiled on first use and cached on
-disk (numba ``cache=True``), so the compile cost is paid once per install.
+so a compiled curve and a Python one (:mod:`redundant_toc.integration`, scipy's solve_ivp
+rewritten) integrate the same function; they agree to the integration tolerance (tests compare
+durations to 1e-10). Callable bounds (a Python function) cannot be compiled: such planes use the
+Python integrator. Functions are compiled on first use and cached on disk (numba
+``cache=True``), so the compile cost is paid once per install.
 
 Event codes (``events`` argument): see the ``EV_*`` constants. Units: s in m, sd in m/s, tau in s.
 """
@@ -25,7 +27,8 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp import dop853_coefficients as _dc
+
+from .. import dop853_coefficients as _dc
 
 # ------------------------------------------------------------------ DOP853 tableau (scipy's)
 N_STAGES = _dc.N_STAGES
@@ -672,6 +675,53 @@ def mvc_terms_many(coef, knots, m, eps, s, h, length, sd_cap):
     return v, slope, alpha
 
 
+# ------------------------------------------------------------------ the rows' spline
+@njit(cache=True, error_model="numpy")
+def gtsv(lower, diag, upper, b):
+    """:func:`redundant_toc.splines.gtsv` compiled (the same floating-point operations, so the
+    same result to the last bit): the tridiagonal solve of the not-a-knot spline of the plane's
+    rows, for b (N, P). A new array."""
+    n = diag.shape[0]
+    p = b.shape[1]
+    dl = lower.copy()
+    d = diag.copy()
+    du = upper.copy()
+    du2 = np.zeros(max(n - 2, 0))
+    x = b.copy()
+    for i in range(n - 1):
+        if abs(d[i]) >= abs(dl[i]):  # no swap
+            fact = dl[i] / d[i] if d[i] != 0.0 else math.nan
+            d[i + 1] -= fact * du[i]
+            for j in range(p):
+                x[i + 1, j] -= fact * x[i, j]
+        else:  # swap rows i and i+1
+            fact = d[i] / dl[i] if dl[i] != 0.0 else math.nan
+            d[i] = dl[i]
+            temp = d[i + 1]
+            d[i + 1] = du[i] - fact * temp
+            if i < n - 2:
+                du2[i] = du[i + 1]
+                du[i + 1] = -fact * du2[i]
+            du[i] = temp
+            for j in range(p):
+                top = x[i, j]
+                x[i, j] = x[i + 1, j]
+                x[i + 1, j] = top - fact * x[i + 1, j]
+    for j in range(p):
+        x[n - 1, j] /= d[n - 1]
+    if n > 1:
+        for j in range(p):
+            x[n - 2, j] -= du[n - 2] * x[n - 1, j]
+            x[n - 2, j] /= d[n - 2]
+    for i in range(n - 3, -1, -1):
+        for j in range(p):
+            x[i, j] -= du[i] * x[i + 1, j]
+            if du2[i] != 0.0:
+                x[i, j] -= du2[i] * x[i + 2, j]
+            x[i, j] /= d[i]
+    return x
+
+
 def load() -> None:
     """Load (or, on the first run after an install, compile) every compiled function, on a
     tiny plane: a caller can time this apart from the solve (it is 0.2-0.4 s a process from the
@@ -693,3 +743,4 @@ def load() -> None:
         np.zeros((1, 2)), np.zeros((1, 7, 2)), np.ones(1), 0.0, 0.0, A, B, C, E3, E5, D,
         A_EXTRA, C_EXTRA)
     curve_lookup(ts, ys, Fs, hs, np.array([0.5]))
+    gtsv(np.ones(3), np.full(4, 4.0), np.ones(3), np.ones((4, 2)))

@@ -29,7 +29,6 @@ import math
 from bisect import bisect_right
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PPoly
 
 from ..constraints.base import (
     Constraint,
@@ -41,6 +40,7 @@ from ..constraints.base import (
     stack_velocity_rows,
 )
 from ..errors import ConstraintError
+from ..splines import PiecewisePolynomial, cubic_spline, not_a_knot_coefficients
 
 #: a row with |a_j| below this fraction of max |a| over the grid counts as zero-inertia.
 ZERO_INERTIA_RTOL = 1e-9
@@ -70,23 +70,26 @@ def _compiled():
 VLC_CAP = 1e12
 
 
-def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks=()) -> PPoly:
+def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks=()) -> PiecewisePolynomial:
     """Not-a-knot cubic splines of y (N, P) over x (N,), fitted separately on each side of every
     break interval [x_k, x_k+1] (k in ``breaks``) and linear across it: a jump of the data
-    inside such an interval rings nowhere. Without breaks, scipy's CubicSpline."""
+    inside such an interval rings nowhere. Without breaks, one spline
+    (:func:`redundant_toc.splines.cubic_spline`, with the compiled tridiagonal solve when numba
+    is there: the same operations, faster on thousands of points)."""
+    solve = _compiled().gtsv if compiled_available() else None  # scipy's operations, compiled
     if not breaks:
-        return CubicSpline(x, y, axis=0)
+        return cubic_spline(x, y, solve)
     n = x.shape[0]
     coef = np.zeros((4, n - 1, y.shape[1]))
     edges = [-1] + sorted(int(k) for k in breaks) + [n - 1]
     for lo, hi in zip(edges[:-1], edges[1:]):  # the smooth run x[lo + 1] ... x[hi]
         i0, i1 = lo + 1, hi
         if i1 > i0:
-            coef[:, i0:i1] = CubicSpline(x[i0:i1 + 1], y[i0:i1 + 1], axis=0).c
+            coef[:, i0:i1] = not_a_knot_coefficients(x[i0:i1 + 1], y[i0:i1 + 1], solve)
         if hi < n - 1:  # the break interval [x_hi, x_hi+1]: a straight line
             coef[2, hi] = (y[hi + 1] - y[hi]) / (x[hi + 1] - x[hi])
             coef[3, hi] = y[hi]
-    return PPoly(coef, x)
+    return PiecewisePolynomial(coef, x)
 
 
 class PhasePlane:

@@ -89,8 +89,9 @@ class BobrowOptions:
             this is given up (SolverError) instead of crawling on (the shipped examples need a
             few thousand in all; a stiff problem, e.g. a huge velocity coefficient, millions).
         integrator: ``"compiled"`` (the default: scipy's DOP853 run in compiled code with the
-            events, :mod:`.compiled`; planes with a Python bounds function fall back to scipy),
-            ``"dop853"`` (scipy's ``solve_ivp``, adaptive 8th-order Runge-Kutta in time) or
+            events, :mod:`.compiled`; planes with a Python bounds function fall back to
+            ``"dop853"``), ``"dop853"`` (scipy's ``solve_ivp`` DOP853, adaptive 8th-order
+            Runge-Kutta in time, as rewritten in :mod:`redundant_toc.integration`) or
             ``"bulirsch_stoer"`` (the source's rational extrapolation of the inverse-Euler step
             [4.13], for comparison).
     """

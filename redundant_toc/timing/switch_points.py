@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..brent import brentq
 from .phase_plane import PhasePlane, compiled_available
 
 
@@ -134,8 +135,6 @@ def _jump_points(plane: PhasePlane, sd_cap: float) -> list[SwitchPoint]:
 
 def _vlc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchPoint]:
     """Switch points on the VLC, where sliding along it turns admissible (p - f from - to +)."""
-    from scipy.optimize import brentq
-
     def delta(x):
         v, p = plane.vlc_slope(x)
         f, _, _ = plane.limits(x, v * (1.0 - 1e-9))
@@ -163,8 +162,6 @@ def _vlc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchP
 
 def _mvc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchPoint]:
     """Switch points on the torque MVC (tangent, discontinuity, singular)."""
-    from scipy.optimize import brentq
-
     length = plane.length
     n = s.shape[0]
     h = 1e-7 * length
