@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import math
 import os
 import re
@@ -920,7 +921,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     set_quiet(getattr(args, "quiet", False))
     with _signals_as_exceptions(), _checked_stdout():
-        return _run(args)
+        code = _run(args)
+    # the command is done and its outputs are closed: spare the interpreter's exit a garbage
+    # collection over numba's ~1e5 objects (0.25 s of a 1 s run)
+    gc.freeze()
+    return code
 
 
 if __name__ == "__main__":
