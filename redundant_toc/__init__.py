@@ -69,7 +69,8 @@ _EXPORTS = {
     "load_problem": "io.problem",
     "solve": "pipeline",
     # the time-optimal redundancy search
-    "optimize": "search.report",
+    "optimize": "search.optimize",
+    "verify_winner": "search.report",
     "SearchSettings": "search.settings",
     "make_executor": "search.executors",
     # errors

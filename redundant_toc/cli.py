@@ -1,4 +1,5 @@
-"""Command line: ``redundant-toc demo | solve | compare | simulate | plot | replay | examples``.
+"""Command line: ``redundant-toc demo | solve | compare | simulate | plot | replay | optimize |
+examples | inspect``.
 
 Bad input never shows a traceback: a :class:`RedundantTocError` is printed as one line
 (``error: ...``) and the process exits with the error's code (2 bad input, 3 infeasible); an
@@ -47,6 +48,7 @@ from .io.output import (
 from .io.problem import SOLVERS, load_problem
 from .io.resources import examples_dir
 from .progress import set_quiet
+from .search.settings import SPACES
 
 
 def _fmt_vec(v, digits: int = 4) -> str:
@@ -270,13 +272,13 @@ OPTIMIZE_OUTPUT_DIR = "redundant_toc_output"
 
 def _search_options(args) -> dict:
     """The command line's --space, --budget and --seed, checked."""
-    from .search.settings import MAX_BUDGET
+    from .search.settings import MAX_BUDGET, MAX_SEED
 
     given = {k: getattr(args, k) for k in ("space", "budget", "seed") if getattr(args, k) is not None}
     if "budget" in given and not 1 <= given["budget"] <= MAX_BUDGET:
         raise OptionError(f"--budget must be in [1, {MAX_BUDGET}]; got {given['budget']}")
-    if "seed" in given and not 0 <= given["seed"] <= 2**31 - 2:
-        raise OptionError(f"--seed must be in [0, {2**31 - 2}]; got {given['seed']}")
+    if "seed" in given and not 0 <= given["seed"] <= MAX_SEED:
+        raise OptionError(f"--seed must be in [0, {MAX_SEED}]; got {given['seed']}")
     return given
 
 
@@ -299,23 +301,44 @@ def _cmd_optimize(args) -> int:
         out = _file_options(args, inputs, [("json", "--json", True),
                                            ("trajectory", "--trajectory", False)])
         if problem is not None:
-            out["out"] = check_output_folder(args.out, "--out", inputs, _optimize_files(problem))
+            names = _optimize_files(problem)
+            out["out"] = check_output_folder(args.out, "--out", inputs, names)
+            for option in ("json", "trajectory"):
+                target = out[option]
+                if target is not None and not target.is_stdout and any(
+                        Path(target.given).resolve() == (Path(args.out) / n).resolve()
+                        for n in names):
+                    raise OptionError(
+                        f"--{option} {target.given} is a file optimize writes into --out "
+                        f"({', '.join(names)}); choose another name")
         return out
 
     with make_executor(args.workers, args.scheduler) as executor:  # a Dask address: checked now
         problem, out = _checked_problem(args.problem, check)
-        from .search.report import optimize
+        from .search.optimize import optimize
 
         settings = replace(problem.search or SearchSettings(), **given)
-        result, verified = optimize(problem, settings, executor)
-    from .search.report import evaluations_csv, summary, winner_toml, write_text
+        result = optimize(problem, settings, executor)
+    from .search.report import (
+        evaluations_csv,
+        no_winner,
+        summary,
+        verify_winner,
+        winner_toml,
+        write_text,
+    )
 
     say = _summary_stream(out["json"])
-    print(format_search(result, verified), file=say)
     folder = Path(out["out"].given)
     toml_name, csv_name = _optimize_files(problem)
+    write_text(folder / csv_name, evaluations_csv(result))  # kept even when nothing is feasible
+    if result.best is None:
+        if out["json"] is not None:
+            write_json(out["json"].path or "-", summary(result, None))
+        raise no_winner(result)
+    verified = verify_winner(result)
+    print(format_search(result, verified), file=say)
     write_text(folder / toml_name, winner_toml(result, verified.problem))
-    write_text(folder / csv_name, evaluations_csv(result))
     print(f"  wrote             {_text(str(folder / toml_name))} (the winner: redundant-toc "
           f"solve it to reproduce)", file=say)
     print(f"  wrote             {_text(str(folder / csv_name))} ({len(result.evaluations)} "
@@ -336,9 +359,18 @@ def _cmd_optimize(args) -> int:
 
 def format_search(result, check) -> str:
     """The human summary of a search and its verified winner."""
-    space, best, base = result.space, result.best, result.baseline
+    from .search.report import TOPPRA_CHECK_GRID
+
+    space, best = result.space, result.best
     refused = sum(not e.feasible for e in result.evaluations)
-    w, b = check.winner.report, check.baseline.report
+    w = check.winner.report
+    if check.baseline is not None:
+        b = check.baseline.report
+        given = f"{b.duration_s:.6f} s ({b.resolution_method} from the given start)"
+        gain = f", {100 * (1 - w.duration_s / b.duration_s):.2f} % shorter"
+    else:
+        given, gain = f"refused ({_text(check.baseline_refusal)})", ""
+    which = "the problem as given" if best.given else f"candidate {result.best_index}"
     lines = [
         f"{_text(space.base.name)}: {space.name} search, {space.dim} dimension(s), "
         f"{result.optimizer}, seed {result.settings.seed}",
@@ -346,20 +378,18 @@ def format_search(result, check) -> str:
         f"{result.wall_time_s:.2f} s ({refused} refused"
         + ("" if not refused else ": " + ", ".join(
             f"{n} {name}" for name, n in sorted(result.refusals.items()))) + ")",
-        f"  given             {b.duration_s:.6f} s ({b.resolution_method} from the given start"
-        + (")" if base.feasible else f"; refused on the search grid: {base.refusal})"),
-        f"  best              {w.duration_s:.6f} s, {100 * (1 - w.duration_s / b.duration_s):.2f} % "
-        f"shorter (candidate {result.best_index}; {w.grid_points} grid points, "
+        f"  given             {given}",
+        f"  best              {w.duration_s:.6f} s{gain} ({which}; {w.grid_points} grid points, "
         f"{best.duration_s:.6f} s on the search grid of {result.settings.grid_points})",
         f"  initial angles    {_fmt_vec(check.problem.joint_angles)} rad",
-        f"  max torque ratio  {w.max_torque_ratio:.6f} (checked at 1 kHz)",
+        f"  max torque ratio  {w.max_torque_ratio:.6f} (checked at {_fmt_rate(w.check_rate_hz)})",
         f"  check (constant limits +/-T): bobrow {check.constant_ours_s:.6f} s, toppra "
-        f"(4000 points) {check.constant_toppra_s:.6f} s, difference "
+        f"({TOPPRA_CHECK_GRID} points) {check.constant_toppra_s:.6f} s, difference "
         f"{100 * check.toppra_difference:.3f} %",
     ]
     if w.min_clearance_m is not None:
-        lines.append(f"  min clearance     {w.min_clearance_m:.4f} m (given: "
-                     f"{b.min_clearance_m:.4f} m; margin {result.settings.clearance_margin:g} m)")
+        lines.append(f"  min clearance     {w.min_clearance_m:.4f} m (margin "
+                     f"{result.settings.clearance_margin:g} m)")
     if check.simulation is not None:
         sim = check.simulation
         lines.append(f"  simulation        open loop (ABA): max joint error "
@@ -741,8 +771,7 @@ def build_parser() -> argparse.ArgumentParser:
     opt = sub.add_parser("optimize", parents=[common], help="search the redundancy resolution "
                          "for the shortest time-optimal motion")
     opt.add_argument("problem", help="problem file (TOML) or a shipped example name")
-    opt.add_argument("--space", choices=("start_configuration", "null_space",
-                                         "obstacle_constants"),
+    opt.add_argument("--space", choices=SPACES,
                      help="override search.space (default: the file's, else null_space)")
     opt.add_argument("--budget", type=int, metavar="N", help="candidates to evaluate at most "
                      "(override search.budget, default 200)")

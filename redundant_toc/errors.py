@@ -119,6 +119,24 @@ class CollisionError(ObstacleError):
     """A motion brings a link onto an obstacle (negative clearance)."""
 
 
+class ClearanceMarginError(ObstacleError):
+    """A candidate of the redundancy search brings a link closer to an obstacle than the
+    search's clearance margin (``clearance_m`` the smallest clearance, ``margin_m`` the margin)."""
+
+    def __init__(self, message: str, *, clearance_m: float, margin_m: float) -> None:
+        super().__init__(message)
+        self.clearance_m, self.margin_m = clearance_m, margin_m
+
+
+class TrackingError(InfeasibleError):
+    """A joint path leaves its task path by more than the tolerance (``error`` in m, or rad for
+    the orientation of a pose task)."""
+
+    def __init__(self, message: str, *, error: float) -> None:
+        super().__init__(message)
+        self.error = error
+
+
 def fmt_q(q) -> str:
     """Joint angles as ``(a, b, c) rad`` for messages."""
     return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(q, dtype=float)) + ") rad"

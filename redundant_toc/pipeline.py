@@ -223,22 +223,15 @@ def check_stated_start(where, robot: RobotModel, start: np.ndarray) -> None:
         )
 
 
-def build(problem: Problem, robot: Optional[RobotModel] = None) -> Parts:
-    """Robot, task path, limits and joint path of a problem.
-
-    Args:
-        problem: the problem.
-        robot: its arm when already built (:func:`make_robot` of the same problem).
+def task_path_of(problem: Problem, robot: RobotModel) -> tuple[np.ndarray, TaskPath, Optional[float]]:
+    """The start configuration q0 (n,), rad, the task path from fk(q0), and the stated start's
+    offset from it (m, None when no start is stated): the part of :func:`build` before the
+    redundancy is resolved.
 
     Raises:
-        RedundantTocError: the URDF, joint angles, start point or path are refused.
+        RedundantTocError: the joint angles, start point or path are refused.
     """
     where = problem.source or "problem"
-    t_load = time.perf_counter()
-    robot = make_robot(problem) if robot is None else robot
-    load_time = time.perf_counter() - t_load
-    if problem.path.kind == JOINT_WAYPOINTS:
-        return replace(_build_joint_path(problem, robot), load_time_s=load_time)
     q0 = np.asarray(problem.joint_angles, dtype=float)
     if q0.shape != (robot.nq,):
         raise ProblemFileError(
@@ -246,8 +239,6 @@ def build(problem: Problem, robot: Optional[RobotModel] = None) -> Parts:
             f"{robot.nq} joints ({', '.join(robot.joints.names)})"
         )
     check_joint_ranges(where, robot, q0)
-    limits = make_limits(problem, robot)
-    velocity_limits = make_velocity_limits(problem, robot)
     start = robot.fk(q0)
     offset = None
     if problem.path.start is not None:
@@ -268,13 +259,37 @@ def build(problem: Problem, robot: Optional[RobotModel] = None) -> Parts:
             f"{where}: the path is {task_path.length:.3g} m long; it must be at least "
             f"{MIN_PATH_LENGTH_M:g} m: {fix}"
         )
+    return q0, task_path, offset
+
+
+def build(problem: Problem, robot: Optional[RobotModel] = None,
+          progress: Optional[bool] = None) -> Parts:
+    """Robot, task path, limits and joint path of a problem.
+
+    Args:
+        problem: the problem.
+        robot: its arm when already built (:func:`make_robot` of the same problem).
+        progress: progress bar of a search for obstacle constants (None: on a terminal only).
+
+    Raises:
+        RedundantTocError: the URDF, joint angles, start point or path are refused.
+    """
+    where = problem.source or "problem"
+    t_load = time.perf_counter()
+    robot = make_robot(problem) if robot is None else robot
+    load_time = time.perf_counter() - t_load
+    if problem.path.kind == JOINT_WAYPOINTS:
+        return replace(_build_joint_path(problem, robot), load_time_s=load_time)
+    q0, task_path, offset = task_path_of(problem, robot)
+    limits = make_limits(problem, robot)
+    velocity_limits = make_velocity_limits(problem, robot)
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
     avoidance = None
     if problem.obstacles or problem.resolution_method != "pseudoinverse":
         avoidance = resolve_with_obstacles(
             robot, task_path, q0, problem.obstacles, problem.resolution_method, options,
-            **problem.avoidance,
+            progress=progress, **problem.avoidance,
         )
         joint_path = avoidance.joint_path
     else:

@@ -24,7 +24,7 @@ from redundant_toc.search.executors import (
     make_executor,
 )
 from redundant_toc.search.optimize import search
-from redundant_toc.search.report import verify
+from redundant_toc.search.report import verify_winner
 from redundant_toc.search.settings import SearchSettings
 from redundant_toc.search.spaces import make_space
 
@@ -34,12 +34,6 @@ CASES = [
     "example3:start_configuration", "example3:obstacle_constants", "example3:null_space",
     "panda_line:null_space", "panda_line:start_configuration",
 ]
-
-
-def _trace(result):
-    """Every candidate and what it gave (nan, an infeasible duration, as None: nan != nan)."""
-    return [(e.x, None if e.refusal else e.duration_s, e.refusal, e.message)
-            for e in result.evaluations]
 
 
 def main(argv=None) -> int:
@@ -80,10 +74,11 @@ def main(argv=None) -> int:
                 t0 = time.perf_counter()
                 result = search(space, settings, executor)
                 walls.append(time.perf_counter() - t0)
-                traces.append(_trace(result))
+                traces.append(result.trace())
             same = all(t == traces[0] for t in traces)
-            check = verify(result)
-            given, best = check.baseline.report.duration_s, check.winner.report.duration_s
+            check = verify_winner(result)
+            given = check.baseline.report.duration_s if check.baseline else float("nan")
+            best = check.winner.report.duration_s
             refused = sum(not e.feasible for e in result.evaluations)
             wall = "".join(f"{w:>{n}.1f}" for w, n in zip(walls, (10, 9, 8)))
             wall += " " * (27 - len(wall))

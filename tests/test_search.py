@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from redundant_toc.errors import ProblemFileError
+from redundant_toc.errors import JointLimitError, OptionError, ProblemFileError
 from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
 from redundant_toc.search.evaluate import evaluate
@@ -30,7 +30,7 @@ from redundant_toc.search.executors import (
     make_executor,
 )
 from redundant_toc.search.optimize import search
-from redundant_toc.search.report import verify, winner_toml
+from redundant_toc.search.report import verify_winner, winner_toml
 from redundant_toc.search.settings import SearchSettings
 from redundant_toc.search.spaces import make_space
 from redundant_toc.search.start import StartManifold
@@ -60,17 +60,18 @@ def test_self_motion_of_the_start_point_is_a_loop_on_the_start_point(name):
     assert manifold.closed and manifold.dim == 1
     tip = robot.fk_many(manifold.nodes)
     assert np.abs(tip - robot.fk(q0)).max() < 1e-10
-    np.testing.assert_allclose(manifold.configuration([0.0]), q0, atol=1e-12)
+    np.testing.assert_allclose(manifold.configuration([0.0], robot), q0, atol=1e-12)
     # periodic: a whole period further is the same configuration
     u = 0.3 * manifold.upper[0]
     try:
-        a = manifold.configuration([u])
-    except Exception:  # outside the joint ranges there: pick the given start's neighbourhood
+        a = manifold.configuration([u], robot)
+    except JointLimitError:  # outside the joint ranges there: the given start's neighbourhood
         u = 0.05
-        a = manifold.configuration([u])
-    np.testing.assert_allclose(manifold.configuration([u + manifold.period]), a, atol=1e-9)
+        a = manifold.configuration([u], robot)
+    np.testing.assert_allclose(manifold.configuration([u + manifold.period], robot), a,
+                               atol=1e-9)
     # different u, different configurations: the coordinate moves along the curve
-    assert np.linalg.norm(manifold.configuration([0.2]) - q0) > 0.1
+    assert np.linalg.norm(manifold.configuration([0.2], robot) - q0) > 0.1
 
 
 def test_a_start_outside_the_joint_ranges_is_refused_by_name():
@@ -93,7 +94,7 @@ def test_free_start_is_much_faster_and_toppra_agrees(name, at_least):
     result = _search(name, settings)
     best = result.best
     assert best.feasible and result.best_index > 0
-    check = verify(result)
+    check = verify_winner(result)
     given, won = check.baseline.report.duration_s, check.winner.report.duration_s
     assert won <= (1.0 - at_least) * given, (won, given)
     assert check.toppra_difference < 3e-3
@@ -140,12 +141,6 @@ def test_obstacle_constants_keep_the_clearance_margin():
 
 
 # ------------------------------------------------------------------ same seed, any executor
-def _trace(result):
-    """Every candidate and what it gave (nan, an infeasible duration, as None: nan != nan)."""
-    return [(e.x, None if e.refusal else e.duration_s, e.refusal, e.message)
-            for e in result.evaluations]
-
-
 @pytest.mark.parametrize("space, budget", [("null_space", 24), ("start_configuration", 30)])
 def test_same_seed_same_search_on_one_and_two_workers_and_dask(space, budget):
     """CMA-ES (null space) and differential evolution (the start, with refused candidates)."""
@@ -160,19 +155,19 @@ def test_same_seed_same_search_on_one_and_two_workers_and_dask(space, budget):
         with make_executor(scheduler=cluster.scheduler_address) as dask:
             assert dask.workers == 2
             on_dask = _search("example2", settings, dask)
-    assert _trace(serial) == _trace(two) == _trace(on_dask)
+    assert serial.trace() == two.trace() == on_dask.trace()
     assert len(serial.evaluations) > 10
     if space == "start_configuration":
         assert any(not e.feasible for e in serial.evaluations)
     other = _search("example2", replace(settings, seed=4))
-    assert _trace(other) != _trace(serial)
+    assert other.trace() != serial.trace()
 
 
 # ------------------------------------------------------------------ the files
 def test_the_winner_file_reproduces_the_winner(tmp_path):
     settings = SearchSettings(space="null_space", budget=20, seed=0)
     result = _search("example1", settings)
-    check = verify(result, simulate=False)
+    check = verify_winner(result, simulate=False)
     path = tmp_path / "winner.toml"
     path.write_text(winner_toml(result, check.problem))
     again = solve(load_problem(path))
@@ -263,3 +258,68 @@ def test_the_readme_search_block_runs_as_written(tmp_path):
     assert re.search(r"^start: 1\.212 s -> 0\.8\d\d s, toppra agrees to 0\.\d\d %$", out, re.M), out
     found = re.search(r"^null space: (\d\.\d{3}) s after (\d+) candidates$", out, re.M)
     assert found and float(found.group(1)) < 1.212 and int(found.group(2)) <= 100
+
+
+def test_a_refused_given_problem_is_searched_and_colliding_candidates_never_win(tmp_path):
+    """Example 1's start collides with a small obstacle on the pseudoinverse's way: the given
+    problem is refused (CollisionError), other starts clear it."""
+    text = (REPO / "examples" / "example1_search.toml").read_text()
+    path = tmp_path / "hit.toml"
+    path.write_text(text + "\n[[obstacles]]\ncenter = [0.65, -0.235]\nradius = 0.02\n")
+    problem = load_problem(path)
+    with pytest.raises(Exception) as refused:
+        build(problem)
+    assert type(refused.value).__name__ == "CollisionError"
+    from redundant_toc.search.optimize import optimize
+
+    result = optimize(problem, replace(problem.search, budget=60))
+    assert result.baseline.given and result.baseline.refusal == "CollisionError"
+    assert any(e.refusal == "CollisionError" for e in result.evaluations[1:])
+    best = result.best
+    assert best.feasible and not best.given and best.min_clearance_m > 0.0
+    check = verify_winner(result, simulate=False)
+    assert check.baseline is None and check.baseline_refusal.startswith("CollisionError")
+    assert check.winner.report.min_clearance_m > 0.0
+    winner = tmp_path / "winner.toml"
+    winner.write_text(winner_toml(result, check.problem))
+    assert solve(load_problem(winner)).report.duration_s == check.winner.report.duration_s
+
+
+@pytest.mark.parametrize("name, space", [("example3", "obstacle_constants"),
+                                         ("two_obstacles", "obstacle_constants"),
+                                         ("example3", "null_space")])
+def test_winner_files_of_obstacle_problems_reproduce(tmp_path, name, space):
+    """Constants spelled out (two_obstacles omits them: the search starts at the found ones),
+    and a null-space winner of an inverse-function file (its keys dropped)."""
+    from redundant_toc.search.optimize import optimize
+
+    problem = load_problem(name)
+    result = optimize(problem, SearchSettings(space=space, budget=20, seed=0))
+    assert result.baseline.feasible and result.best.feasible
+    check = verify_winner(result, simulate=False)
+    assert check.winner.report.duration_s <= check.baseline.report.duration_s * (1 + 1e-9)
+    winner = tmp_path / "winner.toml"
+    winner.write_text(winner_toml(result, check.problem))
+    assert solve(load_problem(winner)).report.duration_s == check.winner.report.duration_s
+
+
+def test_a_budget_below_one_generation_is_refused():
+    from redundant_toc.search.optimize import optimize
+
+    with pytest.raises(OptionError, match="give at least 10"):
+        optimize(load_problem("example1"), SearchSettings(space="null_space", budget=5))
+    with pytest.raises(OptionError, match="give at least 11"):
+        optimize(load_problem("example1"), SearchSettings(space="start_configuration",
+                                                          budget=10))
+
+
+def test_an_arm_without_redundancy_has_nothing_to_search():
+    """The Panda with one more joint locked: 6 joints for the 6 rows of a pose task."""
+    from redundant_toc.search.optimize import optimize
+
+    panda = load_problem("panda_pose")
+    locked = replace(panda, locked_joints=(*panda.locked_joints, "panda_joint3"),
+                     joint_angles=tuple(v for k, v in enumerate(panda.joint_angles) if k != 2))
+    for space in ("null_space", "start_configuration"):
+        with pytest.raises(ProblemFileError, match="no redundancy to search"):
+            optimize(locked, SearchSettings(space=space, budget=50))

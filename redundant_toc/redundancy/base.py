@@ -272,7 +272,7 @@ def integrate_rates(
 
     ``breakpoints`` (m, inside (0, length)) are where the rate is less smooth in s (a spline's
     knots): the integration restarts there instead of stepping across, so that its error
-    estimate holds (a step across a jump of the rate's second derivative costs the 8th-order
+    estimate holds (a step across a jump of a low derivative of the rate costs the 8th-order
     method about three digits).
 
     Returns:

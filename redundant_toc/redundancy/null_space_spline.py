@@ -21,7 +21,7 @@ z depends on s alone, so its derivative along the path is the spline's, z' = dz/
 the consistent derivative of q' of :func:`.null_space.null_space_rates`. z is C2 in s, so q'' is
 as smooth as for the pseudoinverse: it jumps only where the task path's curvature jumps.
 
-The integration restarts at the interior knots, where z'' jumps (:func:`.base.integrate_rates`).
+The integration restarts at the interior knots, where z''' jumps (a cubic B-spline is C² there) (:func:`.base.integrate_rates`).
 The basis is evaluated by the Cox-de Boor recursion (:func:`bspline_basis`); at construction each
 span is turned into a cubic in power form, so that evaluating z(s) in the integration costs a dot
 product.
@@ -137,7 +137,7 @@ class NullSpaceSpline:
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
-        """The interior knots, m: z'' jumps there (z and z' are continuous)."""
+        """The interior knots, m: z''' jumps there (z, z' and z'' are continuous)."""
         return tuple(float(k) for k in self.knots[DEGREE + 1:-(DEGREE + 1)])
 
     @property
@@ -250,7 +250,7 @@ def resolve_null_space_spline(
         return null_space_rate(robot, task_path, gain, s, q, z)
 
     guards = standard_guards(robot, options, _HINT)
-    # restarting at the knots keeps DOP853's error estimate honest (z'' jumps there): a step
+    # restarting at the knots keeps DOP853's error estimate honest (z''' jumps there): a step
     # across one leaves a global error of about 1e-9 rad instead of 1e-12 rad on example 1
     solution = integrate_rates(robot, task_path, np.asarray(q0, dtype=float), rate, guards,
                                options, breakpoints=spline.breakpoints)

@@ -18,15 +18,18 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
-from ..errors import RedundantTocError
+from ..errors import ClearanceMarginError, RedundantTocError, TrackingError
 from .settings import SearchSettings
 
-#: a candidate whose tracking error exceeds this is infeasible, m
+#: a candidate whose tracking error exceeds this is infeasible, m (rad for a pose task's
+#: orientation)
 TRACKING_TOLERANCE_M = 1e-6
+#: objective value of an infeasible candidate, s, before the distance term: above any
+#: time-optimal duration this package plans
+PENALTY_S = 1e6
 #: arms kept per worker thread (a Dask worker runs several threads; an arm's Pinocchio data is
 #: not shared between them), by the problem's robot keys
 _LOCAL = threading.local()
@@ -37,12 +40,15 @@ class Evaluation:
     """What one candidate gave.
 
     Attributes:
-        x: (d,) its coordinates.
+        x: (d,) its coordinates (the space's x0 for the problem as given).
         duration_s: its time-optimal duration on the search grid, s (nan when infeasible).
         refusal: the class of the refusal ("" when feasible).   message: its message.
         min_clearance_m: smallest clearance from any obstacle, m (nan without obstacles or
             before the joint path exists).
         wall_time_s: the evaluation's wall time, s (recorded only; the search never uses it).
+        generation: the optimizer's generation that asked for it (0: the problem as given and
+            the space's starting point).
+        given: whether it is the problem as given (evaluated as written, not through the space).
     """
 
     x: tuple[float, ...]
@@ -51,18 +57,12 @@ class Evaluation:
     message: str = ""
     min_clearance_m: float = math.nan
     wall_time_s: float = 0.0
+    generation: int = 0
+    given: bool = False
 
     @property
     def feasible(self) -> bool:
         return not self.refusal
-
-
-class ClearanceMarginError(RedundantTocError):
-    """A candidate's links come closer to an obstacle than the search's clearance margin."""
-
-
-class TrackingError(RedundantTocError):
-    """A candidate's joint path leaves the task path by more than the tracking tolerance."""
 
 
 def robot_for(problem):
@@ -77,30 +77,32 @@ def robot_for(problem):
     return robots[key]
 
 
-def candidate_parts(space, x, robot):
-    """The problem of x, its parts (:func:`~redundant_toc.pipeline.build`) and clearance (m).
+def candidate_parts(problem, robot):
+    """The parts of a candidate's problem (:func:`~redundant_toc.pipeline.build`) and its
+    smallest clearance from the obstacles (m, nan without any).
 
     Raises:
         RedundantTocError: the candidate is infeasible before any timing.
     """
     from ..pipeline import build
 
-    problem = space.problem(np.asarray(x, dtype=float))
-    parts = build(problem, robot=robot)
+    parts = build(problem, robot=robot, progress=False)
     clearance = math.nan
     if parts.avoidance is not None and parts.avoidance.clearance is not None:
         clearance = float(parts.avoidance.clearance.min_clearance_m)
-    error = getattr(parts.joint_path, "max_task_error_m", 0.0)
-    if error > TRACKING_TOLERANCE_M:
-        raise TrackingError(
-            f"the joint path leaves the task path by {error:.3g} m (tolerance "
-            f"{TRACKING_TOLERANCE_M:g} m)"
-        )
-    return problem, parts, clearance
+    path = parts.joint_path
+    for error, unit in ((getattr(path, "max_task_error_m", 0.0), "m"),
+                        (getattr(path, "max_orientation_error_rad", None) or 0.0, "rad")):
+        if error > TRACKING_TOLERANCE_M:
+            raise TrackingError(
+                f"the joint path leaves the task path by {error:.3g} {unit} (tolerance "
+                f"{TRACKING_TOLERANCE_M:g} {unit})", error=error)
+    return parts, clearance
 
 
-def evaluate(space, settings: SearchSettings, x) -> Evaluation:
-    """Build and time the candidate x of ``space`` (a worker's whole job)."""
+def evaluate(space, settings: SearchSettings, x, given: bool = False) -> Evaluation:
+    """Build and time the candidate x of ``space``, or with ``given`` the problem as given (a
+    worker's whole job)."""
     from ..solver import solve_profile
 
     t0 = time.perf_counter()
@@ -108,19 +110,20 @@ def evaluate(space, settings: SearchSettings, x) -> Evaluation:
     clearance = math.nan
     try:
         robot = robot_for(space.base)
-        _, parts, clearance = candidate_parts(space, x, robot)
+        problem = space.base if given else space.problem(np.asarray(x))
+        parts, clearance = candidate_parts(problem, robot)
         if clearance < settings.clearance_margin:
             raise ClearanceMarginError(
                 f"a link comes within {clearance:.4f} m of an obstacle, below the margin "
-                f"{settings.clearance_margin:g} m"
-            )
+                f"{settings.clearance_margin:g} m", clearance_m=clearance,
+                margin_m=settings.clearance_margin)
         _, profile = solve_profile(robot, parts.joint_path, parts.constraints,
                                    settings.grid_points)
         duration = float(profile.duration_s)
     except RedundantTocError as exc:
         return Evaluation(x, math.nan, type(exc).__name__, _short(str(exc)), clearance,
-                          time.perf_counter() - t0)
-    return Evaluation(x, duration, "", "", clearance, time.perf_counter() - t0)
+                          time.perf_counter() - t0, given=given)
+    return Evaluation(x, duration, "", "", clearance, time.perf_counter() - t0, given=given)
 
 
 def _short(text: str, limit: int = 300) -> str:
@@ -128,13 +131,11 @@ def _short(text: str, limit: int = 300) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def penalty(e: Evaluation, reference_s: Optional[float], x0, scale) -> float:
-    """The objective value of an infeasible candidate: above every feasible duration (ten times
-    the given problem's), growing with the distance from the given problem's x0 so that the
-    optimizer is led back toward admissible ground; a feasible candidate's value is its
-    duration."""
+def penalty(e: Evaluation, x0, scale) -> float:
+    """The objective value of a candidate: its duration (s) when feasible; otherwise
+    :data:`PENALTY_S` (1 + |x - x0|), the distance in the box scaled by ``scale``: above every
+    feasible duration, and lower nearer the problem as given, which leads the optimizer back
+    toward admissible ground."""
     if e.feasible:
         return e.duration_s
-    ref = reference_s if reference_s is not None and math.isfinite(reference_s) else 1.0
-    dist = float(np.linalg.norm((np.asarray(e.x) - x0) / scale))
-    return 10.0 * ref * (1.0 + dist)
+    return PENALTY_S * (1.0 + float(np.linalg.norm((np.asarray(e.x) - x0) / scale)))

@@ -2,9 +2,11 @@
 
 The optimizer works on the space's box scaled to [0, 1]^d and sees a candidate's time-optimal
 duration, or for an infeasible one a penalty above every feasible duration
-(:func:`~.evaluate.penalty`). The problem as given (x0) is evaluated first and seeds the
-optimizer, so the winner is never slower than it. Candidates are evaluated a generation at a time
-through the executor, in order; an x evaluated before is not evaluated again. Two optimizers:
+(:func:`~.evaluate.penalty`). The problem as given is evaluated first, as written (candidate 0),
+then the space's point x0 that stands for it (the seed of the optimizer); the winner is the
+shortest feasible candidate of all, so it is never slower than the problem as given. Candidates
+are evaluated a generation at a time through the executor, in order; an x evaluated before is not
+evaluated again. Two optimizers:
 
 - ``"cma"``: CMA-ES (the ``cma`` package) from x0 with step 0.25 of the box, bounded by its
   boundary transformation, seeded; the default.
@@ -12,20 +14,21 @@ through the executor, in order; an x evaluated before is not evaluated again. Tw
   updating (a generation is evaluated at once), seeded, no polishing; the default for a
   one-dimensional space.
 
-The budget counts the candidates evaluated; a generation that would exceed it is not started.
+The budget counts the candidates evaluated; a generation that would exceed it is not started, and
+a budget below the first generation is refused (:func:`minimum_budget`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Optional
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import OptionError, RedundantTocError
 from ..progress import progress_bar
 from .evaluate import Evaluation, evaluate, penalty
 from .executors import Executor, SerialExecutor
@@ -46,8 +49,7 @@ class SearchResult:
 
     Attributes:
         space: the space searched.   settings: the settings.
-        evaluations: every candidate, in the order evaluated (the given problem first).
-        generation: (len(evaluations),) the optimizer generation of each (0: the given one).
+        evaluations: every candidate, in the order evaluated (the problem as given first).
         optimizer: the optimizer used.   executor: what evaluated them.
         wall_time_s: the search's wall time, s.
     """
@@ -55,7 +57,6 @@ class SearchResult:
     space: SearchSpace
     settings: SearchSettings
     evaluations: list[Evaluation] = field(default_factory=list)
-    generation: list[int] = field(default_factory=list)
     optimizer: str = ""
     executor: str = ""
     wall_time_s: float = 0.0
@@ -79,6 +80,12 @@ class SearchResult:
         k = self.best_index
         return None if k is None else self.evaluations[k]
 
+    def trace(self) -> list[tuple]:
+        """(x, duration or None, refusal, message) of every candidate in order: what must not
+        depend on the executor (a refused duration is nan, and nan != nan, hence None)."""
+        return [(e.x, None if e.refusal else e.duration_s, e.refusal, e.message)
+                for e in self.evaluations]
+
     @property
     def refusals(self) -> dict[str, int]:
         """How many candidates each refusal class rejected."""
@@ -97,33 +104,59 @@ class _Objective:
         self.bar, self.result = bar, result
         self.width = np.where(space.upper > space.lower, space.upper - space.lower, 1.0)
         self.memo: dict[tuple, Evaluation] = {}
-        self.reference: Optional[float] = None
         self.generation = 0
 
     def natural(self, y) -> np.ndarray:
         return self.space.lower + np.clip(np.asarray(y, dtype=float), 0.0, 1.0) * self.width
 
-    def __call__(self, ys) -> list[float]:
-        xs = [tuple(self.natural(y)) for y in ys]
-        todo = list(dict.fromkeys(x for x in xs if x not in self.memo))
-        fn = partial(evaluate, self.space, self.settings)
-        for x, e in zip(todo, self.executor.map(fn, todo)):
-            self.memo[x] = e
-            self.result.evaluations.append(e)
-            self.result.generation.append(self.generation)
-        if self.reference is None:
-            base = self.result.evaluations[0]
-            self.reference = base.duration_s if base.feasible else None
-        self.generation += 1
-        self.bar.update(len(todo))
+    def record(self, evaluations) -> None:
+        for e in evaluations:
+            self.result.evaluations.append(replace(e, generation=self.generation))
+        self.bar.update(len(evaluations))
         best = self.result.best
         if best is not None:
             self.bar.set_postfix_str(f"best {best.duration_s:.6f} s", refresh=False)
-        return [penalty(self.memo[x], self.reference, self.space.x0, self.width) for x in xs]
+
+    def given(self) -> None:
+        """The problem as given, as written (candidate 0)."""
+        self.record(self.executor.map(partial(evaluate, self.space, self.settings, given=True),
+                                      [tuple(self.space.x0)]))
+
+    def __call__(self, ys) -> list[float]:
+        xs = [tuple(self.natural(y)) for y in ys]
+        todo = list(dict.fromkeys(x for x in xs if x not in self.memo))
+        done = self.executor.map(partial(evaluate, self.space, self.settings), todo)
+        self.memo.update(zip(todo, done))
+        self.record(done)
+        self.generation += 1
+        return [penalty(self.memo[x], self.space.x0, self.width) for x in xs]
 
     @property
     def used(self) -> int:
         return len(self.result.evaluations)
+
+
+def choose_optimizer(settings: SearchSettings, dim: int) -> str:
+    """The settings' optimizer, or the default: CMA-ES, differential evolution in one dimension.
+
+    Raises:
+        OptionError: an unknown one, or CMA-ES asked for a one-dimensional space.
+    """
+    optimizer = settings.optimizer or ("differential_evolution" if dim == 1 else "cma")
+    if optimizer not in OPTIMIZERS:
+        raise OptionError(f"search.optimizer must be one of {', '.join(OPTIMIZERS)}; got "
+                          f"{optimizer!r}")
+    if optimizer == "cma" and dim == 1:
+        raise OptionError("CMA-ES (search.optimizer = \"cma\") takes two or more dimensions; "
+                          "this space has one: use \"differential_evolution\"")
+    return optimizer
+
+
+def minimum_budget(optimizer: str, dim: int) -> int:
+    """The smallest useful budget: the problem as given, x0 and one whole generation."""
+    if optimizer == "cma":
+        return 2 + 4 + int(3 * math.log(dim))  # CMA-ES's default population
+    return 1 + DE_POPSIZE * dim  # x0 is in differential evolution's first population
 
 
 def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Executor] = None,
@@ -137,12 +170,15 @@ def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Exec
         progress: progress bar on stderr (None: on a terminal only).
 
     Raises:
-        OptionError: an unknown optimizer.
+        OptionError: an unknown optimizer, or a budget below one generation.
     """
-    optimizer = settings.optimizer or ("differential_evolution" if space.dim == 1 else "cma")
-    if optimizer not in OPTIMIZERS:
-        raise OptionError(f"search.optimizer must be one of {', '.join(OPTIMIZERS)}; got "
-                          f"{optimizer!r}")
+    optimizer = choose_optimizer(settings, space.dim)
+    least = minimum_budget(optimizer, space.dim)
+    if settings.budget < least:
+        raise OptionError(
+            f"a budget of {settings.budget} candidate(s) (search.budget, --budget) runs no "
+            f"{optimizer} generation on this {space.dim}-dimensional space; give at least {least}"
+        )
     executor = executor or SerialExecutor()
     result = SearchResult(space, settings, optimizer=optimizer, executor=executor.describe())
     t0 = time.perf_counter()
@@ -150,7 +186,8 @@ def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Exec
     objective = _Objective(space, settings, executor, bar, result)
     y0 = (space.x0 - space.lower) / objective.width
     try:
-        objective([y0])  # the problem as given: evaluated first, seeds the optimizer
+        objective.given()
+        objective([y0])  # the space's point for it: the optimizer's seed
         if optimizer == "cma":
             _run_cma(objective, y0, settings)
         else:
@@ -165,7 +202,7 @@ def _run_cma(objective: _Objective, y0: np.ndarray, settings: SearchSettings) ->
     import cma  # imported here: only this optimizer needs it
 
     es = cma.CMAEvolutionStrategy(
-        list(y0) if y0.size > 1 else [float(y0[0])], CMA_STEP,
+        list(y0), CMA_STEP,
         {"bounds": [0.0, 1.0], "seed": settings.seed + _CMA_SEED_OFFSET, "verbose": -9,
          "verb_log": 0, "verb_disp": 0, "maxfevals": settings.budget},
     )
@@ -192,9 +229,46 @@ def _run_de(objective: _Objective, y0: np.ndarray, settings: SearchSettings, dim
     differential_evolution(
         lambda y: math.nan, [(0.0, 1.0)] * dim, x0=y0, seed=settings.seed,
         popsize=DE_POPSIZE, maxiter=int(generations), workers=mapper, updating="deferred",
-        polish=False, init="sobol" if _power_of_two(population) else "latinhypercube",
+        polish=False, init="latinhypercube",
     )
 
 
-def _power_of_two(n: int) -> bool:
-    return n > 0 and n & (n - 1) == 0
+def optimize(problem, settings: Optional[SearchSettings] = None,
+             executor: Optional[Executor] = None, progress: Optional[bool] = None
+             ) -> SearchResult:
+    """Search a problem's redundancy for the shortest time-optimal motion: what
+    ``redundant-toc optimize`` does before it verifies the winner
+    (:func:`~.report.verify_winner`) and writes the files.
+
+    Args:
+        problem: the problem (:func:`~redundant_toc.load_problem`); it may itself be refused
+            (a start that collides, ...): it is then candidate 0, refused like any other.
+        settings: the settings (default: the problem's [search] table, else the defaults).
+        executor: where candidates are evaluated (:func:`~.executors.make_executor`; default
+            this process). A process pool starts its workers with "spawn": a script that makes
+            one runs under ``if __name__ == "__main__":``, as concurrent.futures requires. On a
+            Dask cluster every worker must find the problem's URDF at the same path.
+        progress: progress bar on stderr (None: on a terminal only).
+
+    Raises:
+        RedundantTocError: the problem's arm, start or path is refused, or the space does not
+            fit the problem.
+    """
+    from ..pipeline import build, task_path_of
+    from .evaluate import robot_for
+    from .spaces import make_space
+
+    settings = settings or problem.search or SearchSettings()
+    robot = robot_for(problem)
+    task_path = None  # a joint_waypoints path: refused by make_space
+    if problem.path.kind != "joint_waypoints":
+        _, task_path, _ = task_path_of(problem, robot)
+    tuned = None
+    if settings.space == "obstacle_constants" and not all(
+            o.has_constants for o in problem.obstacles):
+        try:  # the constants the given problem's own search finds: the starting point
+            tuned = build(problem, robot=robot, progress=progress).obstacles
+        except RedundantTocError:
+            tuned = None
+    space = make_space(problem, robot, task_path, settings, tuned)
+    return search(space, settings, executor, progress)

@@ -26,34 +26,41 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, RedundantTocError
 from ..io.output import write_atomic
-from ..io.problem import Problem
+from ..io.problem import Problem, problem_from_dict
 from ..io.resources import ROBOT_DATA_PREFIX, models_dir
+from ..pipeline import Solution
+from ..simulation import SimulationMode, SimulationResult
+from ..simulation import simulate as run_simulation
 from .optimize import SearchResult
 
 #: toppra's grid in the winner's check
 TOPPRA_CHECK_GRID = 4000
 
 
-@dataclass
+@dataclass(frozen=True)
 class Verification:
     """The winner, and the problem as given, solved and checked.
 
     Attributes:
         problem: the winner's problem.
-        winner: its solution (``pipeline.solve``).   baseline: the given problem's.
+        winner: its solution (:func:`~redundant_toc.pipeline.solve`).
+        baseline: the given problem's solution, or None when it is refused.
+        baseline_refusal: the given problem's refusal ("Class: message"), or "".
         constant_ours_s, constant_toppra_s: the winner's joint path under constant limits +/-T,
             our solver on the problem's grid and toppra on :data:`TOPPRA_CHECK_GRID`, s.
-        simulation: the open-loop run of the winner's torques.
+        simulation: the open-loop run of the winner's torques (None without a task path or
+            when not asked for).
     """
 
     problem: Problem
-    winner: object
-    baseline: object
+    winner: Solution
+    baseline: Optional[Solution]
+    baseline_refusal: str
     constant_ours_s: float
     constant_toppra_s: float
-    simulation: object
+    simulation: Optional[SimulationResult]
 
     @property
     def toppra_difference(self) -> float:
@@ -61,45 +68,57 @@ class Verification:
         return abs(self.constant_ours_s - self.constant_toppra_s) / self.constant_toppra_s
 
 
+def no_winner(result: SearchResult) -> InfeasibleError:
+    """The error of a search in which no candidate was feasible, the refusals counted."""
+    counts = ", ".join(f"{n} {name}" for name, n in sorted(result.refusals.items()))
+    return InfeasibleError(
+        f"no candidate of the {result.space.name} search was feasible ({counts}) in "
+        f"{len(result.evaluations)} evaluations; the problem as given is refused too: "
+        f"{result.baseline.message}"
+    )
+
+
 def winner_problem(result: SearchResult) -> Problem:
-    """The best candidate's problem.
+    """The best candidate's problem (the problem as given when it is the best).
 
     Raises:
-        InfeasibleError: no candidate was feasible.
+        InfeasibleError: no candidate was feasible (:func:`no_winner`).
     """
     best = result.best
     if best is None:
-        counts = ", ".join(f"{n} {name}" for name, n in sorted(result.refusals.items()))
-        raise InfeasibleError(
-            f"no candidate of the {result.space.name} search was feasible ({counts}) in "
-            f"{len(result.evaluations)} evaluations; the given problem is refused too: "
-            f"{result.baseline.message}"
-        )
-    return result.space.problem(best.x)
+        raise no_winner(result)
+    return result.space.base if best.given else result.space.problem(best.x)
 
 
-def verify(result: SearchResult, simulate: bool = True) -> Verification:
-    """Solve, check and simulate the winner (see the module docstring)."""
+def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
+    """Solve, check and simulate the winner (see the module docstring).
+
+    Raises:
+        InfeasibleError: no candidate was feasible.
+        RedundantTocError: the winner is refused when solved on the problem's grid.
+    """
     from ..compare import constant_parts
     from ..pipeline import build, solve
     from .evaluate import robot_for
 
     problem = winner_problem(result)
     robot = robot_for(problem)
-    parts = build(problem, robot=robot)
+    parts = build(problem, robot=robot, progress=False)
     winner = solve(problem, parts=parts)
-    baseline = solve(result.space.base, parts=build(result.space.base, robot=robot))
+    baseline, refusal = None, ""
+    try:
+        baseline = solve(result.space.base, parts=build(result.space.base, robot=robot,
+                                                         progress=False))
+    except RedundantTocError as exc:
+        refusal = f"{type(exc).__name__}: {exc}"
     const = constant_parts(parts)
     const_problem = _constant(problem)
     ours = solve(const_problem, parts=const, solver="bobrow")
     theirs = solve(const_problem, parts=const, solver="toppra", grid_points=TOPPRA_CHECK_GRID)
     sim = None
     if simulate and parts.task_path is not None:
-        from ..simulation import SimulationMode
-        from ..simulation import simulate as run
-
-        sim = run(winner.trajectory, parts.task_path, SimulationMode.OPEN_LOOP)
-    return Verification(problem, winner, baseline, ours.report.duration_s,
+        sim = run_simulation(winner.trajectory, parts.task_path, SimulationMode.OPEN_LOOP)
+    return Verification(problem, winner, baseline, refusal, ours.report.duration_s,
                         theirs.report.duration_s, sim)
 
 
@@ -110,8 +129,22 @@ def _constant(problem: Problem) -> Problem:
 
 
 # ------------------------------------------------------------------ files
+#: the [redundancy] keys of each method (besides method itself and the pseudoinverse's options)
+_METHOD_KEYS = {
+    "pseudoinverse": (),
+    "inverse_function": ("conditioning_threshold", "search_budget"),
+    "null_space": ("null_space_gain", "objectives"),
+    "null_space_spline": ("coefficients",),
+}
+
+
 def winner_toml(result: SearchResult, problem: Problem) -> str:
-    """The winner's problem file: the given file's tables with the searched values set."""
+    """The winner's problem file: the given file's tables with the searched values set, the
+    keys of another redundancy method dropped; checked to load back.
+
+    Raises:
+        RedundantTocError: the text does not load back as a problem (a bug: it should).
+    """
     base = result.space.base
     data = tomllib.loads(base.source.read_text(encoding="utf-8")) if base.source else {}
     arm = data.setdefault("robot", {})
@@ -120,39 +153,50 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
     if not shipped and not urdf.startswith(ROBOT_DATA_PREFIX) and base.folder is not None:
         arm["urdf"] = str((base.folder / urdf).resolve())  # the winner file may live elsewhere
     data["name"] = f"{base.name} (optimized)"
-    best = result.best
+    best, given = result.best, result.baseline
+    against = (f"{given.duration_s:.6f} s for the problem as given" if given.feasible else
+               f"the problem as given refused ({given.refusal})")
     data["description"] = (
         f"written by redundant-toc optimize: the {result.space.name} search's best of "
-        f"{len(result.evaluations)} candidates, {best.duration_s:.6f} s on its search grid "
-        f"against {result.baseline.duration_s:.6f} s for the problem as given"
+        f"{len(result.evaluations)} candidates, {best.duration_s:.6f} s on its search grid, "
+        f"against {against}"
     )
     data.setdefault("initial", {})["joint_angles"] = [float(v) for v in problem.joint_angles]
     red = data.setdefault("redundancy", {})
-    red["method"] = problem.resolution_method
-    for key, value in problem.avoidance.items():
-        red[key] = [list(row) for row in value] if key == "coefficients" else (
-            list(value) if isinstance(value, tuple) else value)
-    if problem.obstacles:
-        tables = data.get("obstacles", [])
-        for table, obs in zip(tables, problem.obstacles):
-            if obs.has_constants:
-                table.update(weights=list(obs.weights), powers=list(obs.powers),
-                             beta=list(obs.beta))
+    method = problem.resolution_method
+    for key in [k for keys in _METHOD_KEYS.values() for k in keys]:
+        red.pop(key, None)
+    if method != "pseudoinverse":
+        red.pop("acceleration", None)  # the other methods always use the consistent q''
+    red["method"] = method
+    for key in _METHOD_KEYS[method]:
+        if key in problem.avoidance:
+            value = problem.avoidance[key]
+            red[key] = [list(row) for row in value] if key == "coefficients" else (
+                list(value) if isinstance(value, tuple) else value)
+    for table, obs in zip(data.get("obstacles", []), problem.obstacles):
+        for key in ("weights", "powers", "beta"):
+            table.pop(key, None)
+        if method == "inverse_function":
+            table.update(weights=list(obs.weights), powers=list(obs.powers), beta=list(obs.beta))
     import tomli_w
 
-    header = (f"# {data['description']}\n# reproduce it: redundant-toc solve THIS_FILE\n")
-    return header + tomli_w.dumps(data)
+    text = tomli_w.dumps(data)
+    problem_from_dict(tomllib.loads(text), base.source)  # it loads back, or this is a bug
+    return f"# {data['description']}\n# reproduce it: redundant-toc solve THIS_FILE\n" + text
 
 
 def evaluations_csv(result: SearchResult) -> str:
-    """Every evaluation, one row each: index, generation, the coordinates, duration (s),
-    feasible, refusal class, smallest clearance (m), wall time (s), message."""
+    """Every evaluation, one row each: index, generation, "given" (the problem as written, with
+    the coordinates of x0) or "searched", the coordinates, duration (s), feasible, refusal
+    class, smallest clearance (m), wall time (s), message."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["index", "generation", *result.space.labels, "duration_s", "feasible",
-                     "refusal", "min_clearance_m", "wall_time_s", "message"])
-    for k, (e, g) in enumerate(zip(result.evaluations, result.generation)):
-        writer.writerow([k, g, *(repr(v) for v in e.x),
+    writer.writerow(["index", "generation", "candidate", *result.space.labels, "duration_s",
+                     "feasible", "refusal", "min_clearance_m", "wall_time_s", "message"])
+    for k, e in enumerate(result.evaluations):
+        writer.writerow([k, e.generation, "given" if e.given else "searched",
+                         *(repr(v) for v in e.x),
                          "" if math.isnan(e.duration_s) else repr(e.duration_s),
                          int(e.feasible), e.refusal,
                          "" if math.isnan(e.min_clearance_m) else repr(e.min_clearance_m),
@@ -188,16 +232,19 @@ def summary(result: SearchResult, check: Optional[Verification]) -> dict:
         "best_x_labels": list(result.space.labels),
     }
     if check is not None:
-        w, b = check.winner.report, check.baseline.report
+        w = check.winner.report
+        given = None if check.baseline is None else check.baseline.report.duration_s
         sim = check.simulation
         out.update({
             "grid_points": w.grid_points,
-            "given_duration_s": b.duration_s,
+            "given_duration_s": given,
+            "given_refusal_on_its_grid": check.baseline_refusal or None,
             "best_duration_s": w.duration_s,
-            "improvement": 1.0 - w.duration_s / b.duration_s,
+            "improvement": None if given is None else 1.0 - w.duration_s / given,
+            "best_is_given": result.best.given,
             "best_max_ratio": w.max_torque_ratio,
-            "best_max_velocity_ratio": getattr(w, "max_velocity_ratio", None),
-            "best_setting": result.space.describe(result.best.x),
+            "best_max_velocity_ratio": w.max_velocity_ratio,
+            "best_setting": result.space.describe(check.problem),
             "check_constant_limits": {
                 "ours_s": check.constant_ours_s, "toppra_s": check.constant_toppra_s,
                 "toppra_grid_points": TOPPRA_CHECK_GRID,
@@ -212,36 +259,3 @@ def summary(result: SearchResult, check: Optional[Verification]) -> dict:
         })
     return out
 
-
-def optimize(problem: Problem, settings=None, executor=None, progress: Optional[bool] = None,
-             check: bool = True):
-    """Search a problem's redundancy for the shortest time-optimal motion, and verify the winner:
-    what ``redundant-toc optimize`` does, without the files.
-
-    Args:
-        problem: the problem (:func:`~redundant_toc.load_problem`).
-        settings: a :class:`~.settings.SearchSettings` (default: the problem's [search] table,
-            else the defaults).
-        executor: where candidates are evaluated (:func:`~.executors.make_executor`; default
-            this process). A process pool starts its workers with "spawn": call this under
-            ``if __name__ == "__main__":`` in a script, as concurrent.futures requires.
-        progress: progress bar on stderr (None: on a terminal only).
-        check: verify the winner (:func:`verify`).
-
-    Returns:
-        (SearchResult, Verification or None).
-
-    Raises:
-        RedundantTocError: the problem or the space is refused; InfeasibleError when no
-            candidate is feasible (with ``check``).
-    """
-    from ..pipeline import build
-    from .optimize import search
-    from .settings import SearchSettings
-    from .spaces import make_space
-
-    settings = settings or problem.search or SearchSettings()
-    parts = build(problem)
-    space = make_space(problem, parts.robot, parts.task_path, settings)
-    result = search(space, settings, executor, progress)
-    return result, (verify(result) if check else None)

@@ -12,7 +12,7 @@ from typing import Optional
 
 from ..errors import ProblemFileError
 
-#: the search spaces (docs/theory.md §15)
+#: the search spaces (docs/theory.md §14)
 SPACES = ("start_configuration", "null_space", "obstacle_constants")
 #: the optimizers: CMA-ES (the ``cma`` package) and scipy's differential evolution
 OPTIMIZERS = ("cma", "differential_evolution")
@@ -22,7 +22,7 @@ DEFAULT_BUDGET = 200
 #: grid of the path coefficients on which a candidate's duration is computed; the shipped
 #: examples' durations agree with the converged ones to about 1e-6 at this grid
 DEFAULT_SEARCH_GRID = 200
-#: control points of each joint's null-space rate z_i(s), a clamped cubic B-spline
+#: control points of the null-space rate w(s) (z = N0 w), a clamped cubic B-spline
 DEFAULT_CONTROL_POINTS = 4
 #: bound of the null-space control points, rad/m (joint rate per metre of path): over the
 #: reference arm's half-metre paths the self-motion can then turn the arm by a few radians
@@ -31,6 +31,8 @@ DEFAULT_COEFFICIENT_BOUND = 8.0
 GAIN_BOUNDS = (0.1, 30.0)
 #: largest budget a problem file or the command line may ask for
 MAX_BUDGET = 100_000
+#: largest seed (numpy's and cma's seeds are 32-bit)
+MAX_SEED = 2**31 - 2
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,7 @@ class SearchSettings:
         optimizer: one of :data:`OPTIMIZERS`, or None (CMA-ES, or differential evolution when
             the space has one dimension, which CMA-ES does not handle).
         grid_points: grid of each candidate's time-optimal solve.
-        control_points: control points of each z_i(s) (``null_space``).
+        control_points: control points of w(s), z = N0 w (``null_space``).
         coefficient_bound: bound of the control points of w(s), z = N0 w, rad/m (``null_space``).
         clearance_margin: a candidate whose links come closer than this to an obstacle is
             infeasible, m.
@@ -106,11 +108,11 @@ def search_from_table(table, where: str) -> SearchSettings:
             given[key] = table[key]
     checks = {
         "budget": _integer(table, "budget", where, 1, MAX_BUDGET, "candidates evaluated"),
-        "seed": _integer(table, "seed", where, 0, 2**31 - 2, "the optimizer's seed"),
+        "seed": _integer(table, "seed", where, 0, MAX_SEED, "the optimizer's seed"),
         "grid_points": _integer(table, "grid_points", where, 10, 200_000,
                                 "grid of each candidate's solve"),
         "control_points": _integer(table, "control_points", where, 4, 64,
-                                   "control points of each z_i(s)"),
+                                   "control points of w(s)"),
         "coefficient_bound": _real(table, "coefficient_bound", where, 1e-6, 1e3, "rad/m"),
         "clearance_margin": _real(table, "clearance_margin", where, 0.0, 1e3, "m"),
     }

@@ -37,19 +37,19 @@ class SearchSpace(ABC):
 
     Attributes:
         name: the space's name (:data:`~.settings.SPACES`).
-        lower, upper: (d,) the box.   x0: (d,) the problem as given.
-        labels: d column names of the evaluations table.
-        unit: the coordinates' unit, for messages.
+        base: the problem as given.
+        lower, upper: (d,) the box (widened to hold x0).   x0: (d,) the point that stands for
+            the problem as given (or comes nearest to it), the optimizer's seed.
+        labels: d column names of the evaluations table, with their units.
     """
 
     name: str
-    unit: str
 
     def __init__(self, problem: Problem, lower, upper, x0, labels) -> None:
         self.base = problem
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
-        self.x0 = np.clip(np.asarray(x0, dtype=float), self.lower, self.upper)
+        self.x0 = np.asarray(x0, dtype=float)
+        self.lower = np.minimum(np.asarray(lower, dtype=float), self.x0)
+        self.upper = np.maximum(np.asarray(upper, dtype=float), self.x0)
         self.labels = tuple(labels)
 
     @property
@@ -65,9 +65,8 @@ class SearchSpace(ABC):
                 ranges, ...); the candidate is then infeasible.
         """
 
-    def describe(self, x: np.ndarray) -> dict:
-        """What x sets, in the problem file's terms (for the JSON summary)."""
-        p = self.problem(x)
+    def describe(self, p: Problem) -> dict:
+        """What a candidate's problem sets, in the problem file's terms (for the JSON summary)."""
         return {"initial.joint_angles": list(p.joint_angles),
                 "redundancy.method": p.resolution_method, **{
                     f"redundancy.{k}": v for k, v in p.avoidance.items()}}
@@ -77,7 +76,6 @@ class StartConfigurationSpace(SearchSpace):
     """The start configuration on the self-motion manifold of the start point."""
 
     name = "start_configuration"
-    unit = "rad"
 
     def __init__(self, problem: Problem, robot, task_path) -> None:
         from ..redundancy.base import DEFAULT_SINGULARITY_THRESHOLD
@@ -90,7 +88,9 @@ class StartConfigurationSpace(SearchSpace):
                          [f"u{i}_rad" for i in range(m.dim)])
 
     def problem(self, x) -> Problem:
-        q = self.manifold.configuration(x)
+        from .evaluate import robot_for
+
+        q = self.manifold.configuration(x, robot_for(self.base))
         return replace(self.base, joint_angles=tuple(float(v) for v in q))
 
 
@@ -99,17 +99,20 @@ class NullSpaceSpace(SearchSpace):
     orthonormal basis of the null space of J(q0); the coefficients of z are C = w N0^T (m, n)."""
 
     name = "null_space"
-    unit = "rad/m"
 
     def __init__(self, problem: Problem, robot, settings: SearchSettings) -> None:
         from .start import null_basis
 
         self.basis = null_basis(robot.jacobian(np.asarray(problem.joint_angles, dtype=float)))
         m, r, bound = settings.control_points, self.basis.shape[1], settings.coefficient_bound
-        labels = [f"w{j}_{i}" for j in range(m) for i in range(r)]
+        labels = [f"w{j}_{i}_rad_per_m" for j in range(m) for i in range(r)]
         self.shape = (m, r)
+        x0 = np.zeros((m, r))
+        given = problem.avoidance.get("coefficients")
+        if problem.resolution_method == "null_space_spline" and len(given) == m:
+            x0 = np.asarray(given) @ self.basis  # the file's own z, projected
         super().__init__(problem, np.full(m * r, -bound), np.full(m * r, bound),
-                         np.zeros(m * r), labels)
+                         x0.ravel(), labels)
 
     def coefficients(self, x) -> np.ndarray:
         """C (m, n) of x, rad/m."""
@@ -127,27 +130,28 @@ class ObstacleConstantSpace(SearchSpace):
 
     name = "obstacle_constants"
 
-    def __init__(self, problem: Problem, robot, task_path) -> None:
+    def __init__(self, problem: Problem, robot, task_path, tuned=None) -> None:
         self.method = problem.resolution_method
         self.length = float(task_path.length)
         if self.method == "null_space":
             from ..redundancy.null_space import DEFAULT_NULL_SPACE_GAIN
 
-            self.unit = "log10(rad^2/m)"
             gain = problem.avoidance.get("null_space_gain", DEFAULT_NULL_SPACE_GAIN)
             lo, hi = np.log10(GAIN_BOUNDS)
-            super().__init__(problem, [lo], [hi], [np.log10(gain)], ["log10_null_space_gain"])
+            super().__init__(problem, [lo], [hi], [np.log10(gain)],
+                             ["log10_null_space_gain_rad2_per_m"])
             return
         from ..model.link_chain import LinkChain
         from ..redundancy.tuning import ConstantSpace
 
-        self.unit = "1 (scaled constants)"
         free = tuple(replace(o, weights=None, powers=None, beta=None) for o in problem.obstacles)
         chain = LinkChain(robot)
         self.constants = ConstantSpace(free, chain.links, chain.points(problem.joint_angles))
-        given = problem.obstacles
-        x0 = (self.constants.encode(given, self.length) if all(o.has_constants for o in given)
-              else np.full(self.constants.dim, 0.5))
+        given = problem.obstacles if all(o.has_constants for o in problem.obstacles) else tuned
+        if given is not None:
+            x0 = self.constants.encode(given, self.length)
+        else:  # the constants the file omits were not found: the source's rule
+            x0 = self.constants.encode_rule((1.0,) * (chain.links - 1) + (-1.0,))
         labels = []
         for k, what in self.constants.slots:
             width = 2 if what == "beta" else chain.links
@@ -161,16 +165,22 @@ class ObstacleConstantSpace(SearchSpace):
             return replace(self.base, avoidance={**self.base.avoidance, "null_space_gain": gain})
         return replace(self.base, obstacles=self.constants.decode(x, self.length))
 
-    def describe(self, x) -> dict:
-        p = self.problem(x)
+    def describe(self, p: Problem) -> dict:
         if self.method == "null_space":
             return {"redundancy.null_space_gain": p.avoidance["null_space_gain"]}
         return {"obstacles": [{"weights": list(o.weights), "powers": list(o.powers),
                                "beta": list(o.beta)} for o in p.obstacles]}
 
 
-def make_space(problem: Problem, robot, task_path, settings: SearchSettings) -> SearchSpace:
+def make_space(problem: Problem, robot, task_path, settings: SearchSettings,
+               tuned=None) -> SearchSpace:
     """The space ``settings.space`` of ``problem``.
+
+    Args:
+        problem: the problem as given.   robot: its arm.   task_path: its task path.
+        settings: the settings.
+        tuned: the obstacles with the constants the automatic search found for the given
+            problem, where the file omits some (the ``obstacle_constants`` space starts there).
 
     Raises:
         ProblemFileError: the space does not fit the problem (a joint-waypoint path, no
@@ -181,6 +191,11 @@ def make_space(problem: Problem, robot, task_path, settings: SearchSettings) -> 
         raise ProblemFileError(
             f"{where}: a joint_waypoints path has no redundancy left to search (the joint path "
             f"is given); give a task path (line, arc, waypoints)"
+        )
+    if robot.nq <= robot.task_dim:
+        raise ProblemFileError(
+            f"{where}: {robot.name} has {robot.nq} joints for {robot.task_dim} task "
+            f"coordinates: no redundancy to search (unlock a joint, or use a smaller task)"
         )
     if settings.space == "start_configuration":
         return StartConfigurationSpace(problem, robot, task_path)
@@ -194,4 +209,4 @@ def make_space(problem: Problem, robot, task_path, settings: SearchSettings) -> 
             f"file has method {problem.resolution_method!r} and {len(problem.obstacles)} "
             f"obstacle(s)"
         )
-    return ObstacleConstantSpace(problem, robot, task_path)
+    return ObstacleConstantSpace(problem, robot, task_path, tuned)

@@ -72,7 +72,7 @@ class StartManifold:
     """
 
     def __init__(self, robot, task_path, q0, singularity_threshold: float) -> None:
-        self.robot, self.task_path = robot, task_path
+        self.robot, self.task_path = robot, task_path  # the robot only while tracing
         self.q0 = np.asarray(q0, dtype=float)
         self.dim = robot.nq - robot.task_dim
         if self.dim < 1:
@@ -96,6 +96,7 @@ class StartManifold:
             self.basis = null_basis(robot.jacobian(self.q0))
             self.lower = np.full(self.dim, -CHART_BOUND_RAD)
             self.upper = np.full(self.dim, CHART_BOUND_RAD)
+        self.robot = None  # not carried to the workers: configuration() is given the arm
 
     def _step(self, q, direction):
         q = project(self.robot, self.task_path, q + TRACE_STEP_RAD * direction)
@@ -138,8 +139,9 @@ class StartManifold:
         """dq with the revolute joints' whole turns taken out (each in [-pi, pi))."""
         return np.where(self.revolute, (dq + np.pi) % (2.0 * np.pi) - np.pi, dq)
 
-    def configuration(self, u) -> np.ndarray:
-        """The start configuration (n,) at coordinates u (r,), rad, inside the joint ranges.
+    def configuration(self, u, robot) -> np.ndarray:
+        """The start configuration (n,) at coordinates u (r,), rad, inside the joint ranges
+        (``robot``: the arm the manifold was traced for).
 
         Raises:
             JointLimitError: it is outside the joint ranges (even wrapped by whole turns).
@@ -158,11 +160,11 @@ class StartManifold:
             guess = np.array([np.interp(sigma, knots, nodes[:, i]) for i in range(nodes.shape[1])])
         else:
             guess = self.q0 + self.basis @ u
-        q = project(self.robot, self.task_path, guess)
-        return self._in_range(q)
+        q = project(robot, self.task_path, guess)
+        return self._in_range(q, robot)
 
-    def _in_range(self, q: np.ndarray) -> np.ndarray:
-        lower, upper = self.robot.joints.lower_rad, self.robot.joints.upper_rad
+    def _in_range(self, q: np.ndarray, robot) -> np.ndarray:
+        lower, upper = robot.joints.lower_rad, robot.joints.upper_rad
         turns = np.round((np.clip(q, lower, upper) - q) / (2.0 * np.pi))
         wrapped = q + 2.0 * np.pi * turns
         wrapped = np.where(self.revolute, wrapped, q)
@@ -170,7 +172,7 @@ class StartManifold:
         if outside.any():
             i = int(np.argmax(outside))
             raise JointLimitError(
-                f"the start configuration q = {fmt_q(q)} puts {self.robot.joints.names[i]} at "
+                f"the start configuration q = {fmt_q(q)} puts {robot.joints.names[i]} at "
                 f"{q[i]:.4f} rad, outside its range [{lower[i]:.4f}, {upper[i]:.4f}] rad",
                 q_rad=q,
             )
