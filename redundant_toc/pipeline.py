@@ -274,7 +274,6 @@ def build(problem: Problem, robot: Optional[RobotModel] = None,
     Raises:
         RedundantTocError: the URDF, joint angles, start point or path are refused.
     """
-    where = problem.source or "problem"
     t_load = time.perf_counter()
     robot = make_robot(problem) if robot is None else robot
     load_time = time.perf_counter() - t_load
