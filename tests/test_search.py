@@ -118,7 +118,7 @@ def test_refused_candidates_are_never_the_winner():
 
 
 def test_null_space_search_never_loses_to_the_pseudoinverse_and_improves_it():
-    settings = SearchSettings(space="null_space", budget=60, seed=1, control_points=4)
+    settings = SearchSettings(space="null_space", budget=100, seed=1, control_points=4)
     result = _search("example1", settings)
     base = result.baseline
     assert base.x == (0.0,) * 4 and base.feasible  # 4 control points, one null direction

@@ -8,8 +8,9 @@ shortest feasible candidate of all, so it is never slower than the problem as gi
 are evaluated a generation at a time through the executor, in order; an x evaluated before is not
 evaluated again. Two optimizers:
 
-- ``"cma"``: CMA-ES (the ``cma`` package) from x0 with step 0.25 of the box, bounded by its
-  boundary transformation, seeded; the default.
+- ``"cma"``: CMA-ES (the ``cma`` package) from x0 with the space's initial step (a quarter of
+  the box; 0.02 of it for the null space), bounded by its boundary transformation, seeded; the
+  default.
 - ``"differential_evolution"``: scipy's, with x0 in its initial population, ``deferred``
   updating (a generation is evaluated at once), seeded, no polishing; the default for a
   one-dimensional space.
@@ -35,8 +36,6 @@ from .executors import Executor, SerialExecutor
 from .settings import OPTIMIZERS, SearchSettings
 from .spaces import SearchSpace
 
-#: CMA-ES initial step, as a fraction of the box
-CMA_STEP = 0.25
 #: differential evolution's population, a multiple of the dimension (scipy's popsize)
 DE_POPSIZE = 10
 #: seeds of the cma package: 0 means "from the clock", so ours are shifted by this
@@ -189,7 +188,7 @@ def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Exec
         objective.given()
         objective([y0])  # the space's point for it: the optimizer's seed
         if optimizer == "cma":
-            _run_cma(objective, y0, settings)
+            _run_cma(objective, y0, settings, space.step)
         else:
             _run_de(objective, y0, settings, space.dim)
     finally:
@@ -198,11 +197,12 @@ def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Exec
     return result
 
 
-def _run_cma(objective: _Objective, y0: np.ndarray, settings: SearchSettings) -> None:
+def _run_cma(objective: _Objective, y0: np.ndarray, settings: SearchSettings,
+             step: float) -> None:
     import cma  # imported here: only this optimizer needs it
 
     es = cma.CMAEvolutionStrategy(
-        list(y0), CMA_STEP,
+        list(y0), step,
         {"bounds": [0.0, 1.0], "seed": settings.seed + _CMA_SEED_OFFSET, "verbose": -9,
          "verb_log": 0, "verb_disp": 0, "maxfevals": settings.budget},
     )

@@ -41,9 +41,11 @@ class SearchSpace(ABC):
         lower, upper: (d,) the box (widened to hold x0).   x0: (d,) the point that stands for
             the problem as given (or comes nearest to it), the optimizer's seed.
         labels: d column names of the evaluations table, with their units.
+        step: CMA-ES's initial step, a fraction of the box.
     """
 
     name: str
+    step: float = 0.25
 
     def __init__(self, problem: Problem, lower, upper, x0, labels) -> None:
         self.base = problem
@@ -99,6 +101,10 @@ class NullSpaceSpace(SearchSpace):
     orthonormal basis of the null space of J(q0); the coefficients of z are C = w N0^T (m, n)."""
 
     name = "null_space"
+    #: 0.02 of the box (0.16 rad/m by default): the whole joint path follows z, and a fast
+    #: motion (the Panda's) only gets slower under large self-motions; CMA-ES widens its step
+    #: where larger ones pay (the reference arm's best turn the arm by a few radians)
+    step = 0.02
 
     def __init__(self, problem: Problem, robot, settings: SearchSettings) -> None:
         from .start import null_basis
