@@ -379,6 +379,11 @@ def format_search(result, check) -> str:
         + ("" if not refused else ": " + ", ".join(
             f"{n} {name}" for name, n in sorted(result.refusals.items()))) + ")",
         f"  given             {given}",
+        *([] if space.base.resolution_method == "pseudoinverse" else [
+            "  pseudoinverse     " + (
+                f"{check.pseudoinverse.report.duration_s:.6f} s (from the given start)"
+                if check.pseudoinverse is not None else
+                f"refused ({_text(check.pseudoinverse_refusal)})")]),
         f"  best              {w.duration_s:.6f} s{gain} ({which}; {w.grid_points} grid points, "
         f"{best.duration_s:.6f} s on the search grid of {result.settings.grid_points})",
         f"  initial angles    {_fmt_vec(check.problem.joint_angles)} rad",

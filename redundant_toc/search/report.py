@@ -17,7 +17,7 @@ import csv
 import io
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
 
@@ -48,6 +48,9 @@ class Verification:
         winner: its solution (:func:`~redundant_toc.pipeline.solve`).
         baseline: the given problem's solution, or None when it is refused.
         baseline_refusal: the given problem's refusal ("Class: message"), or "".
+        pseudoinverse: the pseudoinverse from the given start, when the given problem resolves
+            its redundancy otherwise (None when it does not, or when that is refused:
+            ``pseudoinverse_refusal``).
         constant_ours_s, constant_toppra_s: the winner's joint path under constant limits +/-T,
             our solver on the problem's grid and toppra on :data:`TOPPRA_CHECK_GRID`, s.
         simulation: the open-loop run of the winner's torques (None without a task path or
@@ -58,6 +61,8 @@ class Verification:
     winner: Solution
     baseline: Optional[Solution]
     baseline_refusal: str
+    pseudoinverse: Optional[Solution]
+    pseudoinverse_refusal: str
     constant_ours_s: float
     constant_toppra_s: float
     simulation: Optional[SimulationResult]
@@ -105,12 +110,12 @@ def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
     robot = robot_for(problem)
     parts = build(problem, robot=robot, progress=False)
     winner = solve(problem, parts=parts)
-    baseline, refusal = None, ""
-    try:
-        baseline = solve(result.space.base, parts=build(result.space.base, robot=robot,
-                                                         progress=False))
-    except RedundantTocError as exc:
-        refusal = f"{type(exc).__name__}: {exc}"
+    base = result.space.base
+    baseline, refusal = _solved(base, robot)
+    pinv, pinv_refusal = None, ""
+    if base.resolution_method != "pseudoinverse":
+        pinv, pinv_refusal = _solved(replace(base, resolution_method="pseudoinverse",
+                                             avoidance={}), robot)
     const = constant_parts(parts)
     const_problem = _constant(problem)
     ours = solve(const_problem, parts=const, solver="bobrow")
@@ -118,13 +123,21 @@ def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
     sim = None
     if simulate and parts.task_path is not None:
         sim = run_simulation(winner.trajectory, parts.task_path, SimulationMode.OPEN_LOOP)
-    return Verification(problem, winner, baseline, refusal, ours.report.duration_s,
-                        theirs.report.duration_s, sim)
+    return Verification(problem, winner, baseline, refusal, pinv, pinv_refusal,
+                        ours.report.duration_s, theirs.report.duration_s, sim)
+
+
+def _solved(problem: Problem, robot) -> tuple[Optional[Solution], str]:
+    """The problem solved, or None and its refusal ("Class: message")."""
+    from ..pipeline import build, solve
+
+    try:
+        return solve(problem, parts=build(problem, robot=robot, progress=False)), ""
+    except RedundantTocError as exc:
+        return None, f"{type(exc).__name__}: {exc}"
 
 
 def _constant(problem: Problem) -> Problem:
-    from dataclasses import replace
-
     return replace(problem, limits_kind="constant", coefficient=1.0)
 
 
@@ -239,6 +252,9 @@ def summary(result: SearchResult, check: Optional[Verification]) -> dict:
             "grid_points": w.grid_points,
             "given_duration_s": given,
             "given_refusal_on_its_grid": check.baseline_refusal or None,
+            "pseudoinverse_duration_s": (None if check.pseudoinverse is None else
+                                         check.pseudoinverse.report.duration_s),
+            "pseudoinverse_refusal": check.pseudoinverse_refusal or None,
             "best_duration_s": w.duration_s,
             "improvement": None if given is None else 1.0 - w.duration_s / given,
             "best_is_given": result.best.given,
