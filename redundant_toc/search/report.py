@@ -29,7 +29,7 @@ else:  # pragma: no cover
 from ..errors import InfeasibleError, RedundantTocError
 from ..io.output import write_atomic
 from ..io.problem import Problem, problem_from_dict
-from ..io.resources import ROBOT_DATA_PREFIX, models_dir
+from ..io.resources import ROBOT_DATA_PREFIX, models_dir, resolve_urdf
 from ..pipeline import Solution
 from ..simulation import SimulationMode, SimulationResult
 from ..simulation import simulate as run_simulation
@@ -111,7 +111,7 @@ def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
     parts = build(problem, robot=robot, progress=False)
     winner = solve(problem, parts=parts)
     base = result.space.base
-    baseline, refusal = _solved(base, robot)
+    baseline, refusal = (winner, "") if result.best.given else _solved(base, robot)
     pinv, pinv_refusal = None, ""
     if base.resolution_method != "pseudoinverse":
         pinv, pinv_refusal = _solved(replace(base, resolution_method="pseudoinverse",
@@ -161,10 +161,9 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
     base = result.space.base
     data = tomllib.loads(base.source.read_text(encoding="utf-8")) if base.source else {}
     arm = data.setdefault("robot", {})
-    urdf = str(arm.get("urdf", problem.urdf))
-    shipped = (models_dir() / f"{urdf}.urdf").is_file() and "/" not in urdf
-    if not shipped and not urdf.startswith(ROBOT_DATA_PREFIX) and base.folder is not None:
-        arm["urdf"] = str((base.folder / urdf).resolve())  # the winner file may live elsewhere
+    resolved = resolve_urdf(problem.urdf, base.folder)
+    if not problem.urdf.startswith(ROBOT_DATA_PREFIX) and resolved.parent != models_dir():
+        arm["urdf"] = str(resolved.resolve())  # a file: the winner file may live elsewhere
     data["name"] = f"{base.name} (optimized)"
     best, given = result.best, result.baseline
     against = (f"{given.duration_s:.6f} s for the problem as given" if given.feasible else
