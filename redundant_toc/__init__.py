@@ -12,12 +12,15 @@ The package's stages, in the order data flows (one subpackage or module each):
   inverse-kinematic function, a self-motion prescribed by a B-spline); ``obstacles``: obstacle
   circles and clearance;
 - ``dynamics``: the path coefficients a(s), b(s), c(s) on a grid;
-- ``constraints``: torque, joint-velocity and joint-acceleration limits, and the base class of a
-  user's own, each turning the path into phase-plane rows;
-- ``timing``: the phase plane, switch points, Bobrow's solver and its integrators, and the toppra
-  boundary; ``solver``: solve and check (:func:`time_optimal`);
-- ``trajectory``, ``simulation``, ``viz`` (plots, meshcat replay), ``io`` (problem files,
-  outputs), ``pipeline`` and ``cli`` at the edge.
+- ``constraints``: torque, joint-velocity, -acceleration and -jerk and torque-rate limits (also
+  from a MoveIt-style joint-limits file), and the base class of a user's own, each turning the
+  path into rows of the first, second or third order;
+- ``timing``: the phase plane, switch points, Bobrow's solver and its integrators, the
+  third-order solver (sequential linear programming) and the toppra boundary; ``solver`` and
+  ``jerk_limited``: solve and check (:func:`time_optimal`);
+- ``trajectory``, ``stream`` (the motion as a controller receives it at its period, and what it
+  sees by differencing), ``simulation``, ``viz`` (plots, meshcat replay), ``io`` (problem files,
+  outputs: CSV, NPZ, ROS JointTrajectory YAML), ``pipeline`` and ``cli`` at the edge.
 
 The names below are the public API; they are imported on first use, so ``import redundant_toc``
 stays cheap and the optional parts (matplotlib, meshcat) are never imported by the solver.
@@ -56,15 +59,24 @@ _EXPORTS = {
     "CallableTorqueLimits": "constraints.torque",
     "JointVelocityLimits": "constraints.joint_limits",
     "JointAccelerationLimits": "constraints.joint_limits",
+    "JointJerkLimits": "constraints.third_order",
+    "TorqueRateLimits": "constraints.third_order",
+    "ThirdOrderRows": "constraints.base",
+    "load_joint_limits": "constraints.limit_set",
     # the time-optimal solve and its result
     "time_optimal": "solver",
     "TimeOptimalResult": "solver",
     "BobrowOptions": "timing.result",
+    "ThirdOrderOptions": "timing.third_order",
+    "JerkProfile": "timing.third_order",
     "Switch": "timing.result",
     "SwitchKind": "timing.result",
     "Trajectory": "trajectory",
     "TrajectorySample": "trajectory",
     "write_trajectory": "io.trajectory_file",
+    "read_trajectory": "io.trajectory_file",
+    "controller_check": "stream",
+    "ControllerCheck": "stream",
     # problem files, end to end
     "load_problem": "io.problem",
     "solve": "pipeline",

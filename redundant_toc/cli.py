@@ -185,11 +185,14 @@ def format_timing(report) -> list[str]:
 
 def format_report(report) -> str:
     """The human summary of a solved problem."""
+    third = report.second_order_bound_s is not None
     lines = [
         f"{_text(report.name)}: {report.path}",
-        f"  solver            {report.solver} on {report.grid_points} grid points"
+        f"  solver            {report.solver}"
+        + (" (third order: sequential linear programming, seeded by bobrow)" if third else "")
+        + f" on {report.grid_points} grid points"
         + (
-            f" (refined from {report.grid_points_requested} to keep the torques within bounds)"
+            f" (refined from {report.grid_points_requested} to keep the limits)"
             if report.grid_points_requested not in (None, report.grid_points)
             else ""
         ),
@@ -197,7 +200,18 @@ def format_report(report) -> str:
     ]
     if report.velocity_limits is not None:
         lines.append(f"  velocity limits   {report.velocity_limits}")
+    for label, text in (("acceleration", report.acceleration_limits),
+                        ("jerk limits", report.jerk_limits),
+                        ("torque rate", report.torque_rate_limits)):
+        if text is not None:
+            lines.append(f"  {label:<17} {text}")
+    if report.limits_file is not None:
+        lines.append(f"  limits file       {_text(report.limits_file)}; {report.scaling_factors}")
     lines.append(f"  duration          {report.duration_s:.6f} s")
+    if third:
+        bound = report.second_order_bound_s
+        lines.append(f"  second-order bound {bound:.6f} s (bobrow, same velocity, acceleration "
+                     f"and torque limits): t_f / bound = {report.duration_s / bound:.5f}")
     unit = report.path_parameter_unit
     for k, sw in enumerate(report.switches, 1):
         lines.append(
@@ -220,11 +234,26 @@ def format_report(report) -> str:
         f"  max path error    {report.max_path_error_m:.2e} m "
         f"({_fmt_rate(report.check_rate_hz)} resampling)" if report.max_path_error_m is not None
         else "  max path error    n/a (a joint path: no task path to follow)",
-        f"  max torque ratio  {report.max_torque_ratio:.6f} (1.0 = at the bound; "
-        f"bang-bang: min over time of max over all limits = {report.min_bang_bang_ratio:.6f})",
+        f"  max torque ratio  {report.max_torque_ratio:.6f} (1.0 = at the bound"
+        + (")" if third else f"; bang-bang: min over time of max over all limits = "
+           f"{report.min_bang_bang_ratio:.6f})"),
     ]
     if report.max_velocity_ratio is not None:
         lines.append(f"  max velocity ratio {report.max_velocity_ratio:.6f} (largest |qd_i| / v_i)")
+    for label, value in (("acceleration", report.max_acceleration_ratio),
+                         ("jerk", report.max_jerk_ratio),
+                         ("torque rate", report.max_torque_rate_ratio)):
+        if value is not None:
+            lines.append(f"  max {label} ratio {value:.6f}")
+    cc = report.controller_check
+    if cc is not None:
+        names = {"joint_velocity": "velocity", "joint_acceleration": "acceleration",
+                 "joint_jerk": "jerk", "torque": "torque", "torque_rate": "torque rate"}
+        seen = ", ".join(f"{names.get(k, k)} {v['max_ratio']:.4f}" for k, v in cc["ratios"].items())
+        lines.append(
+            f"  controller view   {cc['rows']} rows at {_fmt_rate(cc['rate_hz'])} (t_k = k / rate; "
+            f"t_f rounded up to {cc['duration_s']:.6g} s, time scale {cc['time_scale']:.6f}), "
+            f"differenced: {seen}")
     lines += [
         *format_timing(report),
     ]
@@ -751,7 +780,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
                      help="start every joint this far from q0, rad (default 0)")
     sim.set_defaults(run=_cmd_simulate)
-    plot = sub.add_parser("plot", parents=[common], help="write the strobe, phase plane, joint and torque figures "
+    plot = sub.add_parser("plot", parents=[common], help="write the strobe, phase plane, joint, torque and rate figures "
                           "(PNG and SVG)")
     plot.add_argument("problem", help="problem file (TOML) or a shipped example name")
     plot.add_argument("--out", metavar="DIR", required=True, help="output folder")

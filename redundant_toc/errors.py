@@ -41,6 +41,21 @@ class ProblemFileError(RedundantTocError):
     """A problem file (TOML) is missing, malformed, or has a wrong key or value."""
 
 
+class LimitsFileError(ProblemFileError):
+    """A joint-limits file (MoveIt's joint_limits.yaml) is missing, malformed, names a joint the
+    robot does not have, or gives a limit that is not a positive number.
+
+    Attributes:
+        joint: the joint the error is about, or None.
+        key: the key of that joint's table, or None.
+    """
+
+    def __init__(self, message: str, *, joint: str | None = None, key: str | None = None) -> None:
+        super().__init__(message)
+        self.joint = joint
+        self.key = key
+
+
 class UrdfError(RedundantTocError):
     """A URDF cannot be found, parsed or validated, or lacks what the package needs."""
 

@@ -14,7 +14,8 @@ from typing import Optional, Union
 import numpy as np
 
 from .constraints.base import Constraint, PathDynamics
-from .constraints.joint_limits import JointVelocityLimits
+from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
+from .constraints.third_order import JointJerkLimits, TorqueRateLimits
 from .constraints.torque import (
     ConstantTorqueLimits,
     TorqueLimits,
@@ -77,6 +78,8 @@ class Parts:
             inverse-kinematic function that were used (found ones included).
         resolution_method: "pseudoinverse", "inverse_function" or "null_space".
         avoidance: clearance and chosen constants (None without obstacles).
+        velocity_limits: the joint-velocity limits, or None.
+        rate_limits: the acceleration, jerk and torque-rate limits (:func:`make_rate_limits`).
     """
 
     problem: Problem
@@ -91,12 +94,14 @@ class Parts:
     avoidance: Optional[AvoidanceResult] = None
     velocity_limits: Optional[JointVelocityLimits] = None
     load_time_s: float = 0.0
+    rate_limits: tuple[Constraint, ...] = ()
 
     @property
     def constraints(self) -> tuple[Constraint, ...]:
-        """Every constraint of the problem: the torque limits, then the velocity limits."""
+        """Every constraint of the problem: the torque limits, the velocity limits, then the
+        acceleration, jerk and torque-rate limits."""
         extra = () if self.velocity_limits is None else (self.velocity_limits,)
-        return (self.limits, *extra)
+        return (self.limits, *extra, *self.rate_limits)
 
 
 def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
@@ -150,18 +155,81 @@ def make_velocity_limits(problem: Problem, robot: RobotModel) -> Optional[JointV
     return limits
 
 
+def _velocity_and_rate_limits(problem: Problem, robot: RobotModel):
+    """The velocity limits ([velocity_limits], else the limits file's) and the rate limits."""
+    from_file, rate_limits = make_rate_limits(problem, robot)
+    velocity = make_velocity_limits(problem, robot)
+    if problem.velocity_limits == "urdf" and from_file is not None:
+        velocity = from_file   # the table without values: the file's (scaled when asked)
+    return (velocity if velocity is not None else from_file), rate_limits
+
+
 def make_robot(problem: Problem) -> RobotModel:
-    """The problem's arm: its URDF, tip frame, task and locked joints.
+    """The problem's arm: its URDF, tip frame, task and locked joints; with [robot] joint_limits,
+    the limits file's joint ranges, effort and velocity limits over the URDF's (the file is read
+    once here and kept as the robot's ``joint_limits_table``).
 
     Raises:
         UrdfError: the URDF, the tip frame or a locked joint is refused.
+        LimitsFileError: the limits file is refused.
     """
     pose = problem.task == "pose"  # a position task is named by its axes alone
-    return RobotModel(
+    robot = RobotModel(
         resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
         None if pose else problem.task_axes, task="pose" if pose else None,
         locked_joints=problem.locked_joints, link_radii=problem.link_radii,
     )
+    if problem.joint_limits is None:
+        return robot
+    from .constraints.limit_set import load_joint_limits, position_limits
+    from .model.limits_file import read_joint_limits
+    from .model.robot import JointInfo
+
+    table = read_joint_limits(problem.joint_limits)
+    lower, upper = position_limits(table, robot)
+    given = load_joint_limits(table, robot)   # unscaled: the robot's own limits
+    effort = next(c.tau_max for c in given if isinstance(c, ConstantTorqueLimits))
+    velocity = next((c.limits for c in given if isinstance(c, JointVelocityLimits)),
+                    robot.joints.velocity_rad_s)
+    joints = JointInfo(robot.joints.names, lower, upper, np.array(effort), np.array(velocity))
+    return robot.with_joint_limits(joints, str(problem.joint_limits), table)
+
+
+def make_rate_limits(problem: Problem, robot: RobotModel
+                     ) -> tuple[Optional[JointVelocityLimits], tuple[Constraint, ...]]:
+    """The limits beyond torque: the joint-velocity limits a limits file gives (scaled when
+    [robot] apply_scaling_factors is set; None without a file or velocities in it) and the
+    acceleration, jerk and torque-rate limits, each from its problem-file table, else from the
+    limits file, else none.
+
+    Raises:
+        ProblemFileError: a table's limits are not one per joint.
+    """
+    where = problem.source or "problem"
+    from_file: dict[str, Constraint] = {}
+    if robot.joint_limits_table is not None:
+        from .constraints.limit_set import load_joint_limits
+
+        for c in load_joint_limits(robot.joint_limits_table, robot,
+                                   problem.apply_scaling_factors):
+            from_file[c.kind] = c
+    out = []
+    for key, cls in (("acceleration_limits", JointAccelerationLimits),
+                     ("jerk_limits", JointJerkLimits), ("torque_rate_limits", TorqueRateLimits)):
+        values = getattr(problem, key)
+        if values is None:
+            if cls.kind in from_file:
+                out.append(from_file[cls.kind])
+            continue
+        if len(values) != robot.nq:
+            raise ProblemFileError(
+                f"{where}: {key}.limits has {len(values)} values but {robot.name} has "
+                f"{robot.nq} joints ({', '.join(robot.joints.names)})")
+        try:
+            out.append(cls(values))
+        except ConstraintError as exc:
+            raise ProblemFileError(f"{where}: {key}.limits: {exc}") from None
+    return from_file.get("joint_velocity"), tuple(out)
 
 
 def make_task_path(problem: Problem, start: np.ndarray,
@@ -178,7 +246,7 @@ def make_task_path(problem: Problem, start: np.ndarray,
         if spec.kind == "line":
             path = LinePath(start, spec.direction, spec.length)
         elif spec.kind == "waypoints":
-            path = BlendedWaypointPath(start, spec.points, spec.blend_radius)
+            path = BlendedWaypointPath(start, spec.points, spec.blend_radius, spec.blend)
         else:
             path = ArcPath(start, spec.center, spec.angle, spec.axis)
         if start_rotation is not None:
@@ -281,7 +349,7 @@ def build(problem: Problem, robot: Optional[RobotModel] = None,
         return replace(_build_joint_path(problem, robot), load_time_s=load_time)
     q0, task_path, offset = task_path_of(problem, robot)
     limits = make_limits(problem, robot)
-    velocity_limits = make_velocity_limits(problem, robot)
+    velocity_limits, rate_limits = _velocity_and_rate_limits(problem, robot)
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
     avoidance = None
@@ -300,6 +368,7 @@ def build(problem: Problem, robot: Optional[RobotModel] = None,
         avoidance=avoidance,
         velocity_limits=velocity_limits,
         load_time_s=load_time,
+        rate_limits=rate_limits,
     )
 
 
@@ -338,10 +407,12 @@ def _build_joint_path(problem: Problem, robot: RobotModel) -> Parts:
             f"(q = {fmt_q(q[k])}) between waypoints; add a waypoint there or move the waypoints "
             f"away from the joint limit"
         )
+    velocity_limits, rate_limits = _velocity_and_rate_limits(problem, robot)
     return Parts(
         problem, robot, None, make_limits(problem, robot), joint_path, None,
         time.perf_counter() - t0, resolution_method="none",
-        velocity_limits=make_velocity_limits(problem, robot),
+        velocity_limits=velocity_limits,
+        rate_limits=rate_limits,
     )
 
 
@@ -391,6 +462,19 @@ class Report:
     (pose tasks only) the largest |log3(R_d R^T)| at the check rate; ``holding_torque_ratio``
     the holding torque's share of the torque budget (:func:`holding_torque_ratio`; 0 on the
     gravity-free reference arm).
+
+    ``solver`` is the solver that ran: "bobrow", "toppra", or "slp" (the third-order solver,
+    which [solver] method = "bobrow" picks when jerk or torque-rate limits are given);
+    ``second_order_bound_s`` its lower bound, the second-order optimum under the same velocity,
+    acceleration and torque limits. ``acceleration_limits``, ``jerk_limits``,
+    ``torque_rate_limits`` describe those limits (absent when not applied), and
+    ``max_acceleration_ratio``, ``max_jerk_ratio``, ``max_torque_rate_ratio`` are the largest
+    |value| / limit, exact at the check rate or as the controller sees it, whichever is larger.
+    ``controller_check`` is the stream a controller at 1 kHz receives (rows at t_k = k / rate,
+    the motion slowed by ``time_scale`` to end on a period) measured by its differences
+    (:mod:`redundant_toc.stream`): rate_hz, rows, duration_s, time_scale, and per limit the
+    ratio and (t_s, joint) where it is largest. ``limits_file`` is the [robot] joint_limits file
+    and ``scaling_factors`` what became of its default scaling factors.
     """
 
     name: str
@@ -430,13 +514,60 @@ class Report:
     max_orientation_error_rad: Optional[float] = None
     holding_torque_ratio: Optional[float] = None
     task: str = "xy"
+    acceleration_limits: Optional[str] = None
+    jerk_limits: Optional[str] = None
+    torque_rate_limits: Optional[str] = None
+    max_acceleration_ratio: Optional[float] = None
+    max_jerk_ratio: Optional[float] = None
+    max_torque_rate_ratio: Optional[float] = None
+    second_order_bound_s: Optional[float] = None
+    controller_check: Optional[dict] = None
+    limits_file: Optional[str] = None
+    scaling_factors: Optional[str] = None
+
+    #: keys left out of the JSON when they do not apply (None)
+    OPTIONAL = ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad",
+                "acceleration_limits", "jerk_limits", "torque_rate_limits",
+                "max_acceleration_ratio", "max_jerk_ratio", "max_torque_rate_ratio",
+                "second_order_bound_s", "limits_file", "scaling_factors")
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        for key in ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad"):
+        for key in self.OPTIONAL:
             if d[key] is None:
                 del d[key]
         return d
+
+
+def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySample) -> dict:
+    """The report's fields on the acceleration, jerk and torque-rate limits, the second-order
+    bound, the controller's view and the limits file."""
+    out: dict = {}
+    cc = result.controller
+    for c in parts.rate_limits:
+        name = {"joint_acceleration": "acceleration", "joint_jerk": "jerk",
+                "torque_rate": "torque_rate"}[c.kind]
+        out[f"{name}_limits"] = c.describe()
+        exact = sample.max_ratio(c.kind) if c.kind in sample.ratios else 0.0
+        seen = cc.ratios.get(c.kind, 0.0) if cc is not None else 0.0
+        out[f"max_{name}_ratio"] = max(exact, seen)
+    if result.lower_bound_s is not None:
+        out["second_order_bound_s"] = result.lower_bound_s
+    if cc is not None:
+        out["controller_check"] = {
+            "rate_hz": cc.rate_hz, "rows": cc.rows, "duration_s": cc.duration_s,
+            "time_scale": cc.time_scale,
+            "ratios": {k: {"max_ratio": v, "t_s": cc.worst[k][0],
+                           "joint": parts.robot.joints.names[cc.worst[k][1]]}
+                       for k, v in cc.ratios.items()},
+        }
+    table = parts.robot.joint_limits_table
+    if table is not None:
+        from .constraints.limit_set import describe_scaling
+
+        out["limits_file"] = str(table.source)
+        out["scaling_factors"] = describe_scaling(table, parts.problem.apply_scaling_factors)
+    return out
 
 
 def load_compiled() -> None:
@@ -558,9 +689,10 @@ def solve(
     clearance = {}
     if parts.avoidance is not None:
         clearance = parts.avoidance.report_fields(trajectory.profile)
+    rate_fields = _rate_fields(parts, result, sample)
     report = Report(
         name=problem.name,
-        solver=solver,
+        solver=result.solver,
         grid_points=grid_used,
         torque_limits=limits.describe(),
         duration_s=trajectory.duration_s,
@@ -599,6 +731,7 @@ def solve(
         grid_points_requested=grid_points,
         check_rate_hz=rate,
         **clearance,
+        **rate_fields,
     )
     bad = [k for k, v in report.to_dict().items() if isinstance(v, float) and not np.isfinite(v)]
     if bad:

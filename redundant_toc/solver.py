@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Optional, Sequence, Union
 
 import numpy as np
 
-from .constraints.base import Constraint, PathDynamics
+from .constraints.base import Constraint, PathDynamics, third_order
 from .dynamics import compute_path_dynamics, path_grid
 from .errors import (
     ConstraintError,
@@ -34,6 +34,8 @@ from .timing.result import BobrowOptions, PhasePlaneSolution, Switch
 from .trajectory import Trajectory, TrajectorySample
 
 if TYPE_CHECKING:
+    from .stream import ControllerCheck
+    from .timing.third_order import ThirdOrderOptions
     from .timing.toppra_adapter import ToppraResult
 
 #: largest admissible |tau - mid| / half-width of the output resampled at 1 kHz
@@ -47,6 +49,10 @@ MAX_GRID_POINTS = 200_000
 #: for hours in gigabytes of samples (a sample costs 0.1-0.3 ms, and every refinement pass
 #: checks again)
 MAX_CHECK_SAMPLES = 5_000
+
+#: the controller's view (:func:`redundant_toc.stream.controller_check`) streams at most this many
+#: rows: 1 kHz up to 200 s of motion (RNEA on each row, about 5 us)
+MAX_CONTROLLER_ROWS = 200_000
 
 
 def check_rate(duration_s: float, rate_hz: float = 1000.0,
@@ -68,12 +74,16 @@ class TimeOptimalResult:
         trajectory: the trajectory (sample it at any t).
         check: the trajectory resampled at the check rate, with every constraint's ratios.
         constraints: the constraints solved for.
-        solver: "bobrow" or "toppra".
+        solver: "bobrow", "slp" (third-order limits) or "toppra".
         grid_points_requested: grid asked for.
         grid_points: grid finally used (larger when refinement was needed).
         solve_time_s: wall time of path dynamics plus phase-plane solve, summed over the
             refinement passes, s.
         check_time_s: wall time of the checks at the check rate, s.
+        lower_bound_s: with third-order limits, the second-order optimum under the same first-
+            and second-order limits (t_f is never below it); None otherwise.
+        controller: the trajectory as a controller at the check rate sees it, streamed and
+            differenced (:class:`~redundant_toc.stream.ControllerCheck`).
     """
 
     profile: Union[PhasePlaneSolution, "ToppraResult"]
@@ -86,6 +96,8 @@ class TimeOptimalResult:
     grid_points: int
     solve_time_s: float
     check_time_s: float
+    lower_bound_s: Optional[float] = None
+    controller: Optional["ControllerCheck"] = None
 
     @property
     def duration_s(self) -> float:
@@ -126,6 +138,7 @@ def time_optimal(
     check_rate_hz: float = 1000.0,
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
+    third_order_options: Optional["ThirdOrderOptions"] = None,
 ) -> TimeOptimalResult:
     """The time-optimal motion along ``path`` under ``constraints``, checked.
 
@@ -134,14 +147,18 @@ def time_optimal(
         path: the joint path q(s) (any :class:`~redundant_toc.JointPath`).
         constraints: a list of constraints (or one), at least one bounding the acceleration.
         grid_points: grid of the path coefficients (uniform in s).
-        solver: "bobrow" (our phase-plane solver) or "toppra" (the independent check; it takes
-            only constraints linear in sd^2).
+        solver: "bobrow" (our phase-plane solver; with third-order limits -- joint jerk,
+            torque rate -- our third-order solver, "slp", seeded by it), "slp" (that one, asked
+            for by name) or "toppra" (the independent check; it takes only constraints linear
+            in sd^2).
         options: integration tolerances of the phase-plane solver.
         check_rate_hz: the trajectory is resampled at this rate (lower for long motions, at most
             :data:`MAX_CHECK_SAMPLES` instants) and measured against every constraint.
         max_ratio: with the bobrow solver, the grid is refined (doubled) while any constraint is
             exceeded by more than this ratio at the check rate.
         max_refinements: at most this many refinements.
+        third_order_options: settings of the third-order solver
+            (:class:`~redundant_toc.timing.third_order.ThirdOrderOptions`).
 
     Raises:
         ConstraintError: a constraint is not one, or none bounds the acceleration.
@@ -161,13 +178,19 @@ def time_optimal(
         profile = solve_toppra(robot, path, constraints, int(grid_points))
         trajectory = Trajectory(robot, path, constraints, profile)
         t1 = time.perf_counter()
-        check = trajectory.resample(check_rate(profile.duration_s, check_rate_hz))
+        check, controller, _, _ = verify(trajectory, check_rate_hz, int(grid_points))
         return TimeOptimalResult(
             profile, None, trajectory, check, constraints, "toppra", int(grid_points),
             int(grid_points), profile.solve_time_s, time.perf_counter() - t1,
+            controller=controller,
         )
-    if solver != "bobrow":
-        raise OptionError(f"solver must be \"bobrow\" or \"toppra\"; got {solver!r}")
+    if solver not in ("bobrow", "slp"):
+        raise OptionError(f"solver must be \"bobrow\", \"slp\" or \"toppra\"; got {solver!r}")
+    if solver == "slp" or third_order(constraints):
+        from .jerk_limited import solve_jerk_limited
+
+        return solve_jerk_limited(robot, path, constraints, grid_points, options, check_rate_hz,
+                                  max_ratio, max_refinements, third_order_options)
     return solve_time_optimal(robot, path, constraints, grid_points, options, check_rate_hz,
                               max_ratio, max_refinements)
 
@@ -234,22 +257,15 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
         dyn, profile = solve_profile(robot, path, constraints, n, options)
         t1 = time.perf_counter()
         trajectory = Trajectory(robot, path, constraints, profile)
-        check = trajectory.resample(check_rate(profile.duration_s, check_rate_hz))
-        ratio = check.max_ratio()
-        if not np.isfinite(ratio):
-            raise SolverError(
-                f"the trajectory's torques or bounds are not finite on {n} grid points "
-                f"(duration {profile.duration_s:.6g} s); check the limits"
-            )
+        check, controller, ratio, worst = verify(trajectory, check_rate_hz, n)
         solve_time += t1 - t0
         check_time += time.perf_counter() - t1
         if ratio <= max_ratio:
             return TimeOptimalResult(
                 profile, dyn, trajectory, check, constraints, "bobrow", requested, n,
-                solve_time, check_time,
+                solve_time, check_time, controller=controller,
             )
         bar.update(1)
-        worst = max(check.ratios, key=lambda k: float(check.ratios[k].max()))
         if 2 * n > MAX_GRID_POINTS:
             break
         n *= 2
@@ -257,6 +273,37 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
         f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even on "
         f"{n} grid points; raise the grid size (at most {MAX_GRID_POINTS})"
     )
+
+
+def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
+    """A solved trajectory measured twice: resampled at the check rate against every constraint
+    (exact values), and streamed to a controller at ``check_rate_hz`` that differences it
+    (:func:`redundant_toc.stream.controller_check`).
+
+    Returns:
+        (the resampled TrajectorySample, the ControllerCheck, the largest ratio of both, the
+        kind of the limit it belongs to).
+
+    Raises:
+        SolverError: a value is not finite.
+    """
+    from .stream import controller_check
+
+    duration = trajectory.duration_s
+    check = trajectory.resample(check_rate(duration, check_rate_hz))
+    controller = controller_check(
+        trajectory, check_rate(duration, check_rate_hz, MAX_CONTROLLER_ROWS))
+    ratios = {k: float(v.max()) if v.size else 0.0 for k, v in check.ratios.items()}
+    for k, v in controller.ratios.items():
+        ratios[k] = max(ratios.get(k, 0.0), v)
+    ratio = max(ratios.values(), default=0.0)
+    if not np.isfinite(ratio) or not np.all([np.isfinite(v) for v in ratios.values()]):
+        raise SolverError(
+            f"the trajectory's torques or bounds are not finite on {grid_points} grid points "
+            f"(duration {duration:.6g} s); check the limits"
+        )
+    worst = max(ratios, key=ratios.get) if ratios else ""
+    return check, controller, ratio, worst
 
 
 def check_holding(robot: RobotModel, constraints, s: np.ndarray, q: np.ndarray,

@@ -43,6 +43,9 @@ class TrajectorySample:
             bounds: |value - mid| / half-width, 1 at a bound.
         tau_min, tau_max: (K, n) torque bounds at (q, qd) of the (first) torque constraint, N*m;
             None without one.
+        sddd: (K,) path jerk, per s^3; qddd: (K, n) joint jerks q' sddd + 3 q'' sd sdd +
+            q''' sd^3, rad/s^3; tau_rate: (K, n) d tau / dt from Pinocchio's RNEA derivatives,
+            N*m/s. None for a profile without a bounded third derivative (bang-bang).
     """
 
     t: np.ndarray
@@ -56,6 +59,9 @@ class TrajectorySample:
     ratios: dict[str, np.ndarray]
     tau_min: Optional[np.ndarray] = None
     tau_max: Optional[np.ndarray] = None
+    sddd: Optional[np.ndarray] = None
+    qddd: Optional[np.ndarray] = None
+    tau_rate: Optional[np.ndarray] = None
 
     @property
     def torque_ratio(self) -> np.ndarray:
@@ -123,12 +129,22 @@ class Trajectory:
     def sample(self, t) -> TrajectorySample:
         """The trajectory at times t (K,) in s (clipped to [0, duration])."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
-        s, sd, sdd = self.profile.sample(t)
+        sddd = qddd = tau_rate = None
+        if hasattr(self.profile, "sample3"):  # a profile with a bounded jerk
+            s, sd, sdd, sddd = self.profile.sample3(t)
+        else:
+            s, sd, sdd = self.profile.sample(t)
         q, dq, ddq = self.path.derivatives(s)
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
         tau = self.robot.rnea_many(q, qd, qdd)
-        sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {})
+        if sddd is not None:
+            dddq = np.atleast_2d(self.path.third_derivative(s))
+            qddd = (dq * sddd[:, None] + 3.0 * ddq * (sd * sdd)[:, None]
+                    + dddq * (sd ** 3)[:, None])
+            tau_rate = self.robot.torque_rate_many(q, qd, qdd, qddd)
+        sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {}, sddd=sddd, qddd=qddd,
+                                  tau_rate=tau_rate)
         dyn = None
         if any(type(c).ratio is Constraint.ratio for c in self.constraints):
             dyn = compute_path_dynamics(self.robot, self.path, s)  # exact rows at the samples
@@ -140,7 +156,8 @@ class Trajectory:
             return sample
         lo, hi = torque.bounds(q, qd)
         return TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, sample.ratios,
-                                np.array(lo, dtype=float), np.array(hi, dtype=float))
+                                np.array(lo, dtype=float), np.array(hi, dtype=float),
+                                sddd=sddd, qddd=qddd, tau_rate=tau_rate)
 
     def resample(self, rate_hz: float = 1000.0) -> TrajectorySample:
         """The trajectory on a uniform time grid at ``rate_hz`` (end point included)."""

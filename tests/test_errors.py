@@ -128,7 +128,7 @@ def test_problem_file_error_unknown_solver_suggests(capsys, tmp_path):
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
-    assert "solver.method must be one of 'bobrow', 'toppra'; got 'toppa'; did you mean 'toppra'?" in err
+    assert "solver.method must be one of 'bobrow', 'slp', 'toppra'; got 'toppa'; did you mean 'toppra'?" in err
 
 
 def test_problem_file_error_unknown_path_kind(capsys, tmp_path):

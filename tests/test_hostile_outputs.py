@@ -378,7 +378,7 @@ def test_plot_with_math_markup_and_escapes_in_the_name(tmp_path):
     out = tmp_path / "figs"
     proc = run(["plot", problem, "--out", out, "--no-simulation", "--grid-points", "200"])
     assert proc.returncode == 0, proc.stderr
-    assert len([p for p in out.iterdir() if p.suffix == ".png"]) == 4
+    assert len([p for p in out.iterdir() if p.suffix == ".png"]) == 5
     assert "\x1b" not in proc.stdout and "\\x1b[31mred" in proc.stdout
     svg = (out / "p_strobe.svg").read_text()
     assert "frac" in svg  # the title is drawn as written (matplotlib puts the text in a comment)

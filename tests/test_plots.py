@@ -8,7 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from marks import robot_data
 
 from redundant_toc.cli import main
 
@@ -20,6 +22,7 @@ EXPECTED_PX = {
     "phase_plane": (800, 800),
     "joints": (800, 700),
     "torques": (800, 800),
+    "rates": (800, 800),
     "tracking": (800, 900),
 }
 
@@ -54,6 +57,26 @@ def test_plot_command_writes_every_figure(tmp_path, capsys, example):
     assert code == 0, capsys.readouterr().err
     check_figures(out, example)
     assert len(list(out.iterdir())) == 2 * len(EXPECTED_PX)
+
+
+def test_plot_command_writes_the_rates_figure_of_a_third_order_profile(tmp_path, capsys):
+    out = tmp_path / "figures"
+    code = main(["plot", "example1_torque_rate", "--out", str(out), "--no-simulation"])
+    assert code == 0, capsys.readouterr().err
+    figures = {k: v for k, v in EXPECTED_PX.items() if k != "tracking"}
+    check_figures(out, "example1_torque_rate", figures)
+    assert len(list(out.iterdir())) == 2 * len(figures)
+
+
+def test_figure_files_list_the_rates_figure_after_the_torques():
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.viz.plots import figure_files
+
+    for simulation in (False, True):
+        files = figure_files(load_problem(EXAMPLES / "example1.toml"), simulation)
+        stems = list(dict.fromkeys(f.rsplit(".", 1)[0] for f in files))
+        assert stems[stems.index("example1_torques") + 1] == "example1_rates"
+        assert {"example1_rates.png", "example1_rates.svg"} <= set(files)
 
 
 def test_plot_without_simulation_skips_the_tracking_figure(tmp_path):
@@ -228,5 +251,144 @@ def test_tracking_figure_shows_torques_against_the_bounds(plt):
         applied = next(l for l in ax.get_lines() if l.get_label() == "feedback torque applied")
         hi = next(l for l in ax.get_lines() if l.get_label().startswith("bounds"))
         assert (applied.get_ydata() <= hi.get_ydata() + 1e-9).all()
+    finally:
+        plt.close(fig)
+
+
+# --------------------------------------------------------------- limits drawn against time
+
+
+@pytest.fixture(scope="module")
+def franka_solution():
+    """panda_line_franka: velocity, acceleration, jerk, torque and torque-rate limits (third
+    order); solved once for the module (a few seconds)."""
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+
+    return solve(load_problem(EXAMPLES / "panda_line_franka.toml"))
+
+
+@pytest.fixture(scope="module")
+def bang_bang_solution():
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+
+    return solve(load_problem(EXAMPLES / "example1.toml"), grid_points=300)
+
+
+def _limits_of(traj, kind: str):
+    """The limits (n,) of the trajectory's constraint of ``kind``, found by its kind string."""
+    return next(c.limits for c in traj.constraints if c.kind == kind)
+
+
+def _limit_lines(ax) -> list:
+    """The horizontal dashed lines of ``ax`` (axhline: x from 0 to 1 in axes coordinates)."""
+    return [line for line in ax.get_lines() if line.get_linestyle() == "--"
+            and list(line.get_xdata()) == [0, 1] and len(set(line.get_ydata())) == 1]
+
+
+def _check_limit_lines(ax, limits: np.ndarray) -> None:
+    """A dashed line at +limit and one at -limit for every finite limit, in the joint's colour
+    when no other joint has that limit, and none elsewhere."""
+    from matplotlib.colors import to_rgba
+
+    from redundant_toc.viz.plots import _color
+
+    lines = _limit_lines(ax)
+    finite = limits[np.isfinite(limits)]
+    drawn = sorted(line.get_ydata()[0] for line in lines)
+    expected = sorted(np.concatenate((np.unique(finite), -np.unique(finite))))
+    np.testing.assert_array_equal(drawn, expected)
+    for j, value in enumerate(limits):
+        if np.isfinite(value) and np.count_nonzero(limits == value) == 1:
+            at = [line for line in lines if abs(line.get_ydata()[0]) == value]
+            assert all(to_rgba(line.get_color()) == to_rgba(_color(j)) for line in at), j
+
+
+def _joint_curves(ax, names) -> list:
+    by_label = {line.get_label(): line for line in ax.get_lines()}
+    return [by_label[name] for name in names]
+
+
+@robot_data
+def test_rates_figure_of_a_third_order_profile(plt, franka_solution):
+    from redundant_toc.viz.plots import CURVE_RATE_HZ, rates_figure
+
+    traj = franka_solution.trajectory
+    names = traj.robot.joints.names
+    sample = traj.resample(CURVE_RATE_HZ)
+    assert sample.qddd is not None and sample.tau_rate is not None
+    fig = rates_figure(plt, franka_solution)
+    try:
+        assert len(fig.axes) == 3  # acceleration, jerk, torque rate
+        panels = zip(fig.axes, (sample.qdd, sample.qddd, sample.tau_rate),
+                     ("joint_acceleration", "joint_jerk", "torque_rate"),
+                     ("rad/s²", "rad/s³", "N·m/s"))
+        for ax, values, kind, unit in panels:
+            assert unit in ax.get_ylabel()
+            for j, line in enumerate(_joint_curves(ax, names)):
+                np.testing.assert_array_equal(line.get_xdata(), sample.t)
+                np.testing.assert_array_equal(line.get_ydata(), values[:, j])
+            _check_limit_lines(ax, _limits_of(traj, kind))
+            assert "peak" in ax.get_title()
+        # the limits hold on the plotted curves (the solver's check, seen from the figure)
+        for ax, kind in zip(fig.axes, ("joint_acceleration", "joint_jerk", "torque_rate")):
+            worst = np.max([np.abs(line.get_ydata()) for line in _joint_curves(ax, names)],
+                           axis=1) / _limits_of(traj, kind)
+            assert worst.max() <= 1.0 + 1e-3, kind  # 0.1 % over a limit at most
+        labels = [t.get_text() for legend in fig.legends for t in legend.get_texts()]
+        for what in ("acceleration", "jerk", "torque-rate"):
+            assert labels.count(f"{what} limits") == 1  # one legend below (7 joints)
+        assert "third-order profile" in fig._suptitle.get_text()
+    finally:
+        plt.close(fig)
+
+
+def test_rates_figure_of_a_bang_bang_profile(plt, bang_bang_solution):
+    from matplotlib.text import Text
+
+    from redundant_toc.viz.plots import CURVE_RATE_HZ, rates_figure
+
+    traj = bang_bang_solution.trajectory
+    sample = traj.resample(CURVE_RATE_HZ)
+    assert sample.qddd is None and sample.tau_rate is None
+    fig = rates_figure(plt, bang_bang_solution)
+    try:
+        ax = fig.axes[0]
+        assert "rad/s²" in ax.get_ylabel()
+        for j, line in enumerate(_joint_curves(ax, traj.robot.joints.names)):
+            np.testing.assert_array_equal(line.get_ydata(), sample.qdd[:, j])
+        assert not _limit_lines(ax)  # example 1 has no acceleration limit
+        assert ax.get_title() == "no acceleration limit"
+        switch = [line for line in ax.get_lines() if line.get_label() == "switch"]
+        assert [line.get_xdata()[0] for line in switch] == [traj.switches[0].t_s]
+        plotted = [a for a in fig.axes if a.get_lines()]
+        assert plotted == [ax]  # no jerk or torque-rate panel
+        texts = [t.get_text() for t in fig.findobj(Text)]
+        assert any("bang-bang profile: jerk and torque rate unbounded at the switches" in t
+                   for t in texts)
+    finally:
+        plt.close(fig)
+
+
+def test_joints_figure_draws_the_velocity_limits(plt, velocity_solution, bang_bang_solution):
+    from redundant_toc.viz.plots import joints_figure
+
+    limits = _limits_of(velocity_solution.trajectory, "joint_velocity")
+    np.testing.assert_array_equal(limits, [0.6, 0.8, 1.2])  # example1_velocity.toml, rad/s
+    fig = joints_figure(plt, velocity_solution)
+    try:
+        angles, velocities = fig.axes
+        assert not _limit_lines(angles)
+        _check_limit_lines(velocities, limits)
+        labels = [t.get_text() for t in velocities.get_legend().get_texts()]
+        assert labels.count("velocity limits") == 1
+    finally:
+        plt.close(fig)
+    fig = joints_figure(plt, bang_bang_solution)  # example 1: no velocity limit
+    try:
+        assert not any(_limit_lines(ax) for ax in fig.axes)
+        labels = [t.get_text() for ax in fig.axes for t in ax.get_legend().get_texts()]
+        assert "velocity limits" not in labels
     finally:
         plt.close(fig)

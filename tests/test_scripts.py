@@ -30,10 +30,13 @@ RUNS = {
                           "--no-parallel"],
     "panda_results.py": ["--examples", "panda_line", "--grid-points", "200", "--toppra-grids",
                          "300", "--repeats", "1"],
+    "third_order_results.py": ["--examples", "panda_line", "--grid-points", "200",
+                               "--toppra-grid", "300", "--grids", "100", "--repeats", "1",
+                               "--out", "{tmp}"],
 }
 
 #: scripts that need the robots of example-robot-data (the robots extra)
-NEEDS_ROBOT_DATA = {"panda_results.py"}
+NEEDS_ROBOT_DATA = {"panda_results.py", "third_order_results.py"}
 
 
 #: modules in scripts/ that scripts and tests import, not scripts themselves

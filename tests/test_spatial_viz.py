@@ -339,7 +339,7 @@ def _png_size(path: Path) -> tuple[int, int]:
 
 
 def _check_written(files: list[Path], prefix: str) -> None:
-    names = {"strobe", "phase_plane", "joints", "torques"}
+    names = {"strobe", "phase_plane", "joints", "torques", "rates"}
     assert {f.name for f in files} == {f"{prefix}_{n}.{x}" for n in names for x in ("png", "svg")}
     for f in files:
         if f.suffix == ".png":

@@ -58,18 +58,24 @@ def all_files(folder: Path) -> list[str]:
 
 # ------------------------------------------------------------------------------ (a) CSV content
 @pytest.mark.parametrize("rate", [1000.0, 250.0])
-def test_csv_times_run_from_zero_to_tf_at_the_rate(solution, written, rate):
+def test_csv_rows_are_at_the_controllers_period(solution, written, rate):
+    """t_k = k / rate exactly, one row per period, the last at rest at ceil(t_f rate) / rate:
+    the motion slowed by the time scale kappa = ceil(t_f rate) / (t_f rate) to end on a period."""
     path, rows = written[rate]
     t_f = solution.trajectory.duration_s
     data = read_trajectory(path)
     t = data["t"]
     assert rows == len(t) == math.ceil(t_f * rate) + 1
-    assert t[0] == 0.0 and t[-1] == t_f  # end point included, exactly
-    step = np.diff(t)
-    assert np.allclose(step, t_f / (rows - 1), rtol=0.0, atol=1e-12)  # uniform
-    assert step.max() <= 1.0 / rate + 1e-12  # at least the asked rate
-    # the grid of Trajectory.resample, value for value
-    assert np.array_equal(t, solution.trajectory.resample(rate).t)
+    assert np.array_equal(t, np.arange(rows) / rate)
+    assert t_f <= t[-1] < t_f + 1.0 / rate
+    kappa = t[-1] / t_f
+    # the rows are the solved motion at t / kappa, its velocities / kappa, accelerations / kappa^2
+    base = solution.trajectory.sample(t / kappa)
+    assert np.allclose(data["s"], base.s, rtol=0, atol=1e-12)
+    assert np.allclose(data["qd"], base.qd / kappa, rtol=1e-9, atol=1e-12)
+    assert np.allclose(data["qdd"], base.qdd / kappa ** 2, rtol=1e-9, atol=1e-9)
+    assert data["s"][-1] == pytest.approx(solution.parts.task_path.length, rel=1e-12)
+    assert np.abs(data["qd"][[0, -1]]).max() <= 1e-12  # at rest (to rounding) at both ends
 
 
 def test_csv_header_is_exact_and_plain(written):
@@ -83,9 +89,11 @@ def test_csv_header_is_exact_and_plain(written):
 
 @pytest.mark.parametrize("rate", [1000.0, 250.0])
 def test_csv_keeps_full_precision(solution, written, rate):
-    """Every value reads back to the same double as the trajectory sampled at that t."""
+    """Every value reads back to the same double as the stream sampled at that t."""
+    from redundant_toc.stream import on_period
+
     data = read_trajectory(written[rate][0])
-    sample = solution.trajectory.sample(data["t"])
+    sample = on_period(solution.trajectory, rate).sample(data["t"])
     for name in GROUPS:
         assert np.array_equal(data[name], getattr(sample, name)), name
 
@@ -157,7 +165,7 @@ def test_cli_refuses_an_unsupported_extension_before_solving(tmp_path, capsys, n
     captured = capsys.readouterr()
     assert captured.err.startswith("error: ") and captured.err.count("\n") == 1
     assert "Traceback" not in captured.err
-    assert "unsupported extension" in captured.err and ".csv or .npz" in captured.err
+    assert "unsupported extension" in captured.err and ".csv, .npz or .yaml" in captured.err
     assert captured.out == ""  # refused before the solve printed its report
     assert all_files(tmp_path) == []
 
@@ -201,9 +209,9 @@ def test_library_refuses_a_bad_rate(solution, tmp_path, rate):
 
 
 def test_library_refuses_an_unsupported_extension(solution, tmp_path):
-    with pytest.raises(OutputError, match=r"use \.csv or \.npz"):
+    with pytest.raises(OutputError, match=r"use \.csv, \.npz or \.yaml"):
         write_trajectory(solution.trajectory, tmp_path / "x.mat")
-    with pytest.raises(OutputError, match=r"use \.csv or \.npz"):
+    with pytest.raises(OutputError, match=r"use \.csv, \.npz or \.yaml"):
         read_trajectory(tmp_path / "x.mat")
     assert all_files(tmp_path) == []
 
@@ -213,11 +221,12 @@ def test_cli_solve_writes_the_trajectory(tmp_path, capsys):
     out = tmp_path / "x.csv"
     assert main(["solve", "example1", "--trajectory", str(out), "--rate", "200"]) == 0
     data = read_trajectory(out)
-    t_f = data["t"][-1]
+    printed = capsys.readouterr().out
+    t_f = float(re.search(r"duration          ([0-9.]+) s", printed).group(1))
     rows = math.ceil(t_f * 200.0) + 1
     assert len(data["t"]) == rows and data["t"][0] == 0.0
-    printed = capsys.readouterr().out
-    assert f"duration          {t_f:.6f} s" in printed  # the file ends at the reported t_f
+    # the file ends on the first period at or after the reported t_f
+    assert data["t"][-1] == (rows - 1) / 200.0 and t_f <= data["t"][-1] < t_f + 1 / 200.0
     assert printed.rstrip("\n").splitlines()[-1] == (
         f"  wrote             {out} ({rows} samples at 200 Hz)"
     )

@@ -8,7 +8,13 @@ qdd = q' sdd + q'' sd^2, every constraint of interest becomes, along the path, e
   c = g(q)), joint accelerations (a = q', b = q''), or
 - **first order** (:class:`VelocityRows`): lo <= e(s) sd <= hi with lo < 0 < hi, which bounds sd
   alone -- joint velocities (e = q'), a tip speed (e = |J q'|). It caps sd at the velocity-limit
-  curve sd_v(s) = min_j hi_j / e_j (e_j > 0) or lo_j / e_j (e_j < 0).
+  curve sd_v(s) = min_j hi_j / e_j (e_j > 0) or lo_j / e_j (e_j < 0), or
+- **third order** (:class:`ThirdOrderRows`): lo <= A(s) sddd + B(s) sd sdd + C(s) sd^3 + D(s) sd
+  <= hi with lo < 0 < hi, which bounds the path jerk sddd at a given (s, sd, sdd) -- joint jerks
+  (qddd = q' sddd + 3 q'' sd sdd + q''' sd^3: A = q', B = 3 q'', C = q''', D = 0) and torque
+  rates (d tau/dt = a sddd + (a' + 2 b) sd sdd + b' sd^3 + c' sd, primes d/ds). A bang-bang
+  profile breaks every such row at its switches, so only a solver with a third-order state
+  (:mod:`redundant_toc.timing.third_order`) takes them.
 
 :class:`Constraint` is the base of every constraint, the package's and a user's: it produces its
 rows from :class:`~redundant_toc.dynamics.PathDynamics` (the path and its dynamics coefficients on
@@ -48,6 +54,9 @@ class PathDynamics:
         breaks: indices k of the grid intervals [s_k, s_k+1] across which the coefficients
             jump (a breakpoint of the joint path inside): the phase plane interpolates each
             side separately, and linearly across such an interval.
+        dddq: (N, n) q'''(s), rad/m^3, or None (only third-order constraints need it).
+        da, db, dc: (N, n) a'(s), b'(s), c'(s), the coefficients' derivatives along s, or None
+            (only torque-rate limits need them).
     """
 
     s: np.ndarray
@@ -58,6 +67,10 @@ class PathDynamics:
     b: np.ndarray
     c: np.ndarray
     breaks: tuple[int, ...] = ()
+    dddq: Optional[np.ndarray] = None
+    da: Optional[np.ndarray] = None
+    db: Optional[np.ndarray] = None
+    dc: Optional[np.ndarray] = None
 
     @property
     def grid_points(self) -> int:
@@ -72,6 +85,8 @@ class Sampled(Protocol):
         s, sd, sdd: (K,) path position, speed, acceleration.
         q, qd, qdd: (K, n) joint angles, rates, accelerations (rad, rad/s, rad/s^2).
         tau: (K, n) joint torques, N*m.
+        sddd, qddd, tau_rate: (K,), (K, n), (K, n) path jerk, joint jerks (rad/s^3) and torque
+            rates (N*m/s); None for a profile without a bounded third derivative (bang-bang).
     """
 
     s: np.ndarray
@@ -81,6 +96,9 @@ class Sampled(Protocol):
     qd: np.ndarray
     qdd: np.ndarray
     tau: np.ndarray
+    sddd: Optional[np.ndarray]
+    qddd: Optional[np.ndarray]
+    tau_rate: Optional[np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -131,7 +149,34 @@ class VelocityRows:
         return self.e.shape[1]
 
 
-Rows = Union[ConstraintRows, VelocityRows]
+@dataclass(frozen=True)
+class ThirdOrderRows:
+    r"""Third-order rows lo <= A sddd + B sd sdd + C sd^3 + D sd <= hi on a grid, lo < 0 < hi.
+
+    With sddd = sd u'(s) (u(s) = sdd along the path) every term carries a factor sd: the row is
+    sd (A u' + B u + C sd^2 + D), the form the third-order solver linearizes.
+
+    Attributes:
+        s: (N,) increasing grid.
+        A, B, C, D: (N, m) coefficients (joint jerks: q', 3 q'', q''', 0).
+        lo, hi: (m,) bounds, lo < 0 < hi (rest, sd = 0, is admissible).
+    """
+
+    s: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @property
+    def m(self) -> int:
+        """Number of rows."""
+        return self.A.shape[1]
+
+
+Rows = Union[ConstraintRows, VelocityRows, ThirdOrderRows]
 
 
 class Constraint(ABC):
@@ -145,7 +190,8 @@ class Constraint(ABC):
 
     #: short name used in reports, JSON keys (``max_<kind>_ratio``) and messages
     kind: str = "constraint"
-    #: 1: bounds sd only (:class:`VelocityRows`); 2: bounds sdd at (s, sd) (:class:`ConstraintRows`)
+    #: 1: bounds sd only (:class:`VelocityRows`); 2: bounds sdd at (s, sd) (:class:`ConstraintRows`);
+    #: 3: bounds sddd at (s, sd, sdd) (:class:`ThirdOrderRows`)
     order: int = 2
 
     @abstractmethod
@@ -171,6 +217,16 @@ class Constraint(ABC):
         sd, sdd = sample.sd[:, None], sample.sdd[:, None]
         if isinstance(rows, VelocityRows):
             value, lo, hi = rows.e * sd, rows.lo, rows.hi
+        elif isinstance(rows, ThirdOrderRows):
+            if sample.sddd is None:
+                raise ConstraintError(
+                    f"the {self.kind} limits bound the jerk of the path parameter, which this "
+                    f"profile does not have (a bang-bang one jumps in sdd); solve with a "
+                    f"third-order solver"
+                )
+            value = (rows.A * sample.sddd[:, None] + rows.B * sd * sdd
+                     + (rows.C * sd * sd + rows.D) * sd)
+            lo, hi = rows.lo, rows.hi
         else:
             value = rows.a * sdd + (rows.b * sd + rows.e) * sd + rows.c
             lo, hi = rows.lo, rows.hi
@@ -216,6 +272,11 @@ def first_order(constraints: Sequence[Constraint]) -> list[Constraint]:
     return [c for c in constraints if c.order == 1]
 
 
+def third_order(constraints: Sequence[Constraint]) -> list[Constraint]:
+    """The constraints that bound the path jerk sddd (order 3), in list order."""
+    return [c for c in constraints if c.order == 3]
+
+
 def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
     """Second-order rows of several constraints on one grid, as one set of rows.
 
@@ -257,6 +318,16 @@ def stack_velocity_rows(rows: Sequence[VelocityRows]) -> Optional[VelocityRows]:
         lo=np.hstack([r.lo for r in rows]),
         hi=np.hstack([r.hi for r in rows]),
     )
+
+
+def stack_third_rows(rows: Sequence[ThirdOrderRows]) -> ThirdOrderRows:
+    """Third-order rows of several constraints on one grid, as one set of rows."""
+    if len(rows) == 1:
+        return rows[0]
+    A, B, C, D = (np.hstack([getattr(r, k) for r in rows]) for k in "ABCD")
+    return ThirdOrderRows(s=rows[0].s, A=A, B=B, C=C, D=D,
+                          lo=np.concatenate([r.lo for r in rows]),
+                          hi=np.concatenate([r.hi for r in rows]))
 
 
 def _affine_bounds(spline: PiecewisePolynomial, m: int) -> BoundsFn:

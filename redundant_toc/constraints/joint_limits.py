@@ -19,8 +19,12 @@ from ..errors import ConstraintError
 from .base import Constraint, ConstraintRows, VelocityRows
 
 
-def positive_limits(values, what: str, unit: str, n: int | None = None) -> np.ndarray:
+def positive_limits(values, what: str, unit: str, n: int | None = None,
+                    allow_inf: bool = False) -> np.ndarray:
     """``values`` as a float vector, checked positive and finite (``n`` entries if given).
+
+    With ``allow_inf``, an entry may be ``inf``: that joint is not limited (a limits file that
+    gives the limit for some joints only); at least one entry must then be finite.
 
     Raises:
         ConstraintError: naming ``what`` and ``unit``.
@@ -32,7 +36,8 @@ def positive_limits(values, what: str, unit: str, n: int | None = None) -> np.nd
     if arr.ndim != 1 or arr.shape[0] == 0 or (n is not None and arr.shape[0] != n):
         count = f"{n} numbers" if n is not None else "a non-empty list of numbers"
         raise ConstraintError(f"{what} must be {count} ({unit}), one per joint; got {values!r}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
+    finite = np.isfinite(arr) | (allow_inf & (arr == np.inf))
+    if not np.all(finite) or np.any(arr <= 0.0) or not np.isfinite(arr).any():
         raise ConstraintError(f"{what} must be positive and finite ({unit}); got {values!r}")
     return arr
 
@@ -90,14 +95,16 @@ class JointAccelerationLimits(Constraint):
     r"""|qdd_i| <= A_i for every joint.
 
     Args:
-        limits: (n,) acceleration limits A, rad/s^2, positive.
+        limits: (n,) acceleration limits A, rad/s^2, positive; ``inf`` for a joint that is not
+            limited (it gets no row).
     """
 
     kind = "joint_acceleration"
     order = 2
 
     def __init__(self, limits) -> None:
-        self.limits = positive_limits(limits, "joint-acceleration limits", "rad/s^2")
+        self.limits = positive_limits(limits, "joint-acceleration limits", "rad/s^2",
+                                      allow_inf=True)
 
     def rows(self, dyn) -> ConstraintRows:
         shape = dyn.dq.shape
@@ -106,11 +113,13 @@ class JointAccelerationLimits(Constraint):
                 f"joint-acceleration limits have {self.limits.shape[0]} values but the path has "
                 f"{shape[1]} joints; give one limit per joint"
             )
+        j = np.flatnonzero(np.isfinite(self.limits))  # the limited joints
+        shape = (shape[0], j.shape[0])
         zero = np.zeros(shape)
         return ConstraintRows(
-            s=dyn.s, a=dyn.dq, b=dyn.ddq, e=zero, c=zero.copy(),
-            lo=np.broadcast_to(-self.limits, shape).copy(),
-            hi=np.broadcast_to(self.limits, shape).copy(),
+            s=dyn.s, a=dyn.dq[:, j], b=dyn.ddq[:, j], e=zero, c=zero.copy(),
+            lo=np.broadcast_to(-self.limits[j], shape).copy(),
+            hi=np.broadcast_to(self.limits[j], shape).copy(),
         )
 
     def ratio(self, sample, dyn) -> np.ndarray:
@@ -124,8 +133,9 @@ class JointAccelerationLimits(Constraint):
         """toppra's own ``JointAccelerationConstraint`` (interpolation scheme)."""
         import toppra.constraint as tc
 
+        big = np.where(np.isfinite(self.limits), self.limits, 1e30)  # toppra wants numbers
         return tc.JointAccelerationConstraint(
-            np.column_stack((-self.limits, self.limits)),
+            np.column_stack((-big, big)),
             discretization_scheme=tc.DiscretizationType.Interpolation,
         )
 

@@ -32,7 +32,7 @@ else:  # pragma: no cover
 
 from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
 from ..search.settings import SearchSettings, search_from_table
-from .resources import examples_dir
+from .resources import examples_dir, resolve_limits
 
 if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file never needs
     from ..obstacles.obstacle import Obstacle
@@ -47,7 +47,7 @@ _TASK_PATH_KEYS = ("start", "direction", "length", "center", "angle")
 _KIND_KEYS = {
     "line": ("direction", "length"),
     "arc": ("center", "angle", "axis"),
-    "waypoints": ("points", "blend_radius"),
+    "waypoints": ("points", "blend_radius", "blend"),
 }
 #: what each kind takes, for messages
 _KIND_TAKES = {
@@ -63,7 +63,11 @@ TASKS = ("position", "pose")
 #: the [path] keys of a joint_waypoints path, refused for a line or an arc
 _JOINT_PATH_KEYS = ("waypoints", "parameter")
 LIMIT_KINDS = ("constant", "velocity_dependent")
-SOLVERS = ("bobrow", "toppra")
+SOLVERS = ("bobrow", "slp", "toppra")
+BLENDS = ("circular", "clothoid")
+#: the tables of third- and second-order limits beyond torque and velocity: (key, unit)
+RATE_LIMIT_TABLES = (("acceleration_limits", "rad/s^2"), ("jerk_limits", "rad/s^3"),
+                     ("torque_rate_limits", "N*m/s"))
 RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space", "null_space_spline")
 ACCELERATION_FORMS = ("consistent", "minimum_norm")
 GRID_POINTS_RANGE = (10, 200_000)
@@ -86,7 +90,8 @@ _SCHEMA: dict[str, Any] = {
     "name": str,
     "description": str,
     "robot": {"urdf": str, "tip_frame": str, "task_axes": str, "task": str,
-              "locked_joints": list, "link_radii": (str, list)},
+              "locked_joints": list, "link_radii": (str, list), "joint_limits": str,
+              "apply_scaling_factors": bool},
     "path": {
         "kind": str,
         "start": list,
@@ -97,6 +102,7 @@ _SCHEMA: dict[str, Any] = {
         "axis": list,
         "points": list,
         "blend_radius": float,
+        "blend": str,
         "orientation": str,
         "rotation": list,
         "waypoints": list,
@@ -105,6 +111,9 @@ _SCHEMA: dict[str, Any] = {
     "initial": {"joint_angles": list},
     "torque_limits": {"kind": str, "limits": list, "coefficient": (float, list)},
     "velocity_limits": {"limits": list},
+    "acceleration_limits": {"limits": list},
+    "jerk_limits": {"limits": list},
+    "torque_rate_limits": {"limits": list},
     "solver": {"method": str, "grid_points": int},
     "redundancy": {
         "method": str,
@@ -147,6 +156,8 @@ class PathSpec:
         axis: (3,) the axis of an arc in space (any length but 0).
         points: (K, m) Cartesian waypoints after the start, m.
         blend_radius: radius of the corner blends of a waypoints path, m.
+        blend: "circular" (arcs) or "clothoid" (curvature-continuous, sized like arcs of
+            that radius: jerk-limited motion passes them at speed).
         orientation: "fixed" or "slerp" for a pose task, None for a position task.
         rotation: (3,) rotation vector (world axes, rad) from the start orientation to the end
             one (slerp), None otherwise.
@@ -167,6 +178,7 @@ class PathSpec:
     axis: Optional[tuple[float, ...]] = None
     points: Optional[tuple[tuple[float, ...], ...]] = None
     blend_radius: Optional[float] = None
+    blend: str = "circular"
     orientation: Optional[str] = None
     rotation: Optional[tuple[float, ...]] = None
 
@@ -193,7 +205,15 @@ class Problem:
         limits: torque limits T in N*m, or None for the URDF's effort limits.
         coefficient: k of the velocity-dependent limits, N*m*s/rad (scalar or per joint).
         velocity_limits: joint-velocity limits in rad/s from [velocity_limits], ``"urdf"`` when
-            the table omits ``limits`` (the URDF's), None without the table.
+            the table omits ``limits`` (the URDF's, or the limits file's), None without the
+            table.
+        acceleration_limits, jerk_limits, torque_rate_limits: per joint, rad/s^2, rad/s^3,
+            N*m/s, from [acceleration_limits], [jerk_limits], [torque_rate_limits] (None
+            without the table: the limits file's, if it gives them, else none).
+        joint_limits: the joint-limits file of [robot] joint_limits (MoveIt's
+            joint_limits.yaml convention), resolved against the problem file's folder, or None.
+        apply_scaling_factors: apply the limits file's default velocity and acceleration
+            scaling factors (MoveIt's per-request planning defaults; off by default).
         solver: "bobrow" or "toppra".
         grid_points: number of grid points of the path discretization.
         resolution: options of the pseudoinverse resolution (``ResolutionOptions`` fields).
@@ -220,6 +240,11 @@ class Problem:
     limits: Optional[tuple[float, ...]] = None
     coefficient: tuple[float, ...] | float = 1.0
     velocity_limits: Union[tuple[float, ...], str, None] = None
+    acceleration_limits: Optional[tuple[float, ...]] = None
+    jerk_limits: Optional[tuple[float, ...]] = None
+    torque_rate_limits: Optional[tuple[float, ...]] = None
+    joint_limits: Optional[Path] = None
+    apply_scaling_factors: bool = False
     solver: str = "bobrow"
     grid_points: int = 1000
     resolution: dict = field(default_factory=dict)
@@ -372,6 +397,22 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
             raise ProblemFileError(f"{where}: {key} must be a non-empty string; got {_show(val)}")
     task, task_axes = _task(robot, where)
     locked = _locked_joints(robot, where)
+    joint_limits = None
+    if "joint_limits" in robot:
+        given = robot["joint_limits"]
+        if not isinstance(given, str) or not given.strip() or "\x00" in given:
+            raise ProblemFileError(
+                f"{where}: robot.joint_limits must name a joint-limits file (YAML); got "
+                f"{_show(given)}")
+        joint_limits = resolve_limits(given, None if source is None else source.parent)
+    scaling = robot.get("apply_scaling_factors", False)
+    if not isinstance(scaling, bool):
+        raise ProblemFileError(
+            f"{where}: robot.apply_scaling_factors must be true or false; got {_show(scaling)}")
+    if scaling and joint_limits is None:
+        raise ProblemFileError(
+            f"{where}: robot.apply_scaling_factors applies the scaling factors of a limits file; "
+            f"set robot.joint_limits")
     link_radii = _link_radii(robot, where)
     dim = len(task_axes)
 
@@ -479,6 +520,24 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
                     f"{_show(list(velocity_limits))}"
                 )
 
+    rate_limits = {}
+    for key, unit in RATE_LIMIT_TABLES:
+        if key in data:
+            tab = _table(data, key, where, required=False)
+            if "limits" not in tab:
+                raise ProblemFileError(f"{where}: [{key}] needs limits = [...] ({unit}, one per "
+                                       f"joint)")
+            values = _vector(tab["limits"], where, f"{key}.limits")
+            if any(x <= 0.0 for x in values):
+                raise ProblemFileError(
+                    f"{where}: {key}.limits must be positive ({unit}); got {_show(list(values))}"
+                )
+            rate_limits[key] = values
+    if solver == "toppra" and ({"jerk_limits", "torque_rate_limits"} & set(rate_limits)):
+        raise ProblemFileError(
+            f"{where}: solver.method = \"toppra\" takes no jerk or torque-rate limits (toppra's "
+            f"constraints are second order); use method = \"bobrow\"")
+
     if "objectives" in rtab:
         avoidance["objectives"] = _objectives(rtab["objectives"], where, method)
     if "coefficients" in rtab or method == "null_space_spline":
@@ -524,6 +583,11 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         limits=limits,
         coefficient=coefficient,
         velocity_limits=velocity_limits,
+        acceleration_limits=rate_limits.get("acceleration_limits"),
+        jerk_limits=rate_limits.get("jerk_limits"),
+        torque_rate_limits=rate_limits.get("torque_rate_limits"),
+        joint_limits=joint_limits,
+        apply_scaling_factors=scaling,
         solver=solver,
         grid_points=grid,
         resolution=resolution,
@@ -681,7 +745,8 @@ def _objectives(raw, where: str, method: str) -> tuple[str, ...]:
 
 #: who takes a task-path key, for messages
 _KEY_OWNER = {"direction": "lines", "length": "lines", "center": "arcs", "angle": "arcs",
-              "axis": "arcs", "points": "waypoints paths", "blend_radius": "waypoints paths"}
+              "axis": "arcs", "points": "waypoints paths", "blend_radius": "waypoints paths",
+              "blend": "waypoints paths"}
 
 
 def _task_path(ptab: dict, where: str, kind: str, dim: int, pose: bool = False) -> PathSpec:
@@ -777,7 +842,8 @@ def _waypoints(ptab: dict, where: str, dim: int, start, orientation, rotation) -
             f"{where}: a waypoints path through {len(points)} points needs path.blend_radius "
             f"(m): each corner is rounded by a circular arc of that radius"
         )
-    return PathSpec("waypoints", start, points=points, blend_radius=radius,
+    blend = _choice(ptab.get("blend", "circular"), where, "path.blend", BLENDS)
+    return PathSpec("waypoints", start, points=points, blend_radius=radius, blend=blend,
                     orientation=orientation, rotation=rotation)
 
 
@@ -828,7 +894,7 @@ def _joint_waypoints(ptab: dict, data: dict, where: str) -> PathSpec:
             are missing, fewer than 2, ragged, non-finite or out of range; the parameter has the
             wrong length or is not strictly increasing; or the spline through them is refused.
     """
-    for key in _TASK_PATH_KEYS + ("axis", "points", "blend_radius") + _ORIENTATION_KEYS:
+    for key in _TASK_PATH_KEYS + ("axis", "points", "blend_radius", "blend") + _ORIENTATION_KEYS:
         if key in ptab:
             owner = ("lines and arcs" if key in _TASK_PATH_KEYS else
                      "task paths" if key in _ORIENTATION_KEYS else _KEY_OWNER[key])

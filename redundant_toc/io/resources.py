@@ -74,6 +74,25 @@ def resolve_urdf(name_or_path: str | Path, relative_to: Path | None = None) -> P
     )
 
 
+def limits_names() -> list[str]:
+    """Names of the shipped joint-limits files (``models/limits/*.yaml`` stems)."""
+    return sorted(p.stem for p in (models_dir() / "limits").glob("*.yaml"))
+
+
+def resolve_limits(name_or_path: str | Path, relative_to: Path | None = None) -> Path:
+    """A shipped joint-limits file by name (``"franka_panda"`` is
+    ``models/limits/franka_panda.yaml``), or a path (relative to ``relative_to``) as given:
+    whether it exists is for the reader to say."""
+    text = str(name_or_path)
+    shipped = models_dir() / "limits" / f"{text}.yaml"
+    if "/" not in text and "." not in text and shipped.is_file():
+        return shipped
+    path = Path(text).expanduser()
+    if not path.is_absolute() and relative_to is not None:
+        path = relative_to / path
+    return path
+
+
 def robot_data_dir() -> Path:
     """The ``robots`` folder of the installed example-robot-data package.
 

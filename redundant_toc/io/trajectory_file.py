@@ -1,13 +1,17 @@
-r"""Trajectory files: the time-optimal motion sampled uniformly in time, as CSV or NPZ.
+r"""Trajectory files: the time-optimal motion as a controller streams it, as CSV, NPZ or ROS YAML.
 
-A file holds K rows, at t_k = k t_f / (K - 1) for k = 0 .. K - 1 with K = ceil(t_f rate) + 1, the
-grid of :meth:`redundant_toc.trajectory.Trajectory.resample` (first sample at t = 0, last exactly
-at t_f, spacing t_f / (K - 1) <= 1 / rate). Columns, all in SI units, joints in URDF order:
+A file holds one row per control period 1 / rate: K = ceil(t_f rate) + 1 rows at exactly
+t_k = k / rate, k = 0 .. K - 1, so that a loop at that rate plays the rows as they are. The
+solved duration t_f is rarely a whole number of periods: the rows are those of the motion slowed
+by the uniform time scale kappa = (K - 1) / (rate t_f) <= 1 + 1 / (rate t_f), which ends at rest
+on the last row, t_{K-1} = (K - 1) / rate (:mod:`redundant_toc.stream`; velocities scale by
+1/kappa, accelerations by 1/kappa^2, jerks by 1/kappa^3, so every limit still holds). Columns, all
+in SI units, joints in URDF order:
 
 =========  ======  ==========================================
 column     shape   meaning
 =========  ======  ==========================================
-t          (K,)    time, s
+t          (K,)    time, s (k / rate)
 s          (K,)    path parameter (arc length), m
 sd         (K,)    path speed ds/dt, m/s
 sdd        (K,)    path acceleration d2s/dt2, m/s^2
@@ -20,6 +24,10 @@ tau        (K, n)  joint torques (RNEA), N*m
 ``.csv``: one header line ``t,s,sd,sdd,q1,...,qn,qd1,...,qdn,qdd1,...,qddn,tau1,...,taun`` and
 one line per sample, every float written as its shortest round-trip repr (no precision lost).
 ``.npz``: one array per column group as above, plus ``joint_names`` (n,) from the URDF.
+``.yaml`` (or ``.yml``): a ROS ``trajectory_msgs/msg/JointTrajectory`` as ``ros2 topic echo``
+prints it (:mod:`redundant_toc.io.ros_trajectory`): ``joint_names`` and one point per row with
+positions, velocities, accelerations, effort and ``time_from_start`` -- the message a
+``joint_trajectory_controller`` takes.
 
 Every file goes through :func:`redundant_toc.io.output.write_atomic`: a refused or failed write
 leaves no file (or the old one) behind.
@@ -37,7 +45,7 @@ from ..errors import OptionError, OutputError
 from .output import write_atomic
 
 #: file formats by (lower-case) extension
-FORMATS = (".csv", ".npz")
+FORMATS = (".csv", ".npz", ".yaml", ".yml")
 
 #: a file longer than this is refused (a sample costs 0.1-0.3 ms: 5e6 rows are minutes of RNEA)
 MAX_ROWS = 5_000_000
@@ -55,7 +63,7 @@ def _format(path: Path) -> str:
     if suffix not in FORMATS:
         raise OutputError(
             f"cannot write a trajectory to {path}: unsupported extension "
-            f"{repr(suffix) if suffix else '(none)'}; use .csv or .npz"
+            f"{repr(suffix) if suffix else '(none)'}; use .csv, .npz or .yaml"
         )
     return suffix
 
@@ -84,10 +92,10 @@ def check_trajectory_output(path: str | Path, rate_hz: float = 1000.0) -> str:
         rate_hz: samples per second of trajectory time, Hz.
 
     Returns:
-        The format, ``".csv"`` or ``".npz"``.
+        The format, ``".csv"``, ``".npz"``, ``".yaml"`` or ``".yml"``.
 
     Raises:
-        OutputError: the extension is not .csv or .npz, or the path is a folder.
+        OutputError: the extension is not .csv, .npz or .yaml, or the path is a folder.
         OptionError: ``rate_hz`` is not a finite number > 0.
     """
     path = Path(path)
@@ -110,7 +118,7 @@ def sample_count(duration_s: float, rate_hz: float) -> int:
     duration = float(duration_s)
     if not (math.isfinite(duration) and duration >= 0.0):
         raise OutputError(f"cannot sample a trajectory of duration {duration_s} s")
-    rows = math.ceil(duration * rate) + 1  # the count of Trajectory.resample
+    rows = max(1, math.ceil(duration * rate)) + 1  # a row per control period, both ends
     if rows > MAX_ROWS:
         most = _round_down((MAX_ROWS - 1) / duration)
         raise OptionError(
@@ -120,20 +128,17 @@ def sample_count(duration_s: float, rate_hz: float) -> int:
     return rows
 
 
-def _chunks(trajectory, rows: int) -> Iterator[tuple[int, object]]:
-    """``(first_row, TrajectorySample)`` over the uniform grid, :data:`CHUNK_ROWS` at a time.
+def _chunks(trajectory, rows: int, rate_hz: float) -> Iterator[tuple[int, object]]:
+    """``(first_row, TrajectorySample)`` of the stream (the trajectory slowed to end on a control
+    period, :func:`redundant_toc.stream.on_period`) at t_k = k / rate, :data:`CHUNK_ROWS` rows at
+    a time."""
+    from ..stream import on_period  # not at import: refusing an output loads no robot
 
-    The times are those of ``np.linspace(0, t_f, rows)`` (k * step, last exactly t_f), without
-    holding all of them at once.
-    """
-    t_f = trajectory.duration_s
-    step = t_f / (rows - 1) if rows > 1 else 0.0
+    stream = on_period(trajectory, rate_hz)
     for start in range(0, rows, CHUNK_ROWS):
         stop = min(start + CHUNK_ROWS, rows)
-        t = np.arange(start, stop, dtype=float) * step
-        if stop == rows:
-            t[-1] = t_f
-        yield start, trajectory.sample(t)
+        t = np.arange(start, stop, dtype=float) / rate_hz
+        yield start, stream.sample(t)
 
 
 def csv_header(n: int) -> str:
@@ -144,10 +149,10 @@ def csv_header(n: int) -> str:
     return ",".join(names)
 
 
-def _write_csv(trajectory, rows: int, n: int, tmp: Path) -> None:
+def _write_csv(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> None:
     with open(tmp, "w", encoding="ascii", newline="") as handle:
         handle.write(csv_header(n) + "\n")
-        for _, sample in _chunks(trajectory, rows):
+        for _, sample in _chunks(trajectory, rows, rate_hz):
             block = np.column_stack(
                 [getattr(sample, c) for c in SCALAR_COLUMNS]
                 + [getattr(sample, c) for c in JOINT_COLUMNS]
@@ -156,12 +161,12 @@ def _write_csv(trajectory, rows: int, n: int, tmp: Path) -> None:
             handle.write("".join(",".join(map(repr, row)) + "\n" for row in block.tolist()))
 
 
-def _write_npz(trajectory, rows: int, n: int, tmp: Path) -> None:
+def _write_npz(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> None:
     # NPZ members are whole arrays: they are filled chunk by chunk and held once (8 bytes per
     # value, the file's size), never as the several temporaries of one big sample() call
     arrays = {c: np.empty(rows) for c in SCALAR_COLUMNS}
     arrays.update({c: np.empty((rows, n)) for c in JOINT_COLUMNS})
-    for start, sample in _chunks(trajectory, rows):
+    for start, sample in _chunks(trajectory, rows, rate_hz):
         for c in SCALAR_COLUMNS + JOINT_COLUMNS:
             value = getattr(sample, c)
             arrays[c][start:start + len(value)] = value
@@ -170,14 +175,22 @@ def _write_npz(trajectory, rows: int, n: int, tmp: Path) -> None:
         np.savez(handle, **arrays)
 
 
+def _write_yaml(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> None:
+    from .ros_trajectory import write_joint_trajectory_yaml
+
+    chunks = ((s.t, s.q, s.qd, s.qdd, s.tau) for _, s in _chunks(trajectory, rows, rate_hz))
+    with open(tmp, "w", encoding="utf-8", newline="\n") as handle:
+        write_joint_trajectory_yaml(handle, trajectory.robot.joints.names, chunks)
+
+
 def write_trajectory(trajectory, path: str | Path, rate_hz: float = 1000.0) -> int:
-    """Sample ``trajectory`` uniformly from t = 0 to t_f and write it to ``path``, atomically.
+    """Stream ``trajectory`` at ``rate_hz`` (rows at t_k = k / rate, the motion slowed to end on
+    a period) and write it to ``path``, atomically.
 
     Args:
         trajectory: a :class:`redundant_toc.trajectory.Trajectory`.
-        path: output file; ``.csv`` or ``.npz`` (see the module docstring for the columns).
-        rate_hz: samples per second of trajectory time, Hz; the spacing is t_f / (K - 1), at
-            most 1 / rate_hz.
+        path: output file; ``.csv``, ``.npz`` or ``.yaml`` (see the module docstring).
+        rate_hz: the controller's rate, Hz: one row per period 1 / rate_hz.
 
     Returns:
         K, the number of samples (rows) written.
@@ -191,8 +204,9 @@ def write_trajectory(trajectory, path: str | Path, rate_hz: float = 1000.0) -> i
     fmt = check_trajectory_output(path, rate_hz)
     rows = sample_count(trajectory.duration_s, rate_hz)
     n = len(trajectory.robot.joints.names)
-    writer = _write_csv if fmt == ".csv" else _write_npz
-    write_atomic(path, lambda tmp: writer(trajectory, rows, n, tmp))
+    writer = {".csv": _write_csv, ".npz": _write_npz}.get(fmt, _write_yaml)
+    rate = _check_rate(rate_hz)
+    write_atomic(path, lambda tmp: writer(trajectory, rows, n, rate, tmp))
     return rows
 
 
@@ -200,11 +214,13 @@ def read_trajectory(path: str | Path) -> dict[str, np.ndarray]:
     """Read a file written by :func:`write_trajectory`.
 
     Args:
-        path: a ``.csv`` or ``.npz`` trajectory file.
+        path: a ``.csv``, ``.npz`` or ``.yaml`` trajectory file.
 
     Returns:
         ``t, s, sd, sdd`` (K,) and ``q, qd, qdd, tau`` (K, n) in s, m, m/s, m/s^2, rad, rad/s,
-        rad/s^2, N*m; from an NPZ also ``joint_names`` (n,) (a CSV does not carry them).
+        rad/s^2, N*m; from an NPZ also ``joint_names`` (n,) (a CSV does not carry them); from a
+        YAML ``t``, ``q``, ``qd``, ``qdd``, ``tau`` and ``joint_names`` (a JointTrajectory holds
+        no path parameter).
 
     Raises:
         OutputError: unsupported extension, or the file is not a trajectory file (wrong header
@@ -212,6 +228,13 @@ def read_trajectory(path: str | Path) -> dict[str, np.ndarray]:
     """
     path = Path(path)
     fmt = _format(path)
+    if fmt in (".yaml", ".yml"):
+        from .ros_trajectory import read_joint_trajectory_yaml
+
+        msg = read_joint_trajectory_yaml(path)
+        return {"t": msg["t"], "q": msg["positions"], "qd": msg["velocities"],
+                "qdd": msg["accelerations"], "tau": msg["effort"],
+                "joint_names": np.array(msg["joint_names"], dtype=str)}
     if fmt == ".npz":
         with np.load(path, allow_pickle=False) as data:
             out = {k: data[k] for k in data.files}

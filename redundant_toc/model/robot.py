@@ -27,6 +27,7 @@ m = number of task rows (position axes, plus three orientation rows for a pose t
 from __future__ import annotations
 
 import contextlib
+import copy
 import functools
 import os
 from collections.abc import Sequence
@@ -271,6 +272,14 @@ def _joint_children(path: Path) -> dict[str, str]:
     return out
 
 
+def _index(rows: list[int]):
+    """``rows`` as a slice when they are consecutive (indexing by a slice is a view), else as an
+    index array."""
+    if rows and rows == list(range(rows[0], rows[-1] + 1)):
+        return slice(rows[0], rows[-1] + 1)
+    return np.array(rows, dtype=int)
+
+
 class RobotModel:
     """A fixed-base serial arm loaded from a URDF, with its task-space kinematics.
 
@@ -351,6 +360,9 @@ class RobotModel:
         self.tip_id = self.model.getFrameId(tip_frame)
         self.task_axes = axes
         self._rows = list(axes) + ([3, 4, 5] if self.task == "pose" else [])
+        # slices where the rows are contiguous (x, y, z; the pose): no copy by fancy indexing
+        self._row_index = _index(self._rows)
+        self._axis_index = _index(list(axes))
         self.joints = JointInfo(
             names=tuple(self.model.names[1:]),
             lower_rad=np.array(self.model.lowerPositionLimit, dtype=float),
@@ -510,9 +522,41 @@ class RobotModel:
 
     @property
     def cache_key(self) -> tuple:
-        """What identifies this arm and task (URDF file and its mtime, tip, task, locked joints)."""
+        """What identifies this arm and task (URDF file and its mtime, tip, task, locked joints,
+        and the joint limits when a limits file overrode them)."""
         return (str(self.urdf_path), self.urdf_path.stat().st_mtime_ns, self.tip_frame,
-                self.task, tuple(self.task_axes), tuple(sorted(self.locked_joints.items())))
+                self.task, tuple(self.task_axes), tuple(sorted(self.locked_joints.items())),
+                getattr(self, "limits_key", ()))
+
+    #: the joint-limits file's table when one overrode the URDF's limits (see with_joint_limits)
+    joint_limits_table = None
+
+    def with_joint_limits(self, joints: JointInfo, source: str, table=None) -> "RobotModel":
+        """This arm with other joint ranges, effort and velocity limits (a limits file's, where
+        it gives them; the URDF's elsewhere): a shallow copy sharing the Pinocchio model.
+
+        Args:
+            joints: the joint information to use, same names in the same order.
+            source: where it comes from (for the cache key and messages).
+            table: the limits file's table (kept as ``joint_limits_table``), or None.
+
+        Raises:
+            UrdfError: the names differ, or a range is empty.
+        """
+        if tuple(joints.names) != tuple(self.joints.names):
+            raise UrdfError(f"{source}: the joint limits are for joints {joints.names}, not "
+                            f"{self.joints.names}")
+        bad = np.flatnonzero(~(joints.lower_rad < joints.upper_rad))
+        if bad.size:
+            j = int(bad[0])
+            raise UrdfError(f"{source}: {joints.names[j]} would have the empty range "
+                            f"[{joints.lower_rad[j]:.6g}, {joints.upper_rad[j]:.6g}] rad")
+        other = copy.copy(self)
+        other.joints = joints
+        other.joint_limits_table = table
+        other.limits_key = (source, tuple(np.concatenate(
+            (joints.lower_rad, joints.upper_rad, joints.effort_nm, joints.velocity_rad_s))))
+        return other
 
     @property
     def name(self) -> str:
@@ -549,8 +593,9 @@ class RobotModel:
     # ----------------------------------------------------------------- kinematics
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Task position (m,) of the tip frame in m at joint angles q (n,)."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
-        return np.array(self.data.oMf[self.tip_id].translation)[list(self.task_axes)]
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        oMf = pin.updateFramePlacement(self.model, self.data, self.tip_id)  # the tip's frame only
+        return oMf.translation[self._axis_index].copy()
 
     def fk_many(self, q: np.ndarray) -> np.ndarray:
         """Task positions (N, m) in m for joint angles q (N, n)."""
@@ -559,7 +604,8 @@ class RobotModel:
 
     def tip_rotation(self, q: np.ndarray) -> np.ndarray:
         """World rotation matrix (3, 3) of the tip frame at joint angles q (n,)."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pin.updateFramePlacement(self.model, self.data, self.tip_id)
         return np.array(self.data.oMf[self.tip_id].rotation)
 
     def task_error(self, task_path, s: float, q: np.ndarray,
@@ -584,9 +630,9 @@ class RobotModel:
         angular rows (world axes, rad/rad); LOCAL_WORLD_ALIGNED."""
         q = np.asarray(q, dtype=float)
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
+        pin.updateFramePlacement(self.model, self.data, self.tip_id)  # the tip only: 3x faster
         J = pin.getFrameJacobian(self.model, self.data, self.tip_id, _FRAME)
-        return J[self._rows, :]
+        return J[self._row_index]
 
     def kinematics(
         self, q: np.ndarray, dq: np.ndarray | None = None
@@ -609,14 +655,14 @@ class RobotModel:
             pin.computeJointJacobiansTimeVariation(
                 self.model, self.data, q, np.asarray(dq, dtype=float)
             )
-        pin.updateFramePlacements(self.model, self.data)
-        rows = self._rows
-        r = np.array(self.data.oMf[self.tip_id].translation)[list(self.task_axes)]
-        J = pin.getFrameJacobian(self.model, self.data, self.tip_id, _FRAME)[rows, :]
+        oMf = pin.updateFramePlacement(self.model, self.data, self.tip_id)  # the tip only
+        rows = self._row_index
+        r = oMf.translation[self._axis_index].copy()
+        J = pin.getFrameJacobian(self.model, self.data, self.tip_id, _FRAME)[rows]
         dJ = None
         if dq is not None:
             dJ = pin.getFrameJacobianTimeVariation(self.model, self.data, self.tip_id, _FRAME)
-            dJ = dJ[rows, :]
+            dJ = dJ[rows]
         return r, J, dJ
 
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
@@ -650,6 +696,52 @@ class RobotModel:
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
         model, data = self.model, self.data
         return np.array([pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+
+    def torque_rate_many(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                         qddd: np.ndarray) -> np.ndarray:
+        r"""d tau / dt along a motion, (N, n) in N*m/s, from Pinocchio's RNEA derivatives:
+        dtau/dt = (dtau/dq) qd + (dtau/dv) qdd + M(q) qddd, at N samples of (N, n) arrays
+        (rad, rad/s, rad/s^2, rad/s^3)."""
+        q, qd, qdd, qddd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd, qddd))
+        model, data = self.model, self.data
+        out = np.empty_like(q)
+        for k in range(q.shape[0]):
+            pin.computeRNEADerivatives(model, data, q[k], qd[k], qdd[k])
+            M = np.triu(data.M) + np.triu(data.M, 1).T
+            out[k] = data.dtau_dq @ qd[k] + data.dtau_dv @ qdd[k] + M @ qddd[k]
+        return out
+
+    def coefficient_rates(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                          dddq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""The derivatives along s of the path coefficients a = M q', b = M q'' + C(q, q') q',
+        c = g(q) (:mod:`redundant_toc.dynamics`), exact, from Pinocchio's RNEA derivatives:
+
+        .. math::
+            c' = \partial_q \tau(q, 0, 0)\, q',\quad
+            a' = \partial_q \tau(q, 0, q')\, q' - c' + M q'',\quad
+            b' = \partial_q \tau(q, q', q'')\, q' + \partial_v \tau(q, q', q'')\, q''
+                 + M q''' - c'.
+
+        Args:
+            q, dq, ddq, dddq: (N, n) q, q', q'', q''' on the grid (rad, rad/[s], ...).
+
+        Returns:
+            (a', b', c'), each (N, n).
+        """
+        q, dq, ddq, dddq = (np.atleast_2d(np.asarray(x, dtype=float))
+                            for x in (q, dq, ddq, dddq))
+        model, data = self.model, self.data
+        da, db, dc = (np.empty_like(q) for _ in range(3))
+        zero = np.zeros(q.shape[1])
+        for k in range(q.shape[0]):
+            pin.computeRNEADerivatives(model, data, q[k], zero, zero)
+            dc[k] = data.dtau_dq @ dq[k]
+            pin.computeRNEADerivatives(model, data, q[k], zero, dq[k])
+            M = np.triu(data.M) + np.triu(data.M, 1).T
+            da[k] = data.dtau_dq @ dq[k] - dc[k] + M @ ddq[k]
+            pin.computeRNEADerivatives(model, data, q[k], dq[k], ddq[k])
+            db[k] = data.dtau_dq @ dq[k] + data.dtau_dv @ ddq[k] + M @ dddq[k] - dc[k]
+        return da, db, dc
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Generalized gravity g(q), (n,) in N*m."""

@@ -71,6 +71,46 @@ class JointPath(ABC):
         return ()
 
     @property
+    def kinks(self) -> tuple[float, ...]:
+        """Values of s inside the path where q'' is continuous but q''' may jump (the knots of
+        a cubic spline; where a curvature-continuous blend starts, turns or ends). Jerk-limited
+        motion passes them at speed (q''' is bounded on each side); the third-order solver's
+        grid brackets them. None by default."""
+        return ()
+
+    def third_derivative(self, s) -> np.ndarray:
+        r"""q'''(s) in rad/[s]^3, (N, n) for s (N,), (n,) for a float.
+
+        By default differences of q'' with the step h = 1e-4 * length: central where
+        [s - 2h, s + 2h] holds no end, breakpoint or kink, one-sided of second order (away from
+        it) otherwise, so that it never differences across a jump of q'' or q'''. A path with an
+        exact q''' overrides it.
+        """
+        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        L = float(self.length)
+        h = 1e-4 * L
+        special = np.array(sorted({0.0, L, *self.breakpoints, *self.kinks}))
+        # special[k - 1] <= s < special[k]: at a kink itself, its right side (as a spline's
+        # pieces are evaluated there)
+        k = np.clip(np.searchsorted(special, s_arr, side="right"), 1, special.shape[0] - 1)
+        forward = s_arr - special[k - 1] < 2.0 * h   # just after a special point
+        backward = (special[k] - s_arr < 2.0 * h) & ~forward
+        central = ~(forward | backward)
+        step = np.where(backward, -h, h)
+        c, o = s_arr[central], s_arr[~central]
+        o_step = step[~central]
+        # one call for every point needed: s -/+ h where central, s, s + step, s + 2 step else
+        query = np.concatenate((c - h, c + h, o, o + o_step, o + 2.0 * o_step))
+        d2 = np.atleast_2d(self.derivatives(np.clip(query, 0.0, L))[2])
+        nc, no = c.shape[0], o.shape[0]
+        out = np.empty((s_arr.shape[0], d2.shape[1]))
+        out[central] = (d2[nc:2 * nc] - d2[:nc]) / (2.0 * h)
+        at = 2 * nc
+        f0, f1, f2 = d2[at:at + no], d2[at + no:at + 2 * no], d2[at + 2 * no:]
+        out[~central] = (-3.0 * f0 + 4.0 * f1 - f2) / (2.0 * o_step[:, None])
+        return out[0] if np.ndim(s) == 0 else out
+
+    @property
     def q_start(self) -> np.ndarray:
         """q(0), (n,) rad."""
         return self.q(0.0)
@@ -275,6 +315,7 @@ class WaypointJointPath(JointPath):
         self._spline = spline
         self._d1 = spline.derivative()
         self._d2 = self._d1.derivative()
+        self._d3 = self._d2.derivative()
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -299,6 +340,15 @@ class WaypointJointPath(JointPath):
         """q (rad), q' (rad/[s]), q'' (rad/[s]^2) at s, each (N, n) for s (N,), (n,) for a float."""
         s_arr = np.asarray(s, dtype=float)
         return self._spline(s_arr), self._d1(s_arr), self._d2(s_arr)
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        """The interior knots, where the spline's q''' (constant on each piece) may jump."""
+        return tuple(float(x) for x in self._parameter[1:-1])
+
+    def third_derivative(self, s) -> np.ndarray:
+        """q''' (rad/[s]^3) of the spline, exact."""
+        return self._d3(np.asarray(s, dtype=float))
 
     def to_toppra(self):
         """toppra's ``SplineInterpolator`` over the same (shifted) parameter and waypoints.

@@ -1,4 +1,4 @@
-r"""Cartesian paths beyond one line or arc: waypoints with circular blends, and pose paths.
+r"""Cartesian paths beyond one line or arc: waypoints with circular or clothoid blends, poses.
 
 :class:`BlendedWaypointPath` runs from a start through Cartesian waypoints along straight
 segments, each corner replaced by a circular arc of a given radius tangent to both segments
@@ -6,6 +6,41 @@ segments, each corner replaced by a circular arc of a given radius tangent to bo
 curvature is 1/radius on a blend and 0 on a segment (bounded, with jumps where a blend starts or
 ends), and s is its arc length. At a corner whose direction turns by alpha, the blend starts and
 ends l = radius * tan(alpha / 2) from the corner, so the two blends on a segment must fit in it.
+
+With ``blend="clothoid"`` each corner is rounded instead by a symmetric pair of clothoids (Euler
+spirals) in the plane of its two segments, so that the curvature is continuous and a jerk-limited
+(third-order) timing can cross it. With e1 the incoming direction, e2 the unit normal in that
+plane toward the outgoing direction, A = corner - l e1 where the blend starts and sigma the arc
+length from A, the first half (sigma in [0, Lc]) turns by alpha / 2 with a curvature that grows
+linearly from 0 to kappa_max = alpha / Lc:
+
+.. math::
+    \kappa(\sigma) = \frac{\alpha\,\sigma}{L_c^2},\qquad
+    \theta(\sigma) = \frac{\alpha\,\sigma^2}{2 L_c^2},\qquad
+    r(\sigma) = A + X(\sigma)\, e_1 + Y(\sigma)\, e_2,
+
+    X(\sigma) = L_c \sqrt{\pi/\alpha}\; C\!\left(\sigma \sqrt{\alpha/\pi} / L_c\right),\qquad
+    Y(\sigma) = L_c \sqrt{\pi/\alpha}\; S\!\left(\sigma \sqrt{\alpha/\pi} / L_c\right),
+
+with C(z) = int_0^z cos(pi t^2 / 2) dt and S(z) = int_0^z sin(pi t^2 / 2) dt the Fresnel
+integrals; v = cos(theta) e1 + sin(theta) e2 (unit: s stays the arc length) and
+w = kappa (-sin(theta) e1 + cos(theta) e2). The second half is its mirror image about the
+corner's bisector, run backwards from the blend's end B = corner + l d_out. The pair leaves each
+segment at the tangent length X(Lc) + Y(Lc) tan(alpha / 2) = Lc (X1 + Y1 tan(alpha / 2)), with
+(X1, Y1) the end of a half of unit length (X and Y scale with Lc at fixed alpha); Lc is chosen so
+that this equals the circular blend's l = radius * tan(alpha / 2):
+
+.. math::
+    L_c = \frac{r \tan(\alpha/2)}{X_1 + Y_1 \tan(\alpha/2)},\qquad
+    X_1 = \sqrt{\pi/\alpha}\; C(\sqrt{\alpha/\pi}),\quad
+    Y_1 = \sqrt{\pi/\alpha}\; S(\sqrt{\alpha/\pi}).
+
+The clothoid blend thus occupies the same part of each segment as the circular blend of the same
+radius (and fits where it fits); it is 2 Lc long (from r alpha for a small turn to 1.45 r alpha
+near a reversal) and its peak curvature alpha / Lc is 2 / radius for a small turn, 1.87 / radius at
+a right angle and 1.38 / radius near a reversal. Its w is continuous (0 at both ends, like the
+segments'); dw/ds jumps where a blend starts, where it turns from growing to shrinking (its
+middle) and where it ends (the path's ``kinks``).
 
 :class:`PosePath` adds an orientation to a position path, for a pose task (six rows, docs/theory.md
 §3.6): held fixed, or interpolated by slerp from the start orientation R0 to exp([rho]x) R0 at the
@@ -74,28 +109,71 @@ class _Blend:
         return -(cos * self.u + sin * self.v) / self.r
 
 
+def _fresnel_xy(t: np.ndarray, alpha: float, Lc: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""The local end point (X, Y) of a clothoid of length t, m: tangent angle
+    alpha t^2 / (2 Lc^2), by the Fresnel integrals (module docstring)."""
+    from scipy.special import fresnel  # scipy only where a clothoid is built or evaluated
+
+    scale = math.sqrt(math.pi / alpha)
+    S, C = fresnel(t / (Lc * scale))
+    return Lc * scale * C, Lc * scale * S
+
+
+class _ClothoidBlend:
+    """A symmetric clothoid pair, sigma in [0, 2 Lc]: the first half from a along e1 curving
+    toward e2; the second its mirror image, run backwards from b along f1 curving toward f2."""
+
+    def __init__(self, a, e1, e2, b, f1, f2, alpha, Lc):
+        self.a, self.e1, self.e2, self.b, self.f1, self.f2 = a, e1, e2, b, f1, f2
+        self.alpha, self.Lc = alpha, Lc
+        self.length = 2.0 * Lc
+
+    def eval(self, sigma, order):
+        sigma = np.clip(sigma, 0.0, self.length)
+        first = sigma <= self.Lc
+        t = np.where(first, sigma, self.length - sigma)[:, None]  # from the nearer blend end
+        g1 = np.where(first[:, None], self.e1, self.f1)
+        g2 = np.where(first[:, None], self.e2, self.f2)
+        if order == 0:
+            X, Y = _fresnel_xy(t, self.alpha, self.Lc)
+            return np.where(first[:, None], self.a, self.b) + X * g1 + Y * g2
+        theta = self.alpha * t**2 / (2 * self.Lc**2)
+        cos, sin = np.cos(theta), np.sin(theta)
+        if order == 1:  # d/dsigma = -d/dt on the second half
+            return np.where(first[:, None], 1.0, -1.0) * (cos * g1 + sin * g2)
+        kappa = self.alpha * t / self.Lc**2
+        return kappa * (-sin * g1 + cos * g2)
+
+
 class BlendedWaypointPath(TaskPath):
-    r"""From ``start`` through the Cartesian ``points`` along segments with circular blends.
+    r"""From ``start`` through the Cartesian ``points`` along segments with corner blends.
 
     Args:
         start: (m,) the path start, m (fk(q0) in a problem file).
         points: (K, m) the waypoints after the start, m; the path ends at the last one.
-        blend_radius: radius of every corner's circular blend, m (> 0; needed when K >= 2).
+        blend_radius: radius of every corner's circular blend, m (> 0; needed when K >= 2); a
+            clothoid blend is sized like it (it leaves the segments at the same points).
+        blend: ``"circular"`` (an arc of that radius: curvature jumps at the blend's ends) or
+            ``"clothoid"`` (a symmetric pair of Euler spirals: curvature continuous, module
+            docstring).
 
     Attributes:
-        points: (K + 1, m) start and waypoints.   blend_radius: m.
+        points: (K + 1, m) start and waypoints.   blend_radius: m.   blend: the blend kind.
         corners: per interior waypoint, (turning angle alpha in rad, l = r tan(alpha/2) in m).
 
     Raises:
-        PathGeometryError: fewer than one waypoint, coordinates of the wrong size, two
-            consecutive points closer than 1e-6 m, a corner that turns back on itself, a
-            non-positive radius, or blends that do not fit on a segment (naming the segment,
-            what they need and the largest radius that fits).
+        PathGeometryError: an unknown blend kind, fewer than one waypoint, coordinates of the
+            wrong size, two consecutive points closer than 1e-6 m, a corner that turns back on
+            itself, a non-positive radius, or blends that do not fit on a segment (naming the
+            segment, what they need and the largest radius that fits).
     """
 
     kind = "waypoints"
 
-    def __init__(self, start, points, blend_radius: Optional[float] = None) -> None:
+    def __init__(self, start, points, blend_radius: Optional[float] = None,
+                 blend: str = "circular") -> None:
+        if blend not in ("circular", "clothoid"):
+            raise PathGeometryError(f'blend must be "circular" or "clothoid"; got {blend!r}')
         start = _as_vector(start, None, "waypoint path start")
         dim = start.shape[0]
         rows = np.asarray(points, dtype=float)
@@ -131,6 +209,11 @@ class BlendedWaypointPath(TaskPath):
                     f"before and after it are antiparallel); no blend can round that corner: "
                     f"add a waypoint beside it"
                 )
+            if blend == "clothoid":
+                # acos(d_in . d_out) is off by EPS / sin(alpha) rad (a relative 1e-4 at 1e-6
+                # rad); the two clothoid halves meet on the bisector only with alpha accurate
+                alpha = 2.0 * math.atan2(float(np.linalg.norm(d[k] - d[k - 1])),
+                                         float(np.linalg.norm(d[k] + d[k - 1])))
             corners.append((alpha, 0.0 if alpha < STRAIGHT_RAD else r * math.tan(alpha / 2)))
         tans = [0.0] + [math.tan(a / 2) if a >= STRAIGHT_RAD else 0.0 for a, _ in corners] + [0.0]
         fits = [L / (tans[k] + tans[k + 1]) for k, L in enumerate(lengths)
@@ -153,13 +236,16 @@ class BlendedWaypointPath(TaskPath):
             if length > 0.0:
                 pieces.append(_Line(cursor, d[k], length))
             if k < len(corners) and corners[k][1] > 0.0:
-                alpha = corners[k][0]
-                bisector = d[k + 1] - d[k]
-                bisector /= np.linalg.norm(bisector)
-                c = P[k + 1] + (r / math.cos(alpha / 2)) * bisector
-                u = (end - c) / r
-                pieces.append(_Blend(c, u, d[k], r, alpha))
-                cursor = P[k + 1] + corners[k][1] * d[k + 1]
+                alpha, l = corners[k]
+                cursor = P[k + 1] + l * d[k + 1]
+                if blend == "clothoid":
+                    pieces.append(_clothoid_pair(end, cursor, d[k], d[k + 1], alpha, l))
+                else:
+                    bisector = d[k + 1] - d[k]
+                    bisector /= np.linalg.norm(bisector)
+                    c = P[k + 1] + (r / math.cos(alpha / 2)) * bisector
+                    u = (end - c) / r
+                    pieces.append(_Blend(c, u, d[k], r, alpha))
             else:
                 cursor = end
         self._pieces = pieces
@@ -167,6 +253,7 @@ class BlendedWaypointPath(TaskPath):
         super().__init__(start, float(self._starts[-1]))
         self.points = P
         self.blend_radius = r
+        self.blend = blend
         self.corners = tuple(corners)
 
     def _eval(self, s, order):
@@ -190,20 +277,56 @@ class BlendedWaypointPath(TaskPath):
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
-        """The s where a blend starts or ends (the curvature jumps between 0 and 1/radius)."""
+        """The s where a circular blend starts or ends (the curvature jumps between 0 and
+        1/radius); none for clothoid blends (the curvature is continuous)."""
+        if self.blend == "clothoid":
+            return ()
         return tuple(float(x) for x in self._starts[1:-1])
 
     @property
+    def kinks(self) -> tuple[float, ...]:
+        """The s inside the path where a clothoid blend starts, peaks (its middle) or ends: w is
+        continuous there but dw/ds jumps; none for circular blends."""
+        if self.blend != "clothoid":
+            return ()
+        s = {float(x) for j, p in enumerate(self._pieces) if isinstance(p, _ClothoidBlend)
+             for x in (self._starts[j], self._starts[j] + p.Lc, self._starts[j + 1])}
+        return tuple(sorted(x for x in s if 0.0 < x < self.length))
+
+    @property
     def blend_bounds(self) -> list[tuple[float, float]]:
-        """(s at the start, s at the end) of every blend, m: where the curvature jumps."""
+        """(s at the start, s at the end) of every blend, m: where the curvature jumps (circular)
+        or starts and stops changing with s (clothoid)."""
         return [(float(self._starts[j]), float(self._starts[j + 1]))
-                for j, p in enumerate(self._pieces) if isinstance(p, _Blend)]
+                for j, p in enumerate(self._pieces) if isinstance(p, (_Blend, _ClothoidBlend))]
 
     def describe(self) -> str:
-        blends = sum(isinstance(p, _Blend) for p in self._pieces)
-        radius = "" if not blends else f", {blends} blend(s) of radius {self.blend_radius:.4g} m"
+        blends = sum(isinstance(p, (_Blend, _ClothoidBlend)) for p in self._pieces)
+        if not blends:
+            radius = ""
+        elif self.blend == "clothoid":
+            radius = f", {blends} clothoid blend(s) sized like radius {self.blend_radius:.4g} m"
+        else:
+            radius = f", {blends} blend(s) of radius {self.blend_radius:.4g} m"
         return (f"waypoints from {_fmt(self.start)} through {len(self.points) - 1} point(s) to "
                 f"{_fmt(self.points[-1])}{radius}, {self.length:.4g} m")
+
+
+def _clothoid_pair(a, b, d_in, d_out, alpha: float, l: float) -> _ClothoidBlend:
+    """The clothoid blend from a (on the incoming segment, l before the corner) to b (l after
+    it) turning d_in (unit) into d_out (unit) by alpha, rad (module docstring)."""
+    X1, Y1 = (float(x[0]) for x in _fresnel_xy(np.array([1.0]), alpha, 1.0))
+    Lc = l / (X1 + Y1 * math.tan(alpha / 2))
+    # the in-plane normal toward d_out: d_out - d_in with its d_in part removed is orthogonal to
+    # d_in to rounding, where d_out - (d_in . d_out) d_in is off by EPS / alpha
+    turn = d_out - d_in
+    e2 = turn - (turn @ d_in) * d_in
+    e2 /= np.linalg.norm(e2)
+    # the mirror about the bisector (the reflection I - 2 n n^T, n along d_in + d_out) takes
+    # d_in to -d_out: the second half's frame, run backwards from b
+    n = (d_in + d_out) / np.linalg.norm(d_in + d_out)
+    f2 = e2 - 2.0 * (e2 @ n) * n
+    return _ClothoidBlend(a, d_in, e2, b, -d_out, f2, alpha, Lc)
 
 
 def _check_rotation(R, what: str) -> np.ndarray:
@@ -274,6 +397,10 @@ class PosePath(TaskPath):
     @property
     def breakpoints(self) -> tuple[float, ...]:
         return self.path.breakpoints
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        return self.path.kinks
 
     def position(self, s):
         return self.path.position(s)

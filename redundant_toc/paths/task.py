@@ -54,6 +54,12 @@ class TaskPath(ABC):
         return ()
 
     @property
+    def kinks(self) -> tuple[float, ...]:
+        """Values of s inside the path where w is continuous but dw/ds jumps (where a
+        curvature-continuous blend starts, turns or ends)."""
+        return ()
+
+    @property
     def end(self) -> np.ndarray:
         """r(length), (m,) in m."""
         return self.position(self.length)

@@ -399,6 +399,11 @@ class ResolvedJointPath(JointPath):
         """Where the task path's curvature jumps: q'' jumps there too."""
         return tuple(self.task_path.breakpoints)
 
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        """Where the task path's dw/ds jumps: q''' jumps there too."""
+        return tuple(self.task_path.kinks)
+
     def q(self, s) -> np.ndarray:
         """Joint angles in rad (dense output only, no rates)."""
         s_arr = np.asarray(s, dtype=float)

@@ -201,6 +201,11 @@ class NullSpaceSplineJointPath(ResolvedJointPath):
         super().__init__(robot, task_path, solution, options, check_points)
         self.spline = spline
 
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        """The task path's and the spline's: z''' jumps at its interior knots."""
+        return tuple(sorted({*self.task_path.kinks, *self.spline.breakpoints}))
+
     def _z(self, s, q):
         return self.spline(s)
 

@@ -103,6 +103,8 @@ def candidate_parts(problem, robot):
 def evaluate(space, settings: SearchSettings, x, given: bool = False) -> Evaluation:
     """Build and time the candidate x of ``space``, or with ``given`` the problem as given (a
     worker's whole job)."""
+    from ..constraints.base import third_order
+    from ..jerk_limited import jerk_limited_profile, second_order_bound
     from ..solver import solve_profile
 
     t0 = time.perf_counter()
@@ -117,8 +119,14 @@ def evaluate(space, settings: SearchSettings, x, given: bool = False) -> Evaluat
                 f"a link comes within {clearance:.4f} m of an obstacle, below the margin "
                 f"{settings.clearance_margin:g} m", clearance_m=clearance,
                 margin_m=settings.clearance_margin)
-        _, profile = solve_profile(robot, parts.joint_path, parts.constraints,
-                                   settings.grid_points)
+        if third_order(parts.constraints):   # jerk or torque-rate limits: the third-order time
+            lower = second_order_bound(robot, parts.joint_path, parts.constraints,
+                                       settings.grid_points)
+            _, profile = jerk_limited_profile(robot, parts.joint_path, parts.constraints,
+                                              settings.grid_points, lower)
+        else:
+            _, profile = solve_profile(robot, parts.joint_path, parts.constraints,
+                                       settings.grid_points)
         duration = float(profile.duration_s)
     except RedundantTocError as exc:
         return Evaluation(x, math.nan, type(exc).__name__, _short(str(exc)), clearance,

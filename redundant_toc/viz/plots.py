@@ -7,8 +7,11 @@ r"""Figures of a solved problem, as the source shows them [Fig. 4.4-4.9, Ch. 6].
 * ``phase_plane``: the forward (full acceleration) and backward (full deceleration) curves, the
   maximum velocity curve, the velocity-limit curve (with velocity limits) and the switch points,
   in the (s, sd) plane, with zooms on the switch points;
-* ``joints``: joint angles and velocities against time;
+* ``joints``: joint angles and velocities against time, with the velocity limits (if any);
 * ``torques``: each joint's torque against time between its (velocity-dependent) bounds;
+* ``rates``: joint accelerations against time with their limits (if any), and on a third-order
+  (jerk-limited) profile the joint jerks and torque rates with theirs; a bang-bang profile has
+  neither (they are unbounded at its switches), which the figure says;
 * ``tracking`` (when a simulation is given): the end effector's deviation from the planned task
   point, open loop and with feedback, and the feedback run's commanded and applied torques
   against the torque bounds at the simulated state.
@@ -33,9 +36,12 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from ..constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
+from ..constraints.third_order import JointJerkLimits, TorqueRateLimits
 from ..errors import RedundantTocError
 from ..io.output import staged_folder, write_atomic
 from ..timing.phase_plane import VLC_CAP
+from ..timing.toppra_adapter import ToppraResult  # toppra itself is imported on use only
 
 #: resolution of the PNG files, dots per inch
 DPI = 100
@@ -46,6 +52,7 @@ FIGURE_SIZES_IN = {
     "phase_plane": (8.0, 8.0),
     "joints": (8.0, 7.0),
     "torques": (8.0, 8.0),
+    "rates": (8.0, 8.0),
     "tracking": (8.0, 9.0),
 }
 
@@ -627,8 +634,34 @@ def _legend_below(fig, axes, ncol: int, fontsize: float = 8) -> None:
     fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=fontsize)
 
 
+def _constraint_of(traj, cls):
+    """The first constraint of type ``cls`` of the trajectory, or None."""
+    return next((c for c in traj.constraints if isinstance(c, cls)), None)
+
+
+#: colour of a limit that several joints share (a joint's colour would name one of them)
+_SHARED_LIMIT_COLOR = "0.3"
+
+
+def _limit_lines(ax, limits: np.ndarray, label: str) -> None:
+    """Dashed lines at +/- each finite limit of ``limits`` (n,): in the joint's colour, or in
+    grey once for a value that several joints share; ``label`` on the first line only (one
+    legend entry for all)."""
+    finite = np.flatnonzero(np.isfinite(limits))
+    values, counts = np.unique(limits[finite], return_counts=True)
+    shared = values[counts > 1]
+    lines = [(v, _SHARED_LIMIT_COLOR) for v in shared]
+    lines += [(limits[j], _color(int(j))) for j in finite if limits[j] not in shared]
+    for value, color in lines:
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * value, color=color, ls="--", lw=0.9, alpha=0.8, label=label)
+            label = None
+
+
 def joints_figure(plt, solution):
-    """Joint angles and velocities against time (one legend below them for a long arm)."""
+    """Joint angles and velocities against time, with the velocity limits +/- v_i (dashed, in
+    the joint's colour or grey where joints share a limit: :func:`_limit_lines`) when the
+    trajectory has them; one legend below them for a long arm."""
     motion = motion_of(solution)
     traj, robot = motion.trajectory, motion.robot
     sample = traj.resample(CURVE_RATE_HZ)
@@ -639,6 +672,9 @@ def joints_figure(plt, solution):
         style = {"color": _color(j), "ls": _linestyle(j), "lw": 1.6, "label": names[j]}
         axes[0].plot(sample.t, sample.q[:, j], **style)
         axes[1].plot(sample.t, sample.qd[:, j], **style)
+    velocity = _constraint_of(traj, JointVelocityLimits)
+    if velocity is not None:
+        _limit_lines(axes[1], velocity.limits, "velocity limits")
     many = robot.nq > SINGLE_COLUMN_JOINTS
     for ax in axes:
         _switch_lines(ax, traj.switches)
@@ -646,7 +682,7 @@ def joints_figure(plt, solution):
         if not many:
             ax.legend(loc="best", fontsize=8)
     if many:
-        _legend_below(fig, axes[:1], ncol=min(robot.nq + 1, 5))
+        _legend_below(fig, axes, ncol=min(robot.nq + 1, 5))
     axes[0].set_ylabel("joint angle q (rad)")
     axes[1].set_ylabel("joint velocity q̇ (rad/s)")
     axes[1].set_xlabel("time t (s)")
@@ -689,6 +725,94 @@ def torques_figure(plt, solution):
                  + (f" and their bounds\n{limits.describe()}" if limits is not None
                     else "\nno torque constraint"), fontsize=10)
     _legend_below(fig, axes, ncol=3)
+    return fig
+
+
+def _rate_panel(ax, sample, values: np.ndarray, names, limits, what: str) -> None:
+    """One quantity of every joint against time, with its limits (dashed) and their
+    description and peak ratio as the panel's title.
+
+    Args:
+        values: (K, n) the quantity at ``sample.t``.
+        names: the n joint names (the curves' labels).
+        limits: the constraint bounding it (with ``limits`` (n,), ``kind``, ``describe()``), or
+            None.
+        what: the quantity, for the legend and the title ("acceleration", "jerk", ...).
+    """
+    for j in range(values.shape[1]):
+        ax.plot(sample.t, values[:, j], color=_color(j), ls=_linestyle(j), lw=1.6,
+                label=names[j])
+    if limits is None:
+        ax.set_title(f"no {what} limit", fontsize=8, pad=2)
+        return
+    _limit_lines(ax, limits.limits, f"{what} limits")
+    peak = sample.ratios.get(limits.kind)
+    text = limits.describe()
+    if peak is not None and peak.size:
+        text += f"; peak {float(peak.max()):.3f} of the limit"
+    ax.set_title(text, fontsize=8, pad=2)
+
+
+def rates_figure(plt, solution):
+    r"""Joint accelerations, jerks and torque rates against time, with their limits.
+
+    Top: qdd (rad/s^2) with the acceleration limits +/- A_i (dashed, in the joint's colour or
+    grey where joints share a limit: :func:`_limit_lines`) when the trajectory has them. On a
+    third-order (jerk-limited) profile, below it: the joint jerks qddd (rad/s^3) with the jerk
+    limits +/- J_i, and the torque rates d tau / dt (N*m/s) with the torque-rate limits
+    +/- R_i, each where given. A second-order profile (bang-bang, or toppra's
+    piecewise-constant sdd) jumps in acceleration, so its jerk and torque rate are unbounded
+    there: a note says so in place of those panels. The values are drawn in their units, not
+    as ratios: a joint without a limit (``inf``) still has a curve, and the peak ratio to the
+    limit is in each panel's title.
+    """
+    motion = motion_of(solution)
+    traj, robot = motion.trajectory, motion.robot
+    sample = traj.resample(CURVE_RATE_HZ)
+    names = robot.joints.names
+    fig = _figure(plt, "rates")
+    third_order = sample.qddd is not None and sample.tau_rate is not None
+    panels = [(sample.qdd, _constraint_of(traj, JointAccelerationLimits), "acceleration",
+               "joint acceleration q̈ (rad/s²)")]
+    if third_order:
+        panels += [(sample.qddd, _constraint_of(traj, JointJerkLimits), "jerk",
+                    "joint jerk d³q/dt³ (rad/s³)"),
+                   (sample.tau_rate, _constraint_of(traj, TorqueRateLimits), "torque-rate",
+                    "torque rate τ̇ (N·m/s)")]
+        axes = list(fig.subplots(3, 1, sharex=True))
+        note = None
+    else:
+        grid = fig.add_gridspec(2, 1, height_ratios=(2.6, 1.0))
+        axes = [fig.add_subplot(grid[0])]
+        note = fig.add_subplot(grid[1])
+    many = robot.nq > SINGLE_COLUMN_JOINTS
+    for ax, (values, limits, what, ylabel) in zip(axes, panels):
+        _rate_panel(ax, sample, values, names, limits, what)
+        _switch_lines(ax, traj.switches)
+        ax.grid(True, alpha=0.3)
+        ax.margins(y=0.08)
+        ax.set_ylabel(ylabel, fontsize=9)
+        if not many:
+            ax.legend(loc="best", fontsize=7)
+    axes[-1].set_xlabel("time t (s)")
+    if note is not None:
+        if motion.solver == "toppra" or isinstance(motion.profile, ToppraResult):
+            text = ("toppra profile (piecewise-constant s̈): jerk and torque rate unbounded "
+                    "where s̈ steps")
+        else:
+            text = "bang-bang profile: jerk and torque rate unbounded at the switches"
+            if traj.switches:
+                text += "\n(t = " + ", ".join(f"{sw.t_s:.4f}" for sw in traj.switches) + " s)"
+        text += "\n\nbound them with [jerk_limits] or [torque_rate_limits] (third-order solver)"
+        note.axis("off")
+        note.text(0.5, 0.5, text, ha="center", va="center", fontsize=10, color="0.2",
+                  transform=note.transAxes)
+    if many:
+        _legend_below(fig, axes, ncol=5)
+    fig.suptitle(f"{motion.name}: joint accelerations"
+                 + (", jerks and torque rates" if third_order else "")
+                 + f" (t_f = {traj.duration_s:.4f} s"
+                 + (", third-order profile)" if third_order else ")"), fontsize=10)
     return fig
 
 
@@ -805,6 +929,7 @@ def _figure_makers(plt, solution, simulation) -> list:
         ("phase_plane", lambda: phase_plane_figure(plt, solution)),
         ("joints", lambda: joints_figure(plt, solution)),
         ("torques", lambda: torques_figure(plt, solution)),
+        ("rates", lambda: rates_figure(plt, solution)),
     ]
     if simulation is not None:
         makers.append(("tracking", lambda: tracking_figure(plt, solution, simulation)))

@@ -1,0 +1,136 @@
+r"""Third-order limits: joint jerks and torque rates (they bound the path jerk sddd).
+
+Along the path, with qd = q' sd, qdd = q' sdd + q'' sd^2 and tau = a sdd + b sd^2 + c:
+
+.. math::
+    \dddot q = q' \dddot s + 3 q'' \dot s \ddot s + q''' \dot s^3, \qquad
+    \dot\tau = a \dddot s + (a' + 2 b) \dot s \ddot s + b' \dot s^3 + c' \dot s,
+
+primes d/ds. Both are linear in sddd, the control of a third-order solver, with terms that depend
+on (s, sd, sdd): :class:`~redundant_toc.constraints.base.ThirdOrderRows`. A bang-bang profile
+jumps in sdd at its switches, so its jerk and torque rate are unbounded there: these limits need
+:mod:`redundant_toc.timing.third_order`, and toppra cannot take them.
+
+- :class:`JointJerkLimits`: |qddd_i| <= J_i (rad/s^3), libfranka's and MoveIt's ``max_jerk``.
+- :class:`TorqueRateLimits`: |d tau_i / dt| <= R_i (N*m/s), libfranka's torque-rate limit.
+
+The velocity-dependent torque limits' moving bound k qd does not enter d tau / dt: the rate
+limit is on the torque itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConstraintError
+from .base import Constraint, ThirdOrderRows, not_for_toppra
+from .joint_limits import positive_limits
+
+
+class _RateLimits(Constraint):
+    """A third-order limit |value_i| <= limit_i per joint, ``inf`` for a joint not limited."""
+
+    order = 3
+    #: what the limits are called in messages, and their unit
+    what: str = ""
+    unit: str = ""
+
+    def __init__(self, limits) -> None:
+        self.limits = positive_limits(limits, self.what, self.unit, allow_inf=True)
+
+    def _joints(self, n: int) -> np.ndarray:
+        if self.limits.shape[0] != n:
+            raise ConstraintError(
+                f"{self.what} have {self.limits.shape[0]} values but the path has {n} joints; "
+                f"give one limit per joint"
+            )
+        return np.flatnonzero(np.isfinite(self.limits))
+
+    def _rows(self, dyn, j, A, B, C, D) -> ThirdOrderRows:
+        lim = self.limits[j]
+        return ThirdOrderRows(s=dyn.s, A=A, B=B, C=C, D=D, lo=-lim, hi=lim.copy())
+
+    def toppra_constraint(self, robot, path):
+        """toppra takes no third-order constraint.
+
+        Raises:
+            ConstraintError: always.
+        """
+        raise not_for_toppra(self, "bounds the jerk of the path parameter (third order)")
+
+
+class JointJerkLimits(_RateLimits):
+    r"""|qddd_i| <= J_i for every joint: rows A = q', B = 3 q'', C = q''', D = 0.
+
+    Args:
+        limits: (n,) jerk limits J, rad/s^3 (m/s^3 for a prismatic joint), positive; ``inf``
+            for a joint that is not limited.
+    """
+
+    kind = "joint_jerk"
+    what = "joint-jerk limits"
+    unit = "rad/s^3"
+
+    def rows(self, dyn) -> ThirdOrderRows:
+        j = self._joints(dyn.dq.shape[1])
+        if dyn.dddq is None:
+            raise ConstraintError("joint-jerk limits need q'''(s) in the path dynamics")
+        zero = np.zeros((dyn.s.shape[0], j.shape[0]))
+        return self._rows(dyn, j, dyn.dq[:, j], 3.0 * dyn.ddq[:, j], dyn.dddq[:, j], zero)
+
+    def ratio(self, sample, dyn) -> np.ndarray:
+        """|qddd_i| / J_i on the sampled trajectory.
+
+        Raises:
+            ConstraintError: the sample has no jerk (a bang-bang profile).
+        """
+        if sample.qddd is None:
+            raise ConstraintError(
+                "joint-jerk limits need a profile with a bounded jerk; a bang-bang profile "
+                "jumps in acceleration at its switches"
+            )
+        return np.abs(sample.qddd) / self.limits
+
+    def describe(self) -> str:
+        return f"joint jerk, |qddd| <= {_fmt(self.limits)} rad/s^3"
+
+
+class TorqueRateLimits(_RateLimits):
+    r"""|d tau_i / dt| <= R_i for every joint: rows A = a, B = a' + 2 b, C = b', D = c'.
+
+    Args:
+        limits: (n,) torque-rate limits R, N*m/s, positive; ``inf`` for a joint that is not
+            limited.
+    """
+
+    kind = "torque_rate"
+    what = "torque-rate limits"
+    unit = "N*m/s"
+
+    def rows(self, dyn) -> ThirdOrderRows:
+        j = self._joints(dyn.a.shape[1])
+        if dyn.da is None or dyn.db is None or dyn.dc is None:
+            raise ConstraintError("torque-rate limits need a'(s), b'(s), c'(s) in the path dynamics")
+        return self._rows(dyn, j, dyn.a[:, j], dyn.da[:, j] + 2.0 * dyn.b[:, j], dyn.db[:, j],
+                          dyn.dc[:, j])
+
+    def ratio(self, sample, dyn) -> np.ndarray:
+        """|d tau_i / dt| / R_i on the sampled trajectory (the torque rate from Pinocchio's RNEA
+        derivatives, independent of the rows).
+
+        Raises:
+            ConstraintError: the sample has no torque rate (a bang-bang profile).
+        """
+        if sample.tau_rate is None:
+            raise ConstraintError(
+                "torque-rate limits need a profile with a bounded jerk; a bang-bang profile "
+                "jumps in torque at its switches"
+            )
+        return np.abs(sample.tau_rate) / self.limits
+
+    def describe(self) -> str:
+        return f"torque rate, |d tau/dt| <= {_fmt(self.limits)} N*m/s"
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:g}" for x in v) + ")"

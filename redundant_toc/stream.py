@@ -1,0 +1,182 @@
+r"""The trajectory as a joint controller receives it, and what that controller sees.
+
+A position-controlled arm takes one command per control period h = 1 / rate (1 kHz for
+libfranka): the rows of a stream are the trajectory at t_k = k h exactly. A time-optimal
+duration t_f is rarely a whole number of periods, so the stream plays the motion slowed by the
+uniform time scale kappa = ceil(t_f / h) h / t_f (at most 1 + h / t_f): t -> kappa t divides
+velocities by kappa, accelerations by kappa^2 and jerks by kappa^3, and turns the torques into
+g + (tau - g) / kappa^2, a convex combination of tau and the holding torque g; the last row is
+the end of the path, at rest, at t = ceil(t_f / h) h.
+
+:func:`controller_check` then measures the stream the way a controller does (libfranka checks
+every command it is sent): velocities, accelerations and jerks by backward differences of the
+commanded positions, with the arm held at rest at the first row before the stream and at the
+last after it (so a jump at either end is seen); torques by RNEA at each row with the central
+differences as velocity and acceleration; torque rates by differences of those torques. Each
+is held against the limits of the problem.
+
+Shapes: t (K,) in s; q and the differences (K, n) in rad, rad/s, rad/s^2, rad/s^3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .constraints.base import Constraint
+from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
+from .constraints.third_order import JointJerkLimits, TorqueRateLimits
+from .constraints.torque import TorqueLimits
+from .errors import OptionError
+from .trajectory import Trajectory
+
+#: rows of rest held before and after the stream in the controller's differences
+REST_ROWS = 3
+
+
+class TimeScaledProfile:
+    """A profile played ``scale`` times slower: s~(t) = s(t / scale).
+
+    Args:
+        profile: any profile (``duration_s``, ``switches``, ``sample(t)``; ``sample3`` kept).
+        scale: kappa >= 1.
+    """
+
+    def __init__(self, profile, scale: float) -> None:
+        self.base = profile
+        self.scale = float(scale)
+        self.duration_s = float(profile.duration_s) * self.scale
+        self.switches = tuple(profile.switches)
+        if hasattr(profile, "sample3"):
+            self.sample3 = self._sample3
+
+    def sample(self, t):
+        """s, sd, sdd at t (K,) in s."""
+        s, sd, sdd = self.base.sample(np.asarray(t, dtype=float) / self.scale)
+        return s, sd / self.scale, sdd / self.scale ** 2
+
+    def _sample3(self, t):
+        s, sd, sdd, sddd = self.base.sample3(np.asarray(t, dtype=float) / self.scale)
+        k = self.scale
+        return s, sd / k, sdd / k ** 2, sddd / k ** 3
+
+
+def periods(duration_s: float, rate_hz: float) -> int:
+    """Control periods of the stream of a motion of ``duration_s`` at ``rate_hz``: ceil(t_f rate),
+    at least 1 (the stream has that many rows plus one)."""
+    return max(1, math.ceil(float(duration_s) * float(rate_hz)))
+
+
+def on_period(trajectory: Trajectory, rate_hz: float) -> Trajectory:
+    """``trajectory`` slowed to end on a whole control period (see the module docstring); the
+    trajectory itself when it already does."""
+    K = periods(trajectory.duration_s, rate_hz)
+    scale = K / (float(rate_hz) * trajectory.duration_s)
+    if scale == 1.0:
+        return trajectory
+    return Trajectory(trajectory.robot, trajectory.path, trajectory.constraints,
+                      TimeScaledProfile(trajectory.profile, max(scale, 1.0)))
+
+
+def stream_times(duration_s: float, rate_hz: float) -> np.ndarray:
+    """t_k = k / rate for k = 0 .. ceil(t_f rate): the rows' times, s."""
+    return np.arange(periods(duration_s, rate_hz) + 1, dtype=float) / float(rate_hz)
+
+
+@dataclass(frozen=True)
+class ControllerCheck:
+    """The stream as a controller sees it (:func:`controller_check`).
+
+    Attributes:
+        rate_hz: the control rate.   rows: rows of the stream (periods + 1).
+        duration_s: the stream's duration, a whole number of periods, s.
+        time_scale: kappa, the stream's duration over the solved t_f (>= 1).
+        ratios: for each limit of the problem that a controller checks (``joint_velocity``,
+            ``joint_acceleration``, ``joint_jerk``, ``torque``, ``torque_rate``), the largest
+            |value| / limit over the stream and the joints (1 = at the limit).
+        worst: for each of them, (time in s, joint index) where it is largest.
+        tau: (rows, n) the torques the controller's differences imply (RNEA), N*m.
+    """
+
+    rate_hz: float
+    rows: int
+    duration_s: float
+    time_scale: float
+    ratios: dict
+    worst: dict
+    tau: np.ndarray
+
+    def max_ratio(self) -> float:
+        """The largest ratio of all (0 when no limit is checked)."""
+        return max(self.ratios.values(), default=0.0)
+
+
+def _held(q: np.ndarray) -> np.ndarray:
+    """q with the first and last rows repeated REST_ROWS times (the arm at rest around it)."""
+    return np.vstack([q[:1]] * REST_ROWS + [q] + [q[-1:]] * REST_ROWS)
+
+
+def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
+                     constraints: Optional[Sequence[Constraint]] = None) -> ControllerCheck:
+    """Stream ``trajectory`` at ``rate_hz`` (on the period) and measure it as the controller does.
+
+    Args:
+        trajectory: the (unscaled) trajectory.
+        rate_hz: the control rate, Hz.
+        constraints: the limits to hold it against (default: the trajectory's).
+
+    Raises:
+        OptionError: ``rate_hz`` not positive and finite.
+    """
+    rate = float(rate_hz)
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise OptionError(f"the control rate must be positive and finite; got {rate_hz!r} Hz")
+    stream = on_period(trajectory, rate)
+    t = stream_times(trajectory.duration_s, rate)
+    t[-1] = stream.duration_s
+    s = stream.profile.sample(t)[0]
+    q = np.atleast_2d(stream.path.q(s))
+    h = 1.0 / rate
+    qh = _held(q)
+    v = np.diff(qh, axis=0) / h                    # backward differences, as libfranka
+    a = np.diff(qh, 2, axis=0) / h ** 2
+    j = np.diff(qh, 3, axis=0) / h ** 3
+    # torques at the rows: RNEA with the central differences (the padded rows are at rest)
+    qc = qh[1:-1]
+    vc = (qh[2:] - qh[:-2]) / (2.0 * h)
+    ac = a
+    tau = stream.robot.rnea_many(qc, vc, ac)
+    rate_tau = np.diff(tau, axis=0) / h
+    cons = trajectory.constraints if constraints is None else tuple(constraints)
+    ratios, worst = {}, {}
+    # the padded rows' times, the held rest before and after reported at the ends of the stream
+    t_of = np.clip(np.arange(-REST_ROWS, q.shape[0] + REST_ROWS, dtype=float) * h, 0.0,
+                   stream.duration_s)
+
+    def record(kind, value, limit, times):
+        r = np.abs(value) / limit
+        k, i = np.unravel_index(int(np.argmax(r)), r.shape)
+        if kind not in ratios or r[k, i] > ratios[kind]:
+            ratios[kind] = float(r[k, i])
+            worst[kind] = (float(times[k]), int(i))
+
+    for c in cons:
+        if isinstance(c, JointVelocityLimits):
+            record(c.kind, v, c.limits, t_of[1:])
+        elif isinstance(c, JointAccelerationLimits):
+            record(c.kind, a, c.limits, t_of[1:-1])
+        elif isinstance(c, JointJerkLimits):
+            record(c.kind, j, c.limits, t_of[2:-1])
+        elif isinstance(c, TorqueRateLimits):
+            record(c.kind, rate_tau, c.limits, t_of[2:-1])
+        elif isinstance(c, TorqueLimits):
+            r = c.torque_ratio(qc, vc, tau)
+            k, i = np.unravel_index(int(np.argmax(r)), r.shape)
+            if c.kind not in ratios or r[k, i] > ratios[c.kind]:
+                ratios[c.kind], worst[c.kind] = float(r[k, i]), (float(t_of[1:-1][k]), int(i))
+    return ControllerCheck(rate_hz=rate, rows=q.shape[0], duration_s=float(stream.duration_s),
+                           time_scale=float(stream.duration_s / trajectory.duration_s),
+                           ratios=ratios, worst=worst, tau=tau[REST_ROWS - 1:-(REST_ROWS - 1)])
