@@ -7,8 +7,10 @@ r"""The time-optimal step under third-order limits (joint jerk, torque rate), ve
    both ends, the kinks of the path bracketed), with q''' and the coefficients' derivatives
    a', b', c' (exact, from Pinocchio's RNEA derivatives) that the third-order rows need.
 3. Sequential linear programming (:mod:`redundant_toc.timing.third_order`), then the trajectory
-   resampled at the check rate and measured against every constraint; while some limit is
-   exceeded by more than ``max_ratio``, the grid is doubled.
+   resampled at the check rate and measured against every constraint, and streamed to the
+   controller; while some limit is exceeded by more than ``max_ratio``, the solve is repeated
+   with the second-order rows enforced at the intervals' midpoints too, then on a grid twice
+   as fine.
 
 A path whose q'' jumps (a task path with circular blends: its curvature jumps where a blend
 meets a segment) is refused: the joint accelerations would jump there at any speed but zero, so
@@ -18,6 +20,7 @@ no motion within a jerk or torque-rate limit passes it.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -73,9 +76,9 @@ def refuse_breakpoints(path: JointPath, constraints: Sequence[Constraint]) -> No
     if not inner:
         return
     b = float(inner[0])
-    kinds = ", ".join(sorted({c.kind.replace("_", " ") for c in third_order(constraints)}))
+    kinds = " and ".join(sorted({c.kind.replace("_", " ") for c in third_order(constraints)}))
     raise PathGeometryError(
-        f"the joint path's q'' jumps at s = {b:.6g} (q = {fmt_q(path.q(b))} rad; a blend of the "
+        f"the joint path's q'' jumps at s = {b:.6g} (q = {fmt_q(path.q(b))}; a blend of the "
         f"task path starts or ends there): the joint accelerations would jump at any speed but "
         f"zero, so no motion within the {kinds} limits passes it; round the corners with "
         f"curvature-continuous blends (path.blend = \"clothoid\") or drop the third-order limits",
@@ -205,12 +208,12 @@ def solve_jerk_limited(
     check_time = 0.0
     n = int(grid_points)
     worst, ratio = "", float("inf")
-    with progress_bar(max_refinements + 1, "third-order solve", "pass") as bar:
-        for _ in range(max_refinements + 1):
+    settings = third_order_options or ThirdOrderOptions()
+    with progress_bar(max_refinements + 2, "third-order solve", "pass") as bar:
+        for _ in range(max_refinements + 2):
             bar.set_postfix_str(f"{n} grid points", refresh=False)
             t1 = time.perf_counter()
-            dyn, solution = jerk_limited_profile(robot, path, constraints, n, lower,
-                                                 third_order_options)
+            dyn, solution = jerk_limited_profile(robot, path, constraints, n, lower, settings)
             t2 = time.perf_counter()
             trajectory = Trajectory(robot, path, constraints, solution)
             check, controller, ratio, worst = verify(trajectory, check_rate_hz, n)
@@ -223,6 +226,9 @@ def solve_jerk_limited(
                     lower_bound_s=lower.duration_s, controller=controller,
                 )
             bar.update(1)
+            if not settings.midpoints:   # first remedy: the rows at the midpoints too
+                settings = replace(settings, midpoints=True)
+                continue
             if 2 * n > MAX_GRID_POINTS:
                 break
             n *= 2

@@ -378,3 +378,17 @@ def test_cli_refuses_a_bad_limits_file_in_one_line(tmp_path):
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and "joint7" in lines[0]
     assert "Traceback" not in run.stderr
+
+
+@needs_robot_data
+def test_the_readme_third_order_block_runs(tmp_path):
+    from readme_blocks import run_block
+
+    out = run_block(3, tmp_path, timeout=300)
+    assert out.startswith("slp: ") and "second-order bound" in out
+    rows = [line for line in out.splitlines() if "rows at 1 kHz" in line][0]
+    ratios = [float(x.split()[-1]) for x in rows.split(": ", 1)[1].split(", ")]
+    assert max(ratios) <= 1.001
+    assert (tmp_path / "panda_line.yaml").is_file()
+    jerk = float(out.splitlines()[-1].split("max |qddd| ")[1].split()[0])
+    assert jerk <= 50.0 * 1.001

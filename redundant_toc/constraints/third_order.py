@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConstraintError
-from .base import Constraint, ThirdOrderRows, not_for_toppra
+from .base import Constraint, ThirdOrderRows
 from .joint_limits import positive_limits
 
 
@@ -56,7 +56,11 @@ class _RateLimits(Constraint):
         Raises:
             ConstraintError: always.
         """
-        raise not_for_toppra(self, "bounds the jerk of the path parameter (third order)")
+        raise ConstraintError(
+            f"toppra takes only constraints linear in sd^2; the {self.kind} constraint "
+            f"({self.describe()}) is third order (it bounds the path jerk): solve with the bobrow "
+            f"solver, which runs the third-order one, or drop the {self.what}"
+        )
 
 
 class JointJerkLimits(_RateLimits):

@@ -363,6 +363,7 @@ class RobotModel:
         # slices where the rows are contiguous (x, y, z; the pose): no copy by fancy indexing
         self._row_index = _index(self._rows)
         self._axis_index = _index(list(axes))
+        self._upper = np.triu(np.ones((self.model.nv, self.model.nv), dtype=bool))
         self.joints = JointInfo(
             names=tuple(self.model.names[1:]),
             lower_rad=np.array(self.model.lowerPositionLimit, dtype=float),
@@ -705,10 +706,11 @@ class RobotModel:
         q, qd, qdd, qddd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd, qddd))
         model, data = self.model, self.data
         out = np.empty_like(q)
+        upper = self._upper
         for k in range(q.shape[0]):
             pin.computeRNEADerivatives(model, data, q[k], qd[k], qdd[k])
-            M = np.triu(data.M) + np.triu(data.M, 1).T
-            out[k] = data.dtau_dq @ qd[k] + data.dtau_dv @ qdd[k] + M @ qddd[k]
+            M = data.M
+            out[k] = data.dtau_dq @ qd[k] + data.dtau_dv @ qdd[k] + np.where(upper, M, M.T) @ qddd[k]
         return out
 
     def coefficient_rates(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
@@ -733,11 +735,11 @@ class RobotModel:
         model, data = self.model, self.data
         da, db, dc = (np.empty_like(q) for _ in range(3))
         zero = np.zeros(q.shape[1])
+        upper = self._upper
         for k in range(q.shape[0]):
-            pin.computeRNEADerivatives(model, data, q[k], zero, zero)
-            dc[k] = data.dtau_dq @ dq[k]
+            dc[k] = pin.computeGeneralizedGravityDerivatives(model, data, q[k]) @ dq[k]
             pin.computeRNEADerivatives(model, data, q[k], zero, dq[k])
-            M = np.triu(data.M) + np.triu(data.M, 1).T
+            M = np.where(upper, data.M, data.M.T)   # Pinocchio fills the upper triangle
             da[k] = data.dtau_dq @ dq[k] - dc[k] + M @ ddq[k]
             pin.computeRNEADerivatives(model, data, q[k], dq[k], ddq[k])
             db[k] = data.dtau_dq @ dq[k] + data.dtau_dv @ ddq[k] + M @ dddq[k] - dc[k]

@@ -299,7 +299,11 @@ def integrate_rates(
         event.terminal = True
         events.append(event)
     length = float(task_path.length)
-    inner = sorted(float(b) for b in breakpoints if 0.0 < b < length)
+    # the task path's own breakpoints (its curvature jumps) and kinks (its curvature's slope
+    # jumps) too: a joint path streamed at 1 kHz is differenced twice and thrice, so q must
+    # be accurate and smooth to ~1e-11 rad on each side of them
+    special = {*breakpoints, *task_path.breakpoints, *task_path.kinks}
+    inner = sorted(float(b) for b in special if 0.0 < b < length)
     ends = [0.0] + inner + [length]
     pieces, q_start, evaluations = [], q0, 0
     for lo, hi in zip(ends[:-1], ends[1:]):

@@ -80,6 +80,9 @@ class ThirdOrderOptions:
         coarse_points: a grid with more uniform points than twice this is first solved on a
             subset of its nodes (every fourth uniform one, recursively), whose solution starts
             the fine one: the LP then needs few rows and few rounds.
+        midpoints: enforce the second-order and velocity rows at the intervals' midpoints too
+            (a first remedy, before a finer grid, when the motion between nodes breaks them;
+            it costs a little time where it is not needed).
     """
 
     max_iterations: int = 60
@@ -87,6 +90,7 @@ class ThirdOrderOptions:
     end_levels: Optional[int] = None
     near_active: float = 0.1
     coarse_points: int = 150
+    midpoints: bool = False
 
 
 @dataclass(frozen=True)
@@ -158,10 +162,16 @@ def graded_grid(length: float, points: int, inner=(), end_levels: int = 20, node
     single = [float(b) for b in nodes if h < b < L - h
               and all(abs(b - k) >= 0.25 * h for k in inner)]
     keep = np.ones(base.shape, dtype=bool)
-    for b in inner + single:
+    for b in inner:
+        keep &= np.abs(base - b) >= 0.375 * h
+    for b in single:
         keep &= np.abs(base - b) >= 0.25 * h
     keep[0] = True
-    brackets = np.array([[b - gap, b + gap] for b in inner]).ravel()
+    # a kink is bracketed by two nodes, with nodes a 1/8 and 1/4 step on either side: where
+    # q''' jumps the profile's sdd turns fast, and the rows between nodes need them
+    brackets = np.array([[b - gap, b + gap, b - h / 8, b + h / 8, b - h / 4, b + h / 4]
+                         for b in inner]).ravel()
+    brackets = brackets[(brackets > 0.0) & (brackets < L)]
     head = np.unique(np.concatenate((base[keep], d, brackets, np.array(single))))
     head = head[head < L - 0.75 * h]                 # up to the last uniform point before L
     s = np.concatenate((head, L - d, [L]))
@@ -557,7 +567,8 @@ class _ThirdOrderLP:
     """The linearized problem at an iterate, solved with HiGHS (warm started between calls)."""
 
     def __init__(self, rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes, x_cap: np.ndarray,
-                 x_scale: np.ndarray, u_scale: np.ndarray, near_active: float) -> None:
+                 x_scale: np.ndarray, u_scale: np.ndarray, near_active: float,
+                 midpoints: bool = False) -> None:
         import highspy
 
         self.hs = highspy
@@ -568,8 +579,8 @@ class _ThirdOrderLP:
         self.scale = np.concatenate((x_scale, u_scale))
         self.scale[[0, N, N + 1, 2 * N + 1]] = 1.0
         self.lower, self.upper = self._column_bounds(x_cap)
-        self.highs = highspy.Highs()
-        self.highs.setOptionValue("output_flag", False)
+        self.mid = _midpoints(rows, shapes) if midpoints else None
+        self.highs = _quiet_highs(highspy)
         self.highs.setOptionValue("presolve", "off")
         # Dantzig pricing: the rows added between warm solves would make HiGHS recompute its
         # dual steepest-edge weights from scratch every time (100 ms on 5000 rows)
@@ -608,8 +619,9 @@ class _ThirdOrderLP:
                 uu[k] = 0.0
         return np.concatenate((xl, ul)), np.concatenate((xu, uu))
 
-    def catalogue(self, xbar: np.ndarray):
-        """Every row of the LP linearized at ``xbar``: (A (R, 2N+2), lo, hi, equalities)."""
+    def catalogue(self, xbar: np.ndarray, ubar: Optional[np.ndarray] = None):
+        """Every row of the LP linearized at ``xbar`` (and ``ubar``, for the midpoints' sd^2):
+        (A (R, 2N+2), lo, hi, equalities)."""
         rows, N, ds, sh = self.rows, self.N, self.rows.ds, self.shapes
         out = _Rows()
         j = np.arange(N)   # x_{j+1} = x_j + 2 ds_j ((1 - Phi_j) u_j + Phi_j u_{j+1}), over ds_j
@@ -629,6 +641,25 @@ class _ThirdOrderLP:
                 out.add([self.U(nodes), self.X(nodes)],
                         [sec.a[nodes, i] / w, (sec.b[nodes, i] + 0.5 * e / sq) / w],
                         (lo - shift) / w, (hi - shift) / w)
+        mid = self.mid
+        if mid is not None:   # the second-order and velocity rows at the intervals' midpoints
+            j, kx, k0, k1 = mid.j, mid.kx, mid.k0, mid.k1
+            ub = np.zeros(N + 1) if ubar is None else ubar
+            xm = np.maximum(xbar[j] + k0 * ub[j] + k1 * ub[j + 1], 1e-300)
+            sqm = np.sqrt(xm)
+            for i in range(mid.a.shape[1]):
+                lo, hi = mid.lo[:, i], mid.hi[:, i]
+                w = 0.5 * (hi - lo)
+                a, e = mid.a[:, i], mid.e[:, i]
+                B = mid.b[:, i] + 0.5 * e / sqm
+                shift = mid.c[:, i] + 0.5 * e * sqm
+                out.add([self.X(j), self.U(j), self.U(j + 1)],
+                        [B / w, (a * (1.0 - mid.phi) + B * k0) / w, (a * mid.phi + B * k1) / w],
+                        (lo - shift) / w, (hi - shift) / w)
+            if mid.cap is not None:
+                cap = mid.cap
+                out.add([self.X(j), self.U(j), self.U(j + 1)], [1.0 / cap, k0 / cap, k1 / cap],
+                        np.full(j.shape[0], -np.inf), 1.0)
         third = rows.third
         for side in (-1, 1):
             j = nodes - 1 if side < 0 else nodes        # the interval on that side of the node
@@ -653,7 +684,7 @@ class _ThirdOrderLP:
         """The LP's solution z (physical units) at the linearization ``xbar``, its rows chosen
         near ``ref``, minimizing ``cost`` @ z."""
         hs = self.hs
-        A, lo, hi, n_eq = self.catalogue(np.maximum(xbar, 1e-300))
+        A, lo, hi, n_eq = self.catalogue(np.maximum(xbar, 1e-300), ref[self.N + 1:])
         value = A @ ref
         width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
         slack = np.minimum(hi - value, value - lo)
@@ -732,6 +763,92 @@ class _ThirdOrderLP:
         return np.asarray(self.highs.getSolution().col_value, dtype=float) * self.scale
 
 
+@dataclass(frozen=True)
+class _Midpoints:
+    """The second-order and velocity rows at the midpoints of the inner intervals j, where
+    x = x_j + k0 u_j + k1 u_{j+1} and u = (1 - phi) u_j + phi u_{j+1} (the interval shapes at
+    sigma = 1/2); the rows' coefficients there are cubic splines of the nodes' (linear across a
+    kink's bracket). Enforcing the rows there as well as at the nodes keeps what the motion does
+    between nodes within them without a finer grid."""
+
+    j: np.ndarray
+    kx: np.ndarray
+    k0: np.ndarray
+    k1: np.ndarray
+    phi: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    e: np.ndarray
+    c: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    cap: Optional[np.ndarray]
+
+
+def _midpoints(rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes) -> Optional[_Midpoints]:
+    from .phase_plane import piecewise_cubic
+
+    sec = rows.second
+    N = rows.s.shape[0] - 1
+    if sec is None or N < 4:
+        return None
+    s, ds = rows.s, rows.ds
+    j = np.arange(1, N - 1)
+    half = np.full(j.shape[0], 0.5)
+    psi, phi = shapes.psi(j, half), shapes.phi(j, half)
+    h = float(np.median(ds))
+    breaks = tuple(int(k) for k in np.flatnonzero(ds < 1e-6 * h))
+    m = sec.a.shape[1]
+    parts = [sec.a, sec.b, sec.e, sec.c, sec.lo, sec.hi]
+    vel = rows.velocity
+    if vel is not None:
+        parts += [vel.e, vel.lo, vel.hi]
+    spline = piecewise_cubic(s, np.hstack(parts), breaks)
+    at = spline(s[j] + 0.5 * ds[j])
+    a, b, e, c, lo, hi = (at[:, k * m:(k + 1) * m] for k in range(6))
+    cap = None
+    if vel is not None:
+        mv = vel.e.shape[1]
+        ve, vlo, vhi = (at[:, 6 * m + k * mv:6 * m + (k + 1) * mv] for k in range(3))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lim = np.where(ve > 0, vhi / ve, np.where(ve < 0, vlo / ve, np.inf))
+        cap = np.min(lim, axis=1) ** 2
+        cap = np.where(np.isfinite(cap), cap, 1e300)
+    k0 = 2.0 * ds[j] * (half - psi)
+    k1 = 2.0 * ds[j] * psi
+    return _Midpoints(j=j, kx=np.ones(j.shape[0]), k0=k0, k1=k1, phi=phi, a=a, b=b, e=e, c=c,
+                      lo=lo, hi=hi, cap=cap)
+
+
+def _quiet_highs(highspy):
+    """A HiGHS instance with its output off. HiGHS prints its banner on file descriptor 1 when
+    it is created (past Python's ``sys.stdout``): fd 1 points at the null device meanwhile, so
+    that a command's summary or ``--json -`` on standard output stays clean."""
+    import os
+    import sys
+
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError):
+        pass
+    try:
+        saved = os.dup(1)
+    except OSError:            # no fd 1 at all: nothing to keep clean
+        saved = None
+    null = os.open(os.devnull, os.O_WRONLY) if saved is not None else None
+    try:
+        if saved is not None:
+            os.dup2(null, 1)
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+    finally:
+        if saved is not None:
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.close(null)
+    return h
+
+
 def _diag(v):
     import scipy.sparse as sp
 
@@ -773,36 +890,46 @@ class ThirdOrderSolution:
         return self.profile.sample3(t)
 
 
-def _max_violation(rows: ThirdOrderRowsOnGrid, x: np.ndarray, u: np.ndarray) -> float:
-    """The largest violation of the true second-order rows at the nodes (in half-widths): the
-    only rows the linearization does not keep exactly (their e sqrt(x) term)."""
-    sec = rows.second
+def _max_violation(lp: "_ThirdOrderLP", x: np.ndarray, u: np.ndarray) -> float:
+    """The largest violation of the true second-order rows at the nodes and the midpoints (in
+    half-widths): the only rows the linearization does not keep exactly (their e sqrt(x)
+    term)."""
+    sec = lp.rows.second
     if sec is None or not np.any(sec.e):
         return 0.0
     k = np.arange(1, x.shape[0] - 1)
     value = (sec.a[k] * u[k, None] + sec.b[k] * x[k, None] + sec.e[k] * np.sqrt(x[k, None])
              + sec.c[k])
     w = 0.5 * (sec.hi[k] - sec.lo[k])
-    return float(np.max(np.maximum(value - sec.hi[k], sec.lo[k] - value) / w))
+    worst = float(np.max(np.maximum(value - sec.hi[k], sec.lo[k] - value) / w))
+    mid = lp.mid
+    if mid is not None:
+        j = mid.j
+        xm = np.maximum(x[j] + mid.k0 * u[j] + mid.k1 * u[j + 1], 0.0)[:, None]
+        um = ((1.0 - mid.phi) * u[j] + mid.phi * u[j + 1])[:, None]
+        value = mid.a * um + mid.b * xm + mid.e * np.sqrt(xm) + mid.c
+        w = 0.5 * (mid.hi - mid.lo)
+        worst = max(worst, float(np.max(np.maximum(value - mid.hi, mid.lo - value) / w)))
+    return worst
 
 
-def _feasible_along(rows, z0, z1, N, alphas):
+def _feasible_along(lp, z0, z1, N, alphas):
     """The alphas (in the given order) at which z0 + alpha (z1 - z0) keeps every row."""
     for alpha in alphas:
         z = z0 + alpha * (z1 - z0)
-        if _max_violation(rows, z[:N + 1], z[N + 1:]) <= 0.0:
+        if _max_violation(lp, z[:N + 1], z[N + 1:]) <= 0.0:
             yield alpha, z
 
 
-def _scaled_to_feasible(rows, z, N) -> np.ndarray:
+def _scaled_to_feasible(lp, z, N) -> np.ndarray:
     """z time-scaled (x, u -> g x, g u, g <= 1) until the second-order rows hold (g = 0, rest,
     always does: the holding torque is inside the bounds, checked before)."""
-    if _max_violation(rows, z[:N + 1], z[N + 1:]) <= 0.0:
+    if _max_violation(lp, z[:N + 1], z[N + 1:]) <= 0.0:
         return z
     lo, hi = 0.0, 1.0
     for _ in range(60):
         g = 0.5 * (lo + hi)
-        if _max_violation(rows, g * z[:N + 1], g * z[N + 1:]) <= 0.0:
+        if _max_violation(lp, g * z[:N + 1], g * z[N + 1:]) <= 0.0:
             lo = g
         else:
             hi = g
@@ -854,7 +981,8 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         x_cap = np.minimum(x_cap, cap.min(axis=1))
     x_scale = np.maximum(np.minimum(x_cap, x_jerk), 1e-300)
     u_scale = np.maximum(np.minimum(sdd_scale, u_jerk), 1e-300)
-    lp = _ThirdOrderLP(rows, shapes, x_cap, x_scale, u_scale, options.near_active)
+    lp = _ThirdOrderLP(rows, shapes, x_cap, x_scale, u_scale, options.near_active,
+                       options.midpoints)
 
     nodes = coarse_nodes(ds)
     coarse = None
@@ -877,7 +1005,7 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
             gx, gu = -np.gradient(s) * x_scale ** -1.5, np.zeros(N + 1)
         cost = np.concatenate((gx, gu))
     z = lp.solve(xbar, ref, cost)
-    z = _scaled_to_feasible(rows, z, N)
+    z = _scaled_to_feasible(lp, z, N)
     t_f = _durations(shapes, z[:N + 1], z[N + 1:])
     if not np.isfinite(t_f):
         raise SolverError(
@@ -890,7 +1018,7 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         _, gx, gu = _durations(shapes, z[:N + 1], z[N + 1:], grad=True)
         z_lp = lp.solve(z[:N + 1], z, np.concatenate((gx, gu)))
         best = (t_f, None)
-        for alpha, z_a in _feasible_along(rows, z, z_lp, N, (1.0, 0.5, 0.25, 0.1, 0.03, 0.01)):
+        for alpha, z_a in _feasible_along(lp, z, z_lp, N, (1.0, 0.5, 0.25, 0.1, 0.03, 0.01)):
             t_a = _durations(shapes, z_a[:N + 1], z_a[N + 1:])
             if t_a < best[0]:
                 best = (t_a, z_a)
