@@ -226,6 +226,7 @@ def solve_jerk_limited(
                     lower_bound_s=lower.duration_s, controller=controller,
                 )
             bar.update(1)
+            tried = n
             if not settings.midpoints:   # first remedy: the rows at the midpoints too
                 settings = replace(settings, midpoints=True)
                 continue
@@ -234,6 +235,6 @@ def solve_jerk_limited(
             n *= 2
     raise SolverError(
         f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even "
-        f"on {n} grid points of the third-order solver; raise the grid size (at most "
+        f"on {tried} grid points of the third-order solver; raise the grid size (at most "
         f"{MAX_GRID_POINTS})"
     )

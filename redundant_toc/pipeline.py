@@ -161,7 +161,13 @@ def _velocity_and_rate_limits(problem: Problem, robot: RobotModel):
     velocity = make_velocity_limits(problem, robot)
     if problem.velocity_limits == "urdf" and from_file is not None:
         velocity = from_file   # the table without values: the file's (scaled when asked)
-    return (velocity if velocity is not None else from_file), rate_limits
+    table = robot.joint_limits_table
+    gives = table is not None and any(
+        v.max_velocity is not None for name, v in table.joints.items()
+        if name in robot.joints.names)
+    if velocity is None and gives:   # a file that gives velocities applies them
+        velocity = from_file
+    return velocity, rate_limits
 
 
 def make_robot(problem: Problem) -> RobotModel:
@@ -197,8 +203,8 @@ def make_robot(problem: Problem) -> RobotModel:
 
 def make_rate_limits(problem: Problem, robot: RobotModel
                      ) -> tuple[Optional[JointVelocityLimits], tuple[Constraint, ...]]:
-    """The limits beyond torque: the joint-velocity limits a limits file gives (scaled when
-    [robot] apply_scaling_factors is set; None without a file or velocities in it) and the
+    """The limits beyond torque: the joint-velocity limits of a limits file (the file's over
+    the URDF's, scaled when [robot] apply_scaling_factors is set; None without a file) and the
     acceleration, jerk and torque-rate limits, each from its problem-file table, else from the
     limits file, else none.
 
@@ -550,7 +556,8 @@ def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySamp
         out[f"{name}_limits"] = c.describe()
         exact = sample.max_ratio(c.kind) if c.kind in sample.ratios else 0.0
         seen = cc.ratios.get(c.kind, 0.0) if cc is not None else 0.0
-        out[f"max_{name}_ratio"] = max(exact, seen)
+        out[f"max_{name}_ratio"] = float(np.fmax(exact, seen)) if np.isfinite(
+            [exact, seen]).all() else float("nan")   # NaN is reported, and refused below
     if result.lower_bound_s is not None:
         out["second_order_bound_s"] = result.lower_bound_s
     if cc is not None:

@@ -168,6 +168,9 @@ def time_optimal(
         RedundantTocError: from the solver (infeasible, singular, ...).
     """
     constraints = _constraint_list(constraints)
+    if solver == "slp" and not third_order(constraints):
+        raise ConstraintError("the slp solver needs a third-order constraint (joint jerk or "
+                              "torque-rate limits); without one, use the bobrow solver")
     if solver == "toppra":
         from .timing.toppra_adapter import solve_toppra
 
@@ -294,10 +297,15 @@ def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
     controller = controller_check(
         trajectory, check_rate(duration, check_rate_hz, MAX_CONTROLLER_ROWS))
     ratios = {k: float(v.max()) if v.size else 0.0 for k, v in check.ratios.items()}
-    for k, v in controller.ratios.items():
-        ratios[k] = max(ratios.get(k, 0.0), v)
-    ratio = max(ratios.values(), default=0.0)
-    if not np.isfinite(ratio) or not np.all([np.isfinite(v) for v in ratios.values()]):
+    seen = dict(controller.ratios)
+    values = list(ratios.values()) + list(seen.values())
+    if not np.all(np.isfinite(values)):   # NaN never hides behind max()
+        ratio = float("nan")
+    else:
+        for k, v in seen.items():
+            ratios[k] = max(ratios.get(k, 0.0), v)
+        ratio = max(ratios.values(), default=0.0)
+    if not np.isfinite(ratio):
         raise SolverError(
             f"the trajectory's torques or bounds are not finite on {grid_points} grid points "
             f"(duration {duration:.6g} s); check the limits"

@@ -36,6 +36,9 @@ from .trajectory import Trajectory
 #: rows of rest held before and after the stream in the controller's differences
 REST_ROWS = 3
 
+#: a stream longer than this is not checked (RNEA on each row: minutes beyond it)
+MAX_ROWS = 5_000_000
+
 
 class TimeScaledProfile:
     """A profile played ``scale`` times slower: s~(t) = s(t / scale).
@@ -43,12 +46,14 @@ class TimeScaledProfile:
     Args:
         profile: any profile (``duration_s``, ``switches``, ``sample(t)``; ``sample3`` kept).
         scale: kappa >= 1.
+        duration_s: the scaled duration when it must be exact (K periods: K / rate), s.
     """
 
-    def __init__(self, profile, scale: float) -> None:
+    def __init__(self, profile, scale: float, duration_s: Optional[float] = None) -> None:
         self.base = profile
         self.scale = float(scale)
-        self.duration_s = float(profile.duration_s) * self.scale
+        self.duration_s = (float(profile.duration_s) * self.scale if duration_s is None
+                           else float(duration_s))
         self.switches = tuple(profile.switches)
         if hasattr(profile, "sample3"):
             self.sample3 = self._sample3
@@ -71,14 +76,17 @@ def periods(duration_s: float, rate_hz: float) -> int:
 
 
 def on_period(trajectory: Trajectory, rate_hz: float) -> Trajectory:
-    """``trajectory`` slowed to end on a whole control period (see the module docstring); the
-    trajectory itself when it already does."""
-    K = periods(trajectory.duration_s, rate_hz)
-    scale = K / (float(rate_hz) * trajectory.duration_s)
-    if scale == 1.0:
+    """``trajectory`` slowed to end on a whole control period, at exactly K / rate (see the
+    module docstring); the trajectory itself when it already does or lasts no time."""
+    duration = trajectory.duration_s
+    if not duration > 0.0:
+        return trajectory
+    K = periods(duration, rate_hz)
+    end = K / float(rate_hz)
+    if end == duration:
         return trajectory
     return Trajectory(trajectory.robot, trajectory.path, trajectory.constraints,
-                      TimeScaledProfile(trajectory.profile, max(scale, 1.0)))
+                      TimeScaledProfile(trajectory.profile, max(end / duration, 1.0), end))
 
 
 def stream_times(duration_s: float, rate_hz: float) -> np.ndarray:
@@ -131,9 +139,17 @@ def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
     Raises:
         OptionError: ``rate_hz`` not positive and finite.
     """
-    rate = float(rate_hz)
+    try:
+        rate = float(rate_hz)
+    except (TypeError, ValueError):
+        raise OptionError(f"the control rate must be a number in Hz; got {rate_hz!r}") from None
     if not (math.isfinite(rate) and rate > 0.0):
         raise OptionError(f"the control rate must be positive and finite; got {rate_hz!r} Hz")
+    rows = periods(trajectory.duration_s, rate) + 1
+    if rows > MAX_ROWS:
+        raise OptionError(
+            f"a controller at {rate:g} Hz would get {rows:,} rows of this {trajectory.duration_s:.6g}"
+            f" s motion, more than {MAX_ROWS:,}; lower the rate")
     stream = on_period(trajectory, rate)
     t = stream_times(trajectory.duration_s, rate)
     t[-1] = stream.duration_s
@@ -177,6 +193,8 @@ def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
             k, i = np.unravel_index(int(np.argmax(r)), r.shape)
             if c.kind not in ratios or r[k, i] > ratios[c.kind]:
                 ratios[c.kind], worst[c.kind] = float(r[k, i]), (float(t_of[1:-1][k]), int(i))
+    first = REST_ROWS - 1   # tau's rows are the padded ones but the first and the last
+    scale = stream.duration_s / trajectory.duration_s if trajectory.duration_s > 0.0 else 1.0
     return ControllerCheck(rate_hz=rate, rows=q.shape[0], duration_s=float(stream.duration_s),
-                           time_scale=float(stream.duration_s / trajectory.duration_s),
-                           ratios=ratios, worst=worst, tau=tau[REST_ROWS - 1:-(REST_ROWS - 1)])
+                           time_scale=float(scale), ratios=ratios, worst=worst,
+                           tau=tau[first:first + q.shape[0]])

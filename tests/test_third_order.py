@@ -392,3 +392,80 @@ def test_the_readme_third_order_block_runs(tmp_path):
     assert (tmp_path / "panda_line.yaml").is_file()
     jerk = float(out.splitlines()[-1].split("max |qddd| ")[1].split()[0])
     assert jerk <= 50.0 * 1.001
+
+
+def test_a_row_dominated_by_its_cruise_term_solves():
+    """|sddd + 10 sd| <= 5: at a constant sdd the D sd term alone caps sd at 0.5 (a torque rate
+    dominated by the change of the holding torque); the first linearization, at the
+    second-order optimum's sd, must not sit where that term alone breaks the row."""
+    from redundant_toc.constraints.base import Constraint, ThirdOrderRows
+
+    class Cruise(Constraint):
+        kind, order = "cruise", 3
+
+        def rows(self, dyn):
+            one, zero = np.ones((dyn.s.shape[0], 1)), np.zeros((dyn.s.shape[0], 1))
+            return ThirdOrderRows(s=dyn.s, A=one, B=zero, C=zero, D=10 * one,
+                                  lo=np.array([-5.0]), hi=np.array([5.0]))
+
+        def describe(self):
+            return "|sddd + 10 sd| <= 5"
+
+        def ratio(self, sample, dyn):
+            return np.abs(sample.sddd + 10 * sample.sd)[:, None] / 5.0
+
+    robot = rt.RobotModel("three_link_planar")
+    path = rt.WaypointJointPath([[0.1, 0.4, 0.6], [0.9, 0.4, 0.6]])
+    result = rt.time_optimal(robot, path, [rt.JointAccelerationLimits([4.0, 1e3, 1e3]),
+                                           Cruise()], grid_points=200)
+    sample = result.trajectory.resample(2000.0)
+    assert np.max(np.abs(sample.sddd + 10 * sample.sd)) <= 5.0 * 1.001
+    assert result.check.max_ratio("cruise") <= 1.001
+    assert result.duration_s >= result.lower_bound_s
+
+
+def test_grid_brackets_a_kink_next_to_the_end():
+    for kink in (0.95, 0.05, 0.999):
+        s, ds = graded_grid(1.0, 10, [kink], 6)
+        assert np.all(ds > 0) and ds.sum() == pytest.approx(1.0, rel=1e-15)
+        assert np.min(np.abs(s - kink)) <= 1.01e-9      # nodes 1e-9 either side
+        assert np.any((s > kink) & (s < kink + 2e-9)) and np.any((s < kink) & (s > kink - 2e-9))
+
+
+def test_default_third_derivative_next_to_close_special_points():
+    path = rt.WaypointJointPath([[0, 0, 0], [0.3, 0.1, 0.2], [0.5, -0.2, 0.4], [0.9, 0.1, 0.1],
+                                 [0.9001, 0.1002, 0.1001]])
+    s = np.concatenate((np.linspace(0.0, path.length, 301), [path.length, path.kinks[-1]]))
+    np.testing.assert_allclose(JointPath.third_derivative(path, s), path.third_derivative(s),
+                               rtol=0, atol=1e-7)
+
+
+def test_stream_of_a_motion_of_no_duration():
+    from redundant_toc.stream import controller_check, on_period
+
+    class Still:
+        duration_s, switches = 0.0, ()
+
+        def sample(self, t):
+            z = np.zeros(np.shape(np.atleast_1d(t)))
+            return z, z.copy(), z.copy()
+
+    robot = rt.RobotModel("three_link_planar")
+    path = rt.WaypointJointPath([[0.1, 0.4, 0.6], [0.9, 0.4, 0.6]])
+    traj = rt.Trajectory(robot, path, [rt.ConstantTorqueLimits([50.0, 30.0, 10.0])], Still())
+    assert on_period(traj, 1000.0) is traj
+    check = controller_check(traj, 1000.0)
+    assert check.time_scale == 1.0 and check.ratios["torque"] <= 1.0
+    with pytest.raises(rt.RedundantTocError, match="control rate"):
+        controller_check(traj, "fast")
+
+
+def test_a_limits_file_without_velocities_adds_no_velocity_limits(tmp_path):
+    limits = tmp_path / "limits.yaml"
+    limits.write_text("joint_limits:\n  joint1:\n    has_jerk_limits: true\n    max_jerk: 100.0\n")
+    problem = problem_from_dict(_toml({"robot": {"joint_limits": str(limits)}}))
+    parts = build(problem)
+    kinds = [c.kind for c in parts.constraints]
+    assert "joint_velocity" not in kinds and "joint_jerk" in kinds
+    jerk = _limit(parts.constraints, "joint_jerk").limits
+    assert jerk[0] == 100.0 and np.all(np.isinf(jerk[1:]))

@@ -93,10 +93,13 @@ class JointPath(ABC):
         # special[k - 1] <= s < special[k]: at a kink itself, its right side (as a spline's
         # pieces are evaluated there)
         k = np.clip(np.searchsorted(special, s_arr, side="right"), 1, special.shape[0] - 1)
-        forward = s_arr - special[k - 1] < 2.0 * h   # just after a special point
-        backward = (special[k] - s_arr < 2.0 * h) & ~forward
-        central = ~(forward | backward)
-        step = np.where(backward, -h, h)
+        left, right = s_arr - special[k - 1], special[k] - s_arr
+        central = (left >= 2.0 * h) & (right >= 2.0 * h)
+        # one-sided towards the side with more room, the step shrunk to fit two of it there
+        backward = ~central & (left > right)
+        room = np.where(backward, left, right)
+        step = np.where(backward, -1.0, 1.0) * np.minimum(h, 0.5 * room)
+        step = np.where(step == 0.0, h, step)   # s on a special point with nothing beyond it
         c, o = s_arr[central], s_arr[~central]
         o_step = step[~central]
         # one call for every point needed: s -/+ h where central, s, s + step, s + 2 step else

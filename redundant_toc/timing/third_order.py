@@ -169,15 +169,21 @@ def graded_grid(length: float, points: int, inner=(), end_levels: int = 20, node
     keep[0] = True
     # a kink is bracketed by two nodes, with nodes a 1/8 and 1/4 step on either side: where
     # q''' jumps the profile's sdd turns fast, and the rows between nodes need them
-    brackets = np.array([[b - gap, b + gap, b - h / 8, b + h / 8, b - h / 4, b + h / 4]
-                         for b in inner]).ravel()
-    brackets = brackets[(brackets > 0.0) & (brackets < L)]
+    offsets = np.array([-gap, gap, -h / 8, h / 8, -h / 4, h / 4])
+    near_end = [b for b in inner if L - b < 0.75 * h]
+    brackets = np.array([b + offsets for b in inner if b not in near_end]).ravel()
+    brackets = brackets[(brackets > 0.0) & (brackets < L - 0.75 * h)]
     head = np.unique(np.concatenate((base[keep], d, brackets, np.array(single))))
     head = head[head < L - 0.75 * h]                 # up to the last uniform point before L
-    s = np.concatenate((head, L - d, [L]))
+    # the last nodes by their distances from L (exact there): the end's grading, and the
+    # brackets of a kink within 0.75 h of L
+    tail = [d] + [(L - b) - offsets for b in near_end]
+    dist = np.unique(np.concatenate(tail))
+    dist = dist[(dist > 0.0) & (dist < L - head[-1])][::-1]   # decreasing, towards L
+    s = np.concatenate((head, L - dist, [L]))
     ds = np.diff(s)
-    dist = np.concatenate(([L - head[-1]], d))      # distances from L of the last nodes
-    m = d.shape[0]
+    dist = np.concatenate(([L - head[-1]], dist))   # distances from L of the last nodes
+    m = dist.shape[0] - 1
     ds[-(m + 1):] = np.concatenate((dist[:-1] - dist[1:], dist[-1:]))
     return s, ds
 
@@ -239,8 +245,10 @@ class IntervalShapes:
         self.r1 = float(min(1.0, max(ramp[1] / ds[-1], 1e-12)))
         self.to_end = np.concatenate((np.cumsum(ds[::-1])[::-1], [0.0]))  # L - s_j, exact
         kind = np.full(N, LINEAR)
-        kind[s[1:] <= reach[0]] = FROM_START
-        kind[(self.to_end[:-1] <= reach[1]) & (kind == LINEAR)] = TO_END
+        from_start, to_end = s[1:] <= reach[0], self.to_end[:-1] <= reach[1]
+        nearer_start = s[:-1] + s[1:] < self.to_end[:-1] + self.to_end[1:]
+        kind[from_start & (nearer_start | ~to_end)] = FROM_START   # overlapping reaches: the
+        kind[to_end & (~nearer_start | ~from_start)] = TO_END      # nearer end's shape
         kind[0], kind[-1] = FROM_START, TO_END
         self.kind = kind
         self.dphi0, self.dphi1, self.Phi = np.ones(N), np.ones(N), np.full(N, 0.5)
@@ -603,7 +611,8 @@ class _ThirdOrderLP:
         xu[0] = xu[N] = 0.0
         ul, uu = np.full(N + 1, -np.inf), np.full(N + 1, np.inf)
         ul[0] = uu[0] = ul[N] = uu[N] = 0.0
-        # the end pieces' jerk j = |u|^(3/2) / (2 sqrt(1.5 ds)): the rows at s = 0, L read A j
+        # the end ramps' jerk j = |u|^(3/2) / (2 sqrt(1.5 s_r)), s_r the ramp's length: the rows
+        # at s = 0 and s = L read A j
         for k, node, sign in ((1, 0, 1.0), (N - 1, N, -1.0)):
             A = third.A[node]
             with np.errstate(divide="ignore"):
@@ -643,7 +652,7 @@ class _ThirdOrderLP:
                         (lo - shift) / w, (hi - shift) / w)
         mid = self.mid
         if mid is not None:   # the second-order and velocity rows at the intervals' midpoints
-            j, kx, k0, k1 = mid.j, mid.kx, mid.k0, mid.k1
+            j, k0, k1 = mid.j, mid.k0, mid.k1
             ub = np.zeros(N + 1) if ubar is None else ubar
             xm = np.maximum(xbar[j] + k0 * ub[j] + k1 * ub[j + 1], 1e-300)
             sqm = np.sqrt(xm)
@@ -772,7 +781,6 @@ class _Midpoints:
     between nodes within them without a finer grid."""
 
     j: np.ndarray
-    kx: np.ndarray
     k0: np.ndarray
     k1: np.ndarray
     phi: np.ndarray
@@ -816,8 +824,7 @@ def _midpoints(rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes) -> Optional[_
         cap = np.where(np.isfinite(cap), cap, 1e300)
     k0 = 2.0 * ds[j] * (half - psi)
     k1 = 2.0 * ds[j] * psi
-    return _Midpoints(j=j, kx=np.ones(j.shape[0]), k0=k0, k1=k1, phi=phi, a=a, b=b, e=e, c=c,
-                      lo=lo, hi=hi, cap=cap)
+    return _Midpoints(j=j, k0=k0, k1=k1, phi=phi, a=a, b=b, e=e, c=c, lo=lo, hi=hi, cap=cap)
 
 
 def _quiet_highs(highspy):
@@ -921,15 +928,37 @@ def _feasible_along(lp, z0, z1, N, alphas):
             yield alpha, z
 
 
+def _third_violation(lp: "_ThirdOrderLP", x: np.ndarray, u: np.ndarray) -> float:
+    """The largest violation of the true third-order rows at the nodes, on either side (in
+    units of their bounds): kept by every LP solution (conservative rows), but not by a time
+    scaling, under which a row with D != 0 is not monotone."""
+    third, ds, sh = lp.rows.third, lp.rows.ds, lp.shapes
+    N = x.shape[0] - 1
+    k = np.arange(1, N)
+    worst = 0.0
+    for side in (-1, 1):
+        j = k - 1 if side < 0 else k
+        slope = (sh.dphi1[j] if side < 0 else sh.dphi0[j]) / ds[j] * (u[j + 1] - u[j])
+        value = np.sqrt(np.maximum(x[k], 0.0))[:, None] * (
+            third.A[k] * slope[:, None] + third.B[k] * u[k, None] + third.C[k] * x[k, None]
+            + third.D[k])
+        over = np.maximum(value / third.hi, value / third.lo) - 1.0
+        worst = max(worst, float(np.max(over)))
+    return worst
+
+
 def _scaled_to_feasible(lp, z, N) -> np.ndarray:
     """z time-scaled (x, u -> g x, g u, g <= 1) until the second-order rows hold (g = 0, rest,
     always does: the holding torque is inside the bounds, checked before)."""
-    if _max_violation(lp, z[:N + 1], z[N + 1:]) <= 0.0:
+    def bad(x, u):
+        return _max_violation(lp, x, u) > 0.0 or _third_violation(lp, x, u) > 1e-9
+
+    if not bad(z[:N + 1], z[N + 1:]):
         return z
     lo, hi = 0.0, 1.0
     for _ in range(60):
         g = 0.5 * (lo + hi)
-        if _max_violation(lp, g * z[:N + 1], g * z[N + 1:]) <= 0.0:
+        if not bad(g * z[:N + 1], g * z[N + 1:]):
             lo = g
         else:
             hi = g
@@ -961,6 +990,9 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
     N = s.shape[0] - 1
     if rows.third.m == 0:
         raise ConstraintError("no third-order row: use the second-order solver")
+    if N < 4:
+        raise ConstraintError(
+            f"the third-order solver needs a grid of at least 5 nodes; got {N + 1}")
     # near rest a constant path jerk j gives x = (j^2/4) (6 d / j)^(4/3) and u = j^(2/3) (6 d)^(1/3)
     # at the distance d from the end; it reaches sdd_scale within d = sdd_scale^3 / (6 j^2)
     j_start, j_end = _rest_jerk(rows.third)
@@ -980,6 +1012,12 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
                            np.where(v.e < 0, (v.lo / np.where(v.e < 0, v.e, 1.0)) ** 2, np.inf))
         x_cap = np.minimum(x_cap, cap.min(axis=1))
     x_scale = np.maximum(np.minimum(x_cap, x_jerk), 1e-300)
+    # cruising at sd leaves D sd of a third-order row (a torque rate's c' sd, the holding
+    # torque's change): the first linearization must not sit where that alone breaks the row
+    third = rows.third
+    with np.errstate(divide="ignore"):
+        cruise = (np.minimum(third.hi, -third.lo)[None, :] / np.abs(third.D)) ** 2
+    x_scale = np.maximum(np.minimum(x_scale, 0.8 * cruise.min(axis=1)), 1e-300)
     u_scale = np.maximum(np.minimum(sdd_scale, u_jerk), 1e-300)
     lp = _ThirdOrderLP(rows, shapes, x_cap, x_scale, u_scale, options.near_active,
                        options.midpoints)
@@ -987,8 +1025,11 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
     nodes = coarse_nodes(ds)
     coarse = None
     if nodes.shape[0] < N + 1 and N + 1 - np.count_nonzero(ds < 0.5 * h) > 2 * options.coarse_points:
-        coarse = solve_third_order(rows.subset(nodes), x_upper[nodes], lower_bound_s, sdd_scale,
-                                   options, end_sdd)
+        try:
+            coarse = solve_third_order(rows.subset(nodes), x_upper[nodes], lower_bound_s,
+                                       sdd_scale, options, end_sdd)
+        except SolverError:   # the fine grid is then started cold
+            coarse = None
     if coarse is None:  # start from the scales: the first LP maximizes the speed
         xbar = x_scale.copy()
         ref = np.concatenate((x_scale, np.zeros(N + 1)))
