@@ -34,6 +34,12 @@ class _RateLimits(Constraint):
     #: what the limits are called in messages, and their unit
     what: str = ""
     unit: str = ""
+    #: the measured quantity: its field of a sampled trajectory, its name and symbol in
+    #: reports, and what a bang-bang profile jumps in (so that it has none)
+    field: str = ""
+    label: str = ""
+    symbol: str = ""
+    jumps: str = ""
 
     def __init__(self, limits) -> None:
         self.limits = positive_limits(limits, self.what, self.unit, allow_inf=True)
@@ -49,6 +55,23 @@ class _RateLimits(Constraint):
     def _rows(self, dyn, j, A, B, C, D) -> ThirdOrderRows:
         lim = self.limits[j]
         return ThirdOrderRows(s=dyn.s, A=A, B=B, C=C, D=D, lo=-lim, hi=lim.copy())
+
+    def ratio(self, sample, dyn) -> np.ndarray:
+        """|value_i| / limit_i on the sampled trajectory (its ``field``).
+
+        Raises:
+            ConstraintError: the sample has no such value (a bang-bang profile).
+        """
+        value = getattr(sample, self.field)
+        if value is None:
+            raise ConstraintError(
+                f"{self.what} need a profile with a bounded jerk; a bang-bang profile jumps in "
+                f"{self.jumps} at its switches"
+            )
+        return np.abs(value) / self.limits
+
+    def describe(self) -> str:
+        return f"{self.label}, |{self.symbol}| <= {_fmt(self.limits)} {self.unit}"
 
     def toppra_constraint(self, robot, path):
         """toppra takes no third-order constraint.
@@ -74,6 +97,7 @@ class JointJerkLimits(_RateLimits):
     kind = "joint_jerk"
     what = "joint-jerk limits"
     unit = "rad/s^3"
+    field, label, symbol, jumps = "qddd", "joint jerk", "qddd", "acceleration"
 
     def rows(self, dyn) -> ThirdOrderRows:
         j = self._joints(dyn.dq.shape[1])
@@ -82,21 +106,6 @@ class JointJerkLimits(_RateLimits):
         zero = np.zeros((dyn.s.shape[0], j.shape[0]))
         return self._rows(dyn, j, dyn.dq[:, j], 3.0 * dyn.ddq[:, j], dyn.dddq[:, j], zero)
 
-    def ratio(self, sample, dyn) -> np.ndarray:
-        """|qddd_i| / J_i on the sampled trajectory.
-
-        Raises:
-            ConstraintError: the sample has no jerk (a bang-bang profile).
-        """
-        if sample.qddd is None:
-            raise ConstraintError(
-                "joint-jerk limits need a profile with a bounded jerk; a bang-bang profile "
-                "jumps in acceleration at its switches"
-            )
-        return np.abs(sample.qddd) / self.limits
-
-    def describe(self) -> str:
-        return f"joint jerk, |qddd| <= {_fmt(self.limits)} rad/s^3"
 
 
 class TorqueRateLimits(_RateLimits):
@@ -110,6 +119,8 @@ class TorqueRateLimits(_RateLimits):
     kind = "torque_rate"
     what = "torque-rate limits"
     unit = "N*m/s"
+    #: the torque rate of a sample comes from Pinocchio's RNEA derivatives, not from the rows
+    field, label, symbol, jumps = "tau_rate", "torque rate", "d tau/dt", "torque"
 
     def rows(self, dyn) -> ThirdOrderRows:
         j = self._joints(dyn.a.shape[1])
@@ -118,22 +129,6 @@ class TorqueRateLimits(_RateLimits):
         return self._rows(dyn, j, dyn.a[:, j], dyn.da[:, j] + 2.0 * dyn.b[:, j], dyn.db[:, j],
                           dyn.dc[:, j])
 
-    def ratio(self, sample, dyn) -> np.ndarray:
-        """|d tau_i / dt| / R_i on the sampled trajectory (the torque rate from Pinocchio's RNEA
-        derivatives, independent of the rows).
-
-        Raises:
-            ConstraintError: the sample has no torque rate (a bang-bang profile).
-        """
-        if sample.tau_rate is None:
-            raise ConstraintError(
-                "torque-rate limits need a profile with a bounded jerk; a bang-bang profile "
-                "jumps in torque at its switches"
-            )
-        return np.abs(sample.tau_rate) / self.limits
-
-    def describe(self) -> str:
-        return f"torque rate, |d tau/dt| <= {_fmt(self.limits)} N*m/s"
 
 
 def _fmt(v: np.ndarray) -> str:
