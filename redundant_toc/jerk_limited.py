@@ -86,6 +86,51 @@ def refuse_breakpoints(path: JointPath, constraints: Sequence[Constraint]) -> No
     )
 
 
+#: a change of q'' over a grid interval that q''' does not account for, beyond this fraction of
+#: the largest |q''|, is a jump of q'' the path does not declare
+HIDDEN_JUMP_RTOL = 1e-3
+
+
+def refuse_hidden_jumps(path: JointPath, dyn: PathDynamics, constraints) -> None:
+    """Refuse a joint path whose q'' jumps where it declares no breakpoint (a null-space
+    objective that switches, say, between the links nearest an obstacle): across a grid
+    interval, q'' must change by what q''' integrates to (trapezoid rule) up to
+    :data:`HIDDEN_JUMP_RTOL` of its largest magnitude.
+
+    Raises:
+        PathGeometryError: naming where (found to 1e-9 of the path by bisection) and by how much.
+    """
+    ddq, dddq, ds = dyn.ddq, dyn.dddq, np.diff(dyn.s)
+    change = ddq[1:] - ddq[:-1]
+    expected = 0.5 * ds[:, None] * (dddq[1:] + dddq[:-1])
+    scale = max(float(np.abs(ddq).max()), 1e-12)
+    miss = np.abs(change - expected).max(axis=1)
+    bad = np.flatnonzero(miss > HIDDEN_JUMP_RTOL * scale)
+    if bad.size == 0:
+        return
+    k = int(bad[np.argmax(miss[bad])])
+    lo, hi = float(dyn.s[k]), float(dyn.s[k + 1])
+    for _ in range(40):   # where q'' changes most, to 1e-9 of the path: bisect on its change
+        mid = 0.5 * (lo + hi)
+        left = np.abs(path.derivatives(mid)[2] - path.derivatives(lo)[2]).max()
+        right = np.abs(path.derivatives(hi)[2] - path.derivatives(mid)[2]).max()
+        lo, hi = (lo, mid) if left >= right else (mid, hi)
+        if hi - lo < 1e-9 * path.length:
+            break
+    at = 0.5 * (lo + hi)
+    jump = float(np.abs(path.derivatives(hi)[2] - path.derivatives(lo)[2]).max())
+    kinds = " and ".join(sorted({c.kind.replace("_", " ") for c in third_order(constraints)}))
+    raise PathGeometryError(
+        f"the joint path's q'' jumps by {jump:.3g} at s = {at:.6g} (q = {fmt_q(path.q(at))}), "
+        f"where the path declares no breakpoint (a null-space objective that switches, e.g. "
+        f"between the links nearest an obstacle, or a resolution that is not twice smooth): "
+        f"the joint accelerations would jump there at any speed but zero, so no motion within "
+        f"the {kinds} limits passes it; use a resolution whose joint path is smooth there (the "
+        f"pseudoinverse, or other obstacle constants) or drop the third-order limits",
+        s_m=at, q_rad=path.q(at),
+    )
+
+
 def _rows_on_grid(constraints, dyn, ds) -> ThirdOrderRowsOnGrid:
     second = [c.rows(dyn) for c in second_order(constraints)]
     first = [c.rows(dyn) for c in first_order(constraints)]
@@ -116,11 +161,15 @@ def _rows_on_grid(constraints, dyn, ds) -> ThirdOrderRowsOnGrid:
     )
 
 
-def _upper_bound(profile, s: np.ndarray, duration: float):
-    """sd^2 of the second-order optimum at ``s`` (sampled densely in time, interpolated in s),
-    its largest |sdd|, and its |sdd| at the start and at the end."""
-    t = np.linspace(0.0, duration, 40001)
-    ss, sd, sdd = profile.sample(t)
+def _upper_samples(profile):
+    """The second-order optimum sampled densely in time: (s, sd, sdd), 20001 instants."""
+    return profile.sample(np.linspace(0.0, profile.duration_s, 20001))
+
+
+def _upper_bound(samples, s: np.ndarray):
+    """sd^2 of the second-order optimum at ``s`` (its samples interpolated in s), its largest
+    |sdd|, and its |sdd| at the start and at the end."""
+    ss, sd, sdd = samples
     return (np.interp(s, ss, sd * sd), float(np.max(np.abs(sdd))),
             (abs(float(sdd[0])), abs(float(sdd[-1]))))
 
@@ -164,15 +213,17 @@ def jerk_limited_profile(robot: RobotModel, path: JointPath, constraints: Sequen
     settings = settings or ThirdOrderOptions()
     rates = any(c.kind == "torque_rate" for c in third_order(constraints))
     switch_points = sorted({float(sw.s_m) for sw in lower.switches})
-    _, sdd_scale, end_sdd = _upper_bound(lower, np.zeros(1), lower.duration_s)
+    samples = _upper_samples(lower)
+    _, sdd_scale, end_sdd = _upper_bound(samples, np.zeros(1))
     levels = settings.end_levels if settings.end_levels is not None else \
         end_levels_for(path.length, grid_points, lower.duration_s, sdd_scale)
     # the kinks of the path are bracketed by nodes, and the switches of the second-order
     # optimum, where the third-order one ramps, made nodes
     s, ds = graded_grid(path.length, grid_points, path.kinks, levels, switch_points)
     dyn = third_order_dynamics(robot, path, s, rates)
+    refuse_hidden_jumps(path, dyn, constraints)
     check_holding(robot, constraints, dyn.s, dyn.q, dyn.c)
-    x_upper, _, _ = _upper_bound(lower, s, lower.duration_s)
+    x_upper, _, _ = _upper_bound(samples, s)
     rows = _rows_on_grid(constraints, dyn, ds)
     return dyn, solve_third_order(rows, x_upper, lower.duration_s, sdd_scale, settings, end_sdd)
 

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import redundant_toc as rt
+from redundant_toc.errors import RedundantTocError
 from redundant_toc.io.problem import load_problem
 from redundant_toc.io.resources import models_dir
 from redundant_toc.pipeline import build, solve
@@ -79,8 +80,13 @@ def feasibility_table(names, grid_points: int) -> None:
     for name in names:
         for label, limits, rate in (("franka", FRANKA, True), ("franka jerk", FRANKA, False),
                                     ("moveit", MOVEIT, True)):
-            problem, parts = variant(name, limits, rate)
-            sol = solve(problem, grid_points=grid_points, parts=parts)
+            try:
+                problem, parts = variant(name, limits, rate)
+                sol = solve(problem, grid_points=grid_points, parts=parts)
+            except RedundantTocError as exc:   # a refusal is a result too
+                print(f"| {name} | {label} | refused: {type(exc).__name__}: {str(exc)[:160]}"
+                      f"... | | | |", flush=True)
+                continue
             r = sol.report
             cc = sol.result.controller
             bound = r.second_order_bound_s
@@ -93,6 +99,11 @@ def peer_table(names, grid_points: int, toppra_grid: int) -> None:
           "ours, franka (s) | toppra, MoveIt accelerations (s) | ours / toppra |")
     print("|---|---:|---|---:|---:|---:|")
     for name in names:
+        try:
+            variant(name, FRANKA)
+        except RedundantTocError as exc:
+            print(f"| {name} | refused under third-order limits ({type(exc).__name__}) | | | | |")
+            continue
         plain = load_problem(name)
         if plain.path.kind == "waypoints":
             plain = replace(plain, path=replace(plain.path, blend="clothoid"))
@@ -114,9 +125,25 @@ def peer_table(names, grid_points: int, toppra_grid: int) -> None:
         del robot
 
 
+def machine_speed(repeats: int = 5) -> float:
+    """Median wall time of ``python -c "import numpy, pinocchio"`` in a new process, s: what the
+    solve times of this machine are to be read against."""
+    import subprocess
+    import sys
+
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, pinocchio"], check=True)
+        runs.append(time.perf_counter() - t0)
+    return statistics.median(runs)
+
+
 def solve_times(grids, repeats: int, out: Path | None) -> None:
     problem, parts = variant("panda_line", FRANKA)
     cons = parts.constraints
+    print(f"\nthis machine: python -c \"import numpy, pinocchio\" takes {machine_speed():.2f} s "
+          f"(median of 5)")
     print("\n| grid points | nodes | t_f (s) | t_f / bound | solve (ms, median) | LP solves |")
     print("|---:|---:|---:|---:|---:|---:|")
     rows = []

@@ -558,17 +558,13 @@ class _Rows:
             C[:, j], V[:, j] = c, v
         self.parts.append((C, V, lo, np.broadcast_to(np.asarray(hi, dtype=float), (R,))))
 
-    def matrix(self, nz: int):
-        import scipy.sparse as sp
-
+    def arrays(self):
+        """(C (R, 4), V (R, 4), lo (R,), hi (R,)): every row's columns and values."""
         C = np.concatenate([p[0] for p in self.parts])
         V = np.concatenate([p[1] for p in self.parts])
         lo = np.concatenate([p[2] for p in self.parts])
         hi = np.concatenate([p[3] for p in self.parts])
-        R = lo.shape[0]
-        A = sp.csr_matrix((V.ravel(), (np.repeat(np.arange(R), 4), C.ravel())), shape=(R, nz))
-        A.sum_duplicates()
-        return A, lo, hi
+        return C, V, lo, hi
 
 
 class _ThirdOrderLP:
@@ -681,19 +677,30 @@ class _ThirdOrderLP:
                     out.add([self.U(j), self.U(j + 1), self.U(nodes), self.X(nodes)],
                             [-f * A * slope, f * A * slope, f * B, f * C + 0.5 / xb],
                             np.full(nodes.shape[0], -np.inf), 1.5 - f * D)
-        A, lo, hi = out.matrix(2 * N + 2)
+        C, V, lo, hi = out.arrays()
         # the end nodes are fixed at rest: their columns carry nothing
-        keep = np.ones(2 * N + 2)
-        keep[[self.X(0), self.X(N), self.U(0), self.U(N)]] = 0.0
-        A = (A @ _diag(keep)).tocsr()
-        A.eliminate_zeros()
-        return A, lo, hi, n_eq
+        fixed = np.isin(C, [self.X(0), self.X(N), self.U(0), self.U(N)])
+        V = np.where(fixed, 0.0, V)
+        return C, V, lo, hi, n_eq
 
     def solve(self, xbar: np.ndarray, ref: np.ndarray, cost: np.ndarray) -> np.ndarray:
         """The LP's solution z (physical units) at the linearization ``xbar``, its rows chosen
         near ``ref``, minimizing ``cost`` @ z."""
+        import scipy.sparse as sp
+
         hs = self.hs
-        A, lo, hi, n_eq = self.catalogue(np.maximum(xbar, 1e-300), ref[self.N + 1:])
+        C, V, lo, hi, n_eq = self.catalogue(np.maximum(xbar, 1e-300), ref[self.N + 1:])
+        # each row divided by its largest coefficient in the scaled variables
+        Vs = V * self.scale[C]
+        norm = np.maximum(np.abs(Vs).max(axis=1), 1e-300)
+        R, nz = lo.shape[0], 2 * self.N + 2
+        rows4 = np.repeat(np.arange(R), 4)
+        A = sp.csr_matrix(((V / norm[:, None]).ravel(), (rows4, C.ravel())), shape=(R, nz))
+        Asc = sp.csr_matrix(((Vs / norm[:, None]).ravel(), (rows4, C.ravel())), shape=(R, nz))
+        for M in (A, Asc):
+            M.sum_duplicates()
+            M.eliminate_zeros()   # the fixed end columns
+        lo, hi = lo / norm, hi / norm
         value = A @ ref
         width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
         slack = np.minimum(hi - value, value - lo)
@@ -704,12 +711,6 @@ class _ThirdOrderLP:
         sel = np.flatnonzero(chosen)
         c = cost * self.scale
         c = c / max(float(np.abs(c).max()), 1e-300)
-        Asc = (A @ _diag(self.scale)).tocsr()
-        # each row divided by its largest coefficient (in the scaled variables)
-        norm = np.maximum(np.asarray(abs(Asc).max(axis=1).todense()).ravel(), 1e-300)
-        inv = _diag(1.0 / norm)
-        Asc, A = (inv @ Asc).tocsr(), (inv @ A).tocsr()
-        lo, hi, width = lo / norm, hi / norm, width / norm
         h = self.highs
         sub = Asc[sel].tocsc()
         lp = hs.HighsLp()
@@ -950,13 +951,13 @@ def _third_violation(lp: "_ThirdOrderLP", x: np.ndarray, u: np.ndarray) -> float
 def _scaled_to_feasible(lp, z, N) -> np.ndarray:
     """z time-scaled (x, u -> g x, g u, g <= 1) until the second-order rows hold (g = 0, rest,
     always does: the holding torque is inside the bounds, checked before)."""
-    def bad(x, u):
-        return _max_violation(lp, x, u) > 0.0 or _third_violation(lp, x, u) > 1e-9
+    def bad(x, u):   # beyond the LP's own feasibility tolerance
+        return _max_violation(lp, x, u) > 0.0 or _third_violation(lp, x, u) > 1e-6
 
     if not bad(z[:N + 1], z[N + 1:]):
         return z
     lo, hi = 0.0, 1.0
-    for _ in range(60):
+    for _ in range(40):
         g = 0.5 * (lo + hi)
         if not bad(g * z[:N + 1], g * z[N + 1:]):
             lo = g
@@ -1045,7 +1046,11 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         if gx is None:
             gx, gu = -np.gradient(s) * x_scale ** -1.5, np.zeros(N + 1)
         cost = np.concatenate((gx, gu))
+    # from the coarse solution the rows that bind are known well: a tighter choice of the first
+    # LP's rows spares the cold simplex most of its work (a sixth of the time on the Panda)
+    lp.near_active = options.near_active if coarse is None else 0.2 * options.near_active
     z = lp.solve(xbar, ref, cost)
+    lp.near_active = options.near_active
     z = _scaled_to_feasible(lp, z, N)
     t_f = _durations(shapes, z[:N + 1], z[N + 1:])
     if not np.isfinite(t_f):
