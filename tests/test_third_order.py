@@ -469,3 +469,24 @@ def test_a_limits_file_without_velocities_adds_no_velocity_limits(tmp_path):
     assert "joint_velocity" not in kinds and "joint_jerk" in kinds
     jerk = _limit(parts.constraints, "joint_jerk").limits
     assert jerk[0] == 100.0 and np.all(np.isinf(jerk[1:]))
+
+
+def test_a_hidden_jump_of_q2_is_refused_where_it_is():
+    """A joint path whose q'' jumps at s = 0.4 without saying so (as a null-space objective that
+    switches does): refused there, not solved into a motion with an acceleration step."""
+    q0, d, bend = np.array([0.1, 0.4, 0.6]), np.array([0.5, 0.2, -0.1]), np.array([0.3, -0.2, 0.1])
+
+    def fn(s):
+        over = np.maximum(s - 0.4, 0.0)[:, None]
+        on = (s >= 0.4)[:, None]
+        return (q0 + s[:, None] * d + over ** 2 * bend, d + 2 * over * bend,
+                np.where(on, 2 * bend, 0.0) + 0 * s[:, None])
+
+    path = rt.CallableJointPath(fn, 1.0, 3)
+    robot = rt.RobotModel("three_link_planar")
+    cons = [rt.ConstantTorqueLimits([50.0, 30.0, 10.0]), rt.JointJerkLimits([100.0] * 3)]
+    with pytest.raises(PathGeometryError, match="declares no breakpoint") as info:
+        rt.time_optimal(robot, path, cons, grid_points=300)
+    assert info.value.s_m == pytest.approx(0.4, abs=1e-6)
+    assert "jumps by 0.6" in str(info.value)
+    rt.time_optimal(robot, path, cons[:1], grid_points=300)   # second order: fine
