@@ -100,29 +100,31 @@ def peer_table(names, grid_points: int, toppra_grid: int) -> None:
     print("|---|---:|---|---:|---:|---:|")
     for name in names:
         try:
-            variant(name, FRANKA)
+            peer_row(name, grid_points, toppra_grid)
         except RedundantTocError as exc:
-            print(f"| {name} | refused under third-order limits ({type(exc).__name__}) | | | | |")
-            continue
-        plain = load_problem(name)
-        if plain.path.kind == "waypoints":
-            plain = replace(plain, path=replace(plain.path, blend="clothoid"))
-        base = solve(plain, grid_points=grid_points)
-        robot = base.parts.robot
-        probe = [rt.JointAccelerationLimits(FRANKA_ACC), rt.JointJerkLimits(FRANKA_JERK),
-                 rt.TorqueRateLimits(FRANKA_RATE)]
-        seen = controller_check(base.trajectory, 1000.0, probe).ratios
-        problem, parts = variant(name, FRANKA)
-        ours = solve(problem, grid_points=grid_points, parts=parts).report.duration_s
-        _, moveit = variant(name, MOVEIT)
-        second = [c for c in moveit.constraints if c.order < 3]
-        peer = rt.time_optimal(moveit.robot, moveit.joint_path, second, grid_points=toppra_grid,
-                               solver="toppra").duration_s
-        print(f"| {name} | {base.report.duration_s:.6f} | "
-              f"{seen['joint_acceleration']:.1f} / {seen['joint_jerk']:.1f} / "
-              f"{seen['torque_rate']:.0f} | {ours:.6f} | {peer:.6f} | {ours / peer:.3f} |",
-              flush=True)
-        del robot
+            print(f"| {name} | refused under third-order limits ({type(exc).__name__}) | | | | |",
+                  flush=True)
+
+
+def peer_row(name: str, grid_points: int, toppra_grid: int) -> None:
+    """One row of the table of :func:`peer_table`."""
+    plain = load_problem(name)
+    if plain.path.kind == "waypoints":
+        plain = replace(plain, path=replace(plain.path, blend="clothoid"))
+    base = solve(plain, grid_points=grid_points)
+    probe = [rt.JointAccelerationLimits(FRANKA_ACC), rt.JointJerkLimits(FRANKA_JERK),
+             rt.TorqueRateLimits(FRANKA_RATE)]
+    seen = controller_check(base.trajectory, 1000.0, probe).ratios
+    problem, parts = variant(name, FRANKA)
+    ours = solve(problem, grid_points=grid_points, parts=parts).report.duration_s
+    _, moveit = variant(name, MOVEIT)
+    second = [c for c in moveit.constraints if c.order < 3]
+    peer = rt.time_optimal(moveit.robot, moveit.joint_path, second, grid_points=toppra_grid,
+                           solver="toppra").duration_s
+    print(f"| {name} | {base.report.duration_s:.6f} | "
+          f"{seen['joint_acceleration']:.1f} / {seen['joint_jerk']:.1f} / "
+          f"{seen['torque_rate']:.0f} | {ours:.6f} | {peer:.6f} | {ours / peer:.3f} |",
+          flush=True)
 
 
 def machine_speed(repeats: int = 5) -> float:

@@ -700,9 +700,11 @@ class _ThirdOrderLP:
         for M in (A, Asc):
             M.sum_duplicates()
             M.eliminate_zeros()   # the fixed end columns
+        # a row's room, as built (a half-width of 1 for the second-order rows, 1 of the 1.5 a
+        # tangent row allows), then in the rows' normalized units
+        width = np.where(np.isfinite(hi - lo), hi - lo, 1.0) / norm
         lo, hi = lo / norm, hi / norm
         value = A @ ref
-        width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
         slack = np.minimum(hi - value, value - lo)
         chosen = slack < self.near_active * width
         chosen[:n_eq] = True
