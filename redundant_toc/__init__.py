@@ -18,6 +18,8 @@ The package's stages, in the order data flows (one subpackage or module each):
 - ``timing``: the phase plane, switch points, Bobrow's solver and its integrators, the
   third-order solver (sequential linear programming) and the toppra boundary; ``solver`` and
   ``jerk_limited``: solve and check (:func:`time_optimal`);
+- ``retiming``: the rest of a motion re-timed from the state the arm is in, and the fastest stop
+  along the path;
 - ``trajectory``, ``stream`` (the motion as a controller receives it at its period, and what it
   sees by differencing), ``simulation``, ``viz`` (plots, meshcat replay), ``io`` (problem files,
   outputs: CSV, NPZ, ROS JointTrajectory YAML), ``pipeline`` and ``cli`` at the edge.
@@ -77,6 +79,13 @@ _EXPORTS = {
     "read_trajectory": "io.trajectory_file",
     "controller_check": "stream",
     "ControllerCheck": "stream",
+    # re-timing from a state, and the fastest stop along the path
+    "retime": "retiming",
+    "stop_along_path": "retiming",
+    "state_at": "retiming",
+    "State": "retiming",
+    "StopResult": "retiming",
+    "TailJointPath": "paths.joint",
     # problem files, end to end
     "load_problem": "io.problem",
     "solve": "pipeline",
@@ -91,6 +100,8 @@ _EXPORTS = {
     "PathGeometryError": "errors",
     "InfeasibleError": "errors",
     "SolverError": "errors",
+    "BoundarySpeedError": "errors",
+    "OptionError": "errors",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

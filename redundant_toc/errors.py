@@ -122,6 +122,29 @@ class NeedsMultipleSwitchingError(SolverError):
     """A phase-plane curve meets the maximum velocity curve before the curves cross."""
 
 
+class BoundarySpeedError(InfeasibleError):
+    """A boundary state of the motion cannot be kept: a start or end path speed above the speed
+    limit there, a start speed from which the arm cannot slow to the end speed within the path,
+    or a state to re-time or stop from that lies off the path or above its speed limit.
+
+    Attributes:
+        end: "start", "end" or "state" (a state inside the path).
+        sd_m_per_s: the speed asked for, m/s (None when it was not a number).
+        limit_m_per_s: the largest admissible speed there, m/s, when known (for
+            ``"cannot_reach"`` the largest the arm can reach).
+        reason: "above_limit" (above the speed limit there), "cannot_slow" (the arm cannot brake
+            from it to the end speed, or to rest, within the path), "cannot_reach" (the end
+            speed is out of reach), "off_path" or "leaves_limits" (braking leaves the limits).
+    """
+
+    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 end: str | None = None, sd_m_per_s: float | None = None,
+                 limit_m_per_s: float | None = None, reason: str | None = None) -> None:
+        super().__init__(message, s_m=s_m, q_rad=q_rad)
+        self.end, self.sd_m_per_s, self.limit_m_per_s = end, sd_m_per_s, limit_m_per_s
+        self.reason = reason
+
+
 class ObstacleSpecError(RedundantTocError):
     """An obstacle is ill-defined (bad centre, radius, weights, powers or beta)."""
 

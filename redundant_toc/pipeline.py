@@ -22,6 +22,7 @@ from .constraints.torque import (
     VelocityDependentTorqueLimits,
 )
 from .errors import (
+    BoundarySpeedError,
     ConstraintError,
     JointLimitError,
     OptionError,
@@ -44,7 +45,7 @@ from .io.problem import (
 from .io.resources import resolve_urdf
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
-from .paths.joint import JointPath
+from .paths.joint import JointPath, TailJointPath
 from .paths.spatial import BlendedWaypointPath, PosePath
 from .paths.task import ArcPath, LinePath, TaskPath
 from .redundancy.base import reach_annulus
@@ -481,6 +482,11 @@ class Report:
     (:mod:`redundant_toc.stream`): rate_hz, rows, duration_s, time_scale, and per limit the
     ratio and (t_s, joint) where it is largest. ``limits_file`` is the [robot] joint_limits file
     and ``scaling_factors`` what became of its default scaling factors.
+
+    ``start_speed`` and ``end_speed`` are the path speeds sd at the ends (in
+    ``path_parameter_unit`` per second; absent when the motion starts and ends at rest);
+    ``from_s`` the s on the whole path from which the rest was re-timed (``--from-s``), the
+    report's path, times and joint angles being then those of the rest.
     """
 
     name: str
@@ -530,12 +536,16 @@ class Report:
     controller_check: Optional[dict] = None
     limits_file: Optional[str] = None
     scaling_factors: Optional[str] = None
+    start_speed: Optional[float] = None
+    end_speed: Optional[float] = None
+    from_s: Optional[float] = None
 
     #: keys left out of the JSON when they do not apply (None)
     OPTIONAL = ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad",
                 "acceleration_limits", "jerk_limits", "torque_rate_limits",
                 "max_acceleration_ratio", "max_jerk_ratio", "max_torque_rate_ratio",
-                "second_order_bound_s", "limits_file", "scaling_factors")
+                "second_order_bound_s", "limits_file", "scaling_factors", "start_speed",
+                "end_speed", "from_s")
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -608,8 +618,8 @@ def measure(parts: Parts, sample: TrajectorySample):
         err = None
     else:
         err = float(np.linalg.norm(
-            parts.robot.fk_many(sample.q) - parts.task_path.position(sample.s), axis=1
-        ).max())
+            parts.robot.fk_many(sample.q) - parts.task_path.position(_on_path(parts, sample)),
+            axis=1).max())
     return err, sample.max_ratio("torque"), sample.min_active_ratio()
 
 
@@ -620,7 +630,27 @@ def orientation_error(parts: Parts, sample: TrajectorySample) -> Optional[float]
         return None
     from .redundancy.base import max_orientation_error
 
-    return max_orientation_error(parts.robot, parts.task_path, sample.s, sample.q)
+    return max_orientation_error(parts.robot, parts.task_path, _on_path(parts, sample), sample.q)
+
+
+def _on_path(parts: Parts, sample: TrajectorySample) -> np.ndarray:
+    """The samples' s on the whole task path (the rest of a path starts at its offset)."""
+    return sample.s + getattr(parts.joint_path, "offset_m", 0.0)
+
+
+def _rest_of(parts: Parts, s: float, sd: float) -> tuple[Parts, float]:
+    """``parts`` on the rest of the joint path from s, and the start speed sd there.
+
+    Raises:
+        OptionError: s or sd not a finite number, sd < 0.
+        BoundarySpeedError: s not inside the path.
+    """
+    from .retiming import State, _check_on_path, _finite
+    from .timing.bobrow import boundary_speed
+
+    state = State(_finite(s, "s (--from-s)"), boundary_speed(sd, "state's (--from-sd)"))
+    _check_on_path(parts.joint_path, state, "re-time")
+    return replace(parts, joint_path=TailJointPath(parts.joint_path, state.s_m)), state.sd_m_per_s
 
 
 def holding_torque_ratio(parts: Parts, sample: TrajectorySample) -> float:
@@ -638,6 +668,7 @@ def solve(
     grid_points: Optional[int] = None,
     parts: Optional[Parts] = None,
     options: BobrowOptions = BobrowOptions(),
+    from_state: Optional[tuple[float, float]] = None,
 ) -> Solution:
     """Solve a problem end to end and measure the result.
 
@@ -647,6 +678,10 @@ def solve(
         grid_points: grid size (default: the problem's).
         parts: reuse what :func:`build` already made for this problem.
         options: integration tolerances of the phase-plane solver.
+        from_state: (s, sd): time the rest of the path from this state (path position and
+            speed) instead of the whole path from its start speed (a re-timing,
+            :func:`redundant_toc.retime`); the report's path, times and joint angles are then
+            the rest's.
 
     Raises:
         RedundantTocError: the problem is refused or cannot be solved.
@@ -666,6 +701,9 @@ def solve(
         )
     grid_points = int(grid_points)
     parts = parts or build(problem)
+    sd_start, sd_end = problem.path.start_speed, problem.path.end_speed
+    if from_state is not None:
+        parts, sd_start = _rest_of(parts, *from_state)
     robot, path, limits = parts.robot, parts.joint_path, parts.limits
     dynamics = None
     grid_used = grid_points
@@ -676,7 +714,19 @@ def solve(
         compiled_load = time.perf_counter() - t_load
     try:
         result = time_optimal(robot, path, parts.constraints, grid_points, solver, options,
-                              CHECK_RATE_HZ)
+                              CHECK_RATE_HZ, sd_start=sd_start, sd_end=sd_end)
+    except BoundarySpeedError as exc:   # the problem-file layer names the key to change
+        if from_state is not None and exc.end == "start":
+            from .retiming import State, _state_error
+
+            err = _state_error(exc, State(path.offset_m, sd_start), "re-time")
+            raise BoundarySpeedError(f"{err} (--from-s, --from-sd)", s_m=err.s_m, end="state",
+                                     sd_m_per_s=sd_start, limit_m_per_s=err.limit_m_per_s,
+                                     reason=err.reason) from None
+        key = "path.start_speed" if exc.end == "start" else "path.end_speed"
+        raise BoundarySpeedError(f"{exc} ({key})", s_m=exc.s_m, end=exc.end,
+                                 sd_m_per_s=exc.sd_m_per_s, limit_m_per_s=exc.limit_m_per_s,
+                                 reason=exc.reason) from None
     except ConstraintError as exc:
         hint = ' (set [torque_limits] kind = "constant")' if solver == "toppra" else ""
         raise ProblemFileError(f"{problem.source or 'problem'}: {exc}{hint}") from None
@@ -694,9 +744,11 @@ def solve(
     orient_err = orientation_error(parts, sample)
     q_end = path.q_end
     clearance = {}
-    if parts.avoidance is not None:
-        clearance = parts.avoidance.report_fields(trajectory.profile)
+    if parts.avoidance is not None:   # over the whole path; timed only when it is the whole
+        clearance = parts.avoidance.report_fields(
+            trajectory.profile if from_state is None else None)
     rate_fields = _rate_fields(parts, result, sample)
+    offset = getattr(path, "offset_m", 0.0)
     report = Report(
         name=problem.name,
         solver=result.solver,
@@ -704,12 +756,14 @@ def solve(
         torque_limits=limits.describe(),
         duration_s=trajectory.duration_s,
         switches=[
-            {"s_m": sw.s_m, "t_s": sw.t_s, "sd_m_per_s": sw.sd_m_per_s, "kind": sw.kind.value}
-            for sw in profile.switches
+            {"s_m": sw.s_m + offset, "t_s": sw.t_s, "sd_m_per_s": sw.sd_m_per_s,
+             "kind": sw.kind.value}
+            for sw in profile.switches   # s on the whole path (the rest's starts at offset)
         ],
         start_point_m=robot.fk(path.q_start).tolist(),
-        stated_start_m=None if problem.path.start is None else list(problem.path.start),
-        start_offset_m=parts.start_offset_m,
+        stated_start_m=(None if problem.path.start is None or from_state is not None
+                        else list(problem.path.start)),
+        start_offset_m=None if from_state is not None else parts.start_offset_m,
         end_point_m=robot.fk(q_end).tolist(),
         initial_joint_angles_rad=path.q_start.tolist(),
         final_joint_angles_rad=q_end.tolist(),
@@ -719,7 +773,8 @@ def solve(
         task=parts.robot.task if parts.robot.task == "pose" else "".join(
             "xyz"[a] for a in parts.robot.task_axes),
         joint_path_max_task_error_m=(None if parts.task_path is None
-                                     else float(getattr(path, "max_task_error_m", float("nan")))),
+                                     else float(getattr(getattr(path, "parent", path),
+                                                        "max_task_error_m", float("nan")))),
         max_torque_ratio=ratio,
         min_bang_bang_ratio=bang,
         max_velocity_ratio=(sample.max_ratio("joint_velocity")
@@ -739,6 +794,9 @@ def solve(
         check_rate_hz=rate,
         **clearance,
         **rate_fields,
+        start_speed=sd_start if sd_start or sd_end else None,
+        end_speed=sd_end if sd_start or sd_end else None,
+        from_s=None if from_state is None else path.offset_m,
     )
     bad = [k for k, v in report.to_dict().items() if isinstance(v, float) and not np.isfinite(v)]
     if bad:

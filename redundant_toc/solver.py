@@ -28,7 +28,7 @@ from .errors import (
 from .model.robot import RobotModel
 from .paths.joint import JointPath
 from .progress import progress_bar
-from .timing.bobrow import REST_FAILURES, solve_bobrow
+from .timing.bobrow import REST_FAILURES, boundary_speed, solve_bobrow
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions, PhasePlaneSolution, Switch
 from .trajectory import Trajectory, TrajectorySample
@@ -139,6 +139,8 @@ def time_optimal(
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
     third_order_options: Optional["ThirdOrderOptions"] = None,
+    sd_start: float = 0.0,
+    sd_end: float = 0.0,
 ) -> TimeOptimalResult:
     """The time-optimal motion along ``path`` under ``constraints``, checked.
 
@@ -159,15 +161,26 @@ def time_optimal(
         max_refinements: at most this many refinements.
         third_order_options: settings of the third-order solver
             (:class:`~redundant_toc.timing.third_order.ThirdOrderOptions`).
+        sd_start: path speed at the start, in the path parameter's units per second (0: the
+            motion starts at rest).
+        sd_end: path speed at the end (0: it ends at rest).
 
     Raises:
         ConstraintError: a constraint is not one, or none bounds the acceleration.
         OptionError: unknown solver.
         TorqueInfeasibleError: the holding torque alone exceeds a joint's limits inside the path
             (:func:`check_holding`), or the limits cannot start, hold or stop the arm at an end.
+        BoundarySpeedError: a boundary speed above the speed limit at its end, or one the
+            limits cannot reach or slow from within the path.
         RedundantTocError: from the solver (infeasible, singular, ...).
     """
     constraints = _constraint_list(constraints)
+    sd_start, sd_end = boundary_speed(sd_start, "start"), boundary_speed(sd_end, "end")
+    if (sd_start or sd_end) and (solver == "slp" or third_order(constraints)):
+        raise ConstraintError(
+            "boundary speeds with third-order limits (joint jerk, torque rate) are not "
+            "supported yet: a third-order motion starts and ends at rest; drop the jerk and "
+            "torque-rate limits or the start and end speeds")
     if solver == "slp" and not third_order(constraints):
         raise ConstraintError("the slp solver needs a third-order constraint (joint jerk or "
                               "torque-rate limits); without one, use the bobrow solver")
@@ -178,7 +191,7 @@ def time_optimal(
         q = np.atleast_2d(path.derivatives(grid)[0])
         check_holding(robot, constraints, grid, q, np.array([robot.gravity(qi) for qi in q]))
 
-        profile = solve_toppra(robot, path, constraints, int(grid_points))
+        profile = solve_toppra(robot, path, constraints, int(grid_points), sd_start, sd_end)
         trajectory = Trajectory(robot, path, constraints, profile)
         t1 = time.perf_counter()
         check, controller, _, _ = verify(trajectory, check_rate_hz, int(grid_points))
@@ -195,7 +208,7 @@ def time_optimal(
         return solve_jerk_limited(robot, path, constraints, grid_points, options, check_rate_hz,
                                   max_ratio, max_refinements, third_order_options)
     return solve_time_optimal(robot, path, constraints, grid_points, options, check_rate_hz,
-                              max_ratio, max_refinements)
+                              max_ratio, max_refinements, sd_start, sd_end)
 
 
 def solve_time_optimal(
@@ -207,6 +220,8 @@ def solve_time_optimal(
     check_rate_hz: float = 1000.0,
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
+    sd_start: float = 0.0,
+    sd_end: float = 0.0,
 ) -> TimeOptimalResult:
     """Solve with our phase-plane solver, check every constraint at ``check_rate_hz``, refine the
     grid until they hold (see :func:`time_optimal`).
@@ -218,13 +233,15 @@ def solve_time_optimal(
     n = int(grid_points)
     with progress_bar(max_refinements + 1, "time-optimal solve", "pass") as bar:
         return _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio,
-                       max_refinements, bar, int(grid_points))
+                       max_refinements, bar, int(grid_points), (sd_start, sd_end))
 
 
 def solve_profile(robot: RobotModel, path: JointPath, constraints: Sequence[Constraint],
-                  grid_points: int, options: BobrowOptions = BobrowOptions()):
+                  grid_points: int, options: BobrowOptions = BobrowOptions(),
+                  sd_start: float = 0.0, sd_end: float = 0.0):
     """The phase-plane solution on ``grid_points`` points, not resampled or checked between
-    them: the path dynamics, the holding check, our solver.
+    them: the path dynamics, the holding check, our solver (from path speed ``sd_start`` at
+    s = 0 to ``sd_end`` at the end, m/s).
 
     Returns:
         (PathDynamics, PhasePlaneSolution).
@@ -238,7 +255,8 @@ def solve_profile(robot: RobotModel, path: JointPath, constraints: Sequence[Cons
     dyn = compute_path_dynamics(robot, path, path_grid(path, n))
     check_holding(robot, constraints, dyn.s, dyn.q, dyn.c)
     try:
-        profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
+        profile = solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options,
+                               sd_start, sd_end)
     except TorqueInfeasibleError as exc:
         raise _name_joint(exc, robot, path) from None
     if not (np.isfinite(profile.duration_s) and profile.duration_s > 0.0):
@@ -250,14 +268,14 @@ def solve_profile(robot: RobotModel, path: JointPath, constraints: Sequence[Cons
 
 
 def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_refinements,
-            bar, requested) -> TimeOptimalResult:
+            bar, requested, ends=(0.0, 0.0)) -> TimeOptimalResult:
     """The refinement loop of :func:`solve_time_optimal`, one ``bar`` step a pass."""
     solve_time = check_time = 0.0
     worst = ""
     for _ in range(max_refinements + 1):
         bar.set_postfix_str(f"{n} grid points", refresh=False)
         t0 = time.perf_counter()
-        dyn, profile = solve_profile(robot, path, constraints, n, options)
+        dyn, profile = solve_profile(robot, path, constraints, n, options, *ends)
         t1 = time.perf_counter()
         trajectory = Trajectory(robot, path, constraints, profile)
         check, controller, ratio, worst = verify(trajectory, check_rate_hz, n)

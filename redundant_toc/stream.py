@@ -11,7 +11,7 @@ the end of the path, at rest, at t = ceil(t_f / h) h.
 :func:`controller_check` then measures the stream the way a controller does (libfranka checks
 every command it is sent): velocities, accelerations and jerks by backward differences of the
 commanded positions, with the arm held at rest at the first row before the stream and at the
-last after it (so a jump at either end is seen); torques by RNEA at each row with the central
+last after it (so a jump at either end is seen; an end that moves continues at its velocity); torques by RNEA at each row with the central
 differences as velocity and acceleration; torque rates by differences of those torques. Each
 is held against the limits of the problem.
 
@@ -122,9 +122,26 @@ class ControllerCheck:
         return max(self.ratios.values(), default=0.0)
 
 
-def _held(q: np.ndarray) -> np.ndarray:
-    """q with the first and last rows repeated REST_ROWS times (the arm at rest around it)."""
-    return np.vstack([q[:1]] * REST_ROWS + [q] + [q[-1:]] * REST_ROWS)
+def _held(q: np.ndarray, qd_start=None, qd_end=None, h: float = 1.0) -> np.ndarray:
+    """q with REST_ROWS rows before and after it: the arm moving at the boundary velocity
+    (qd_start before the first row, qd_end after the last, rad/s; None: at rest, the rows
+    repeated) with no acceleration, as a neighbouring motion at constant speed would be."""
+    k = np.arange(1, REST_ROWS + 1, dtype=float)[:, None] * h
+    before = q[:1] if qd_start is None else q[:1] - k[::-1] * qd_start
+    after = q[-1:] if qd_end is None else q[-1:] + k * qd_end
+    before = np.broadcast_to(before, (REST_ROWS, q.shape[1]))
+    after = np.broadcast_to(after, (REST_ROWS, q.shape[1]))
+    return np.vstack((before, q, after))
+
+
+def boundary_velocities(stream) -> tuple:
+    """The joint velocities (n,) at the stream's two ends, rad/s, None for an end at rest."""
+    t = np.array([0.0, stream.duration_s])
+    s, sd, _ = stream.profile.sample(t)
+    if not np.any(sd > 0.0):
+        return None, None
+    dq = np.atleast_2d(stream.path.dq(s))
+    return tuple(None if sd[i] == 0.0 else dq[i] * sd[i] for i in range(2))
 
 
 def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
@@ -156,7 +173,7 @@ def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
     s = stream.profile.sample(t)[0]
     q = np.atleast_2d(stream.path.q(s))
     h = 1.0 / rate
-    qh = _held(q)
+    qh = _held(q, *boundary_velocities(stream), h=h)
     v = np.diff(qh, axis=0) / h                    # backward differences, as libfranka
     a = np.diff(qh, 2, axis=0) / h ** 2
     j = np.diff(qh, 3, axis=0) / h ** 3

@@ -33,10 +33,12 @@ RUNS = {
     "third_order_results.py": ["--examples", "panda_line", "--grid-points", "200",
                                "--toppra-grid", "300", "--grids", "100", "--repeats", "1",
                                "--out", "{tmp}"],
+    "retiming_results.py": ["--examples", "example2", "panda_line", "--grid-points", "200",
+                            "--toppra-grid", "300", "--repeats", "3"],
 }
 
 #: scripts that need the robots of example-robot-data (the robots extra)
-NEEDS_ROBOT_DATA = {"panda_results.py", "third_order_results.py"}
+NEEDS_ROBOT_DATA = {"panda_results.py", "third_order_results.py", "retiming_results.py"}
 
 
 #: modules in scripts/ that scripts and tests import, not scripts themselves

@@ -21,7 +21,7 @@ import math
 import os
 import stat
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional, Union
 
@@ -107,6 +107,8 @@ _SCHEMA: dict[str, Any] = {
         "rotation": list,
         "waypoints": list,
         "parameter": list,
+        "start_speed": float,
+        "end_speed": float,
     },
     "initial": {"joint_angles": list},
     "torque_limits": {"kind": str, "limits": list, "coefficient": (float, list)},
@@ -161,6 +163,9 @@ class PathSpec:
         orientation: "fixed" or "slerp" for a pose task, None for a position task.
         rotation: (3,) rotation vector (world axes, rad) from the start orientation to the end
             one (slerp), None otherwise.
+        start_speed, end_speed: path speed sd at the start and the end, in the path
+            parameter's units per second (m/s on a task path, rad/s on a joint-waypoint path);
+            0 (at rest) by default.
         waypoints: (K, n) joint angles, rad, one row per waypoint, K >= 2 (joint_waypoints only).
         parameter: (K,) strictly increasing path parameter at the waypoints, as written in the
             file (the path shifts it to start at 0); None for the cumulative joint-space chord
@@ -181,6 +186,8 @@ class PathSpec:
     blend: str = "circular"
     orientation: Optional[str] = None
     rotation: Optional[tuple[float, ...]] = None
+    start_speed: float = 0.0
+    end_speed: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -429,6 +436,7 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
         if "joint_angles" not in itab:
             raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
         q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
+    path = _boundary_speeds(path, ptab, where)
 
     ltab = _table(data, "torque_limits", where, required=False)
     lkind = _choice(ltab.get("kind", "velocity_dependent"), where, "torque_limits.kind", LIMIT_KINDS)
@@ -747,6 +755,20 @@ def _objectives(raw, where: str, method: str) -> tuple[str, ...]:
 _KEY_OWNER = {"direction": "lines", "length": "lines", "center": "arcs", "angle": "arcs",
               "axis": "arcs", "points": "waypoints paths", "blend_radius": "waypoints paths",
               "blend": "waypoints paths"}
+
+
+def _boundary_speeds(path: PathSpec, ptab: dict, where: str) -> PathSpec:
+    """path.start_speed and path.end_speed (>= 0) on ``path``."""
+    speeds = {}
+    for key in ("start_speed", "end_speed"):
+        if key in ptab:
+            value = _number(ptab[key], where, f"path.{key}")
+            if value < 0.0:
+                raise ProblemFileError(
+                    f"{where}: path.{key} is a path speed sd and must be >= 0 (0: at rest); got "
+                    f"{_show(ptab[key])}")
+            speeds[key] = value
+    return replace(path, **speeds) if speeds else path
 
 
 def _task_path(ptab: dict, where: str, kind: str, dim: int, pose: bool = False) -> PathSpec:

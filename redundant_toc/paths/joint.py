@@ -124,6 +124,55 @@ class JointPath(ABC):
         return self.q(self.length)
 
 
+class TailJointPath(JointPath):
+    """The rest of a joint path from ``offset_m`` on, with s measured from there:
+    q_tail(s) = q(offset_m + s), s in [0, length - offset_m] (what a re-timing or a stop from
+    a state inside the path moves along).
+
+    Args:
+        parent: the whole path.
+        offset_m: where the tail starts on it, in [0, parent.length).
+
+    Raises:
+        PathGeometryError: offset_m outside [0, parent.length).
+    """
+
+    def __init__(self, parent: JointPath, offset_m: float) -> None:
+        offset = float(offset_m)
+        if not (np.isfinite(offset) and 0.0 <= offset < parent.length):
+            raise PathGeometryError(
+                f"the rest of the path must start inside it: s = {offset_m!r} is outside "
+                f"[0, {parent.length:.6g})", s_m=offset if np.isfinite(offset) else None)
+        if isinstance(parent, TailJointPath):   # a tail of a tail: one offset on the whole path
+            parent, offset = parent.parent, parent.offset_m + offset
+        self.parent, self.offset_m = parent, offset
+
+    @property
+    def length(self) -> float:
+        return float(self.parent.length) - self.offset_m
+
+    @property
+    def dof(self) -> int:
+        return self.parent.dof
+
+    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.parent.derivatives(np.asarray(s, dtype=float) + self.offset_m)
+
+    def _inside(self, points) -> tuple[float, ...]:
+        return tuple(p - self.offset_m for p in points if p > self.offset_m)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return self._inside(self.parent.breakpoints)
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        return self._inside(self.parent.kinks)
+
+    def third_derivative(self, s) -> np.ndarray:
+        return self.parent.third_derivative(np.asarray(s, dtype=float) + self.offset_m)
+
+
 def _read_only(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.setflags(write=False)

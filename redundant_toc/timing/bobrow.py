@@ -27,7 +27,13 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import NeedsMultipleSwitchingError, SolverError, TorqueInfeasibleError
+from ..errors import (
+    BoundarySpeedError,
+    NeedsMultipleSwitchingError,
+    OptionError,
+    SolverError,
+    TorqueInfeasibleError,
+)
 from .curves import BridgeCurve, integrate_curve, integrate_slide
 from .events import (
     EV_END,
@@ -139,16 +145,54 @@ def _rest_error(plane: PhasePlane, s: float, what: str, failure: str) -> TorqueI
     )
     return err
 
-def _check_rest_ends(plane: PhasePlane) -> None:
+def _check_rest_ends(plane: PhasePlane, sd_start: float = 0.0, sd_end: float = 0.0) -> None:
+    """Refuse path ends that the limits make impossible: at rest, an end where the arm cannot be
+    held, started or stopped; moving, a speed above the speed limit (MVC or VLC) there."""
     s_f = plane.length
-    for s_check, what in ((0.0, "start"), (s_f, "end")):
-        f, g, z = plane.limits(s_check, 0.0)
-        if z[0] < 0.0 or f[0] > g[0]:
+    at_rest = {}
+    for s_check, what, sd in ((0.0, "start", sd_start), (s_f, "end", sd_end)):
+        if sd > 0.0:
+            _check_moving_end(plane, s_check, what, sd)
+            continue
+        f, g, z = at_rest[what] = plane.limits_at(s_check, 0.0)
+        if z < 0.0 or f > g:
             raise _rest_error(plane, s_check, what, "hold")
-    if plane.limits(0.0, 0.0)[1][0] <= 0.0:
+    if "start" in at_rest and at_rest["start"][1] <= 0.0:
         raise _rest_error(plane, 0.0, "start", "start")
-    if plane.limits(s_f, 0.0)[0][0] >= 0.0:
+    if "end" in at_rest and at_rest["end"][0] >= 0.0:
         raise _rest_error(plane, s_f, "end", "stop")
+
+
+def _check_moving_end(plane: PhasePlane, s: float, what: str, sd: float) -> None:
+    """Refuse a boundary speed ``sd`` at the path end ``s`` above the speed limit there."""
+    vlc = plane.vlc_at(s)[0]
+    if sd <= vlc * (1.0 + 1e-9) and plane.margin_at(s, sd) >= 0.0:
+        return
+    mvc = float(plane.mvc(np.array([s]))[0])
+    limit, name = (vlc, "velocity limits") if vlc < mvc else (mvc, "maximum velocity curve")
+    raise BoundarySpeedError(
+        f"the {what} speed {sd:.6g} m/s lies above the {name} at the path {what} "
+        f"(s = {s:.4f} m: at most {limit:.6g} m/s), so no admissible motion passes there "
+        f"at that speed; lower it to at most {limit:.6g} m/s",
+        s_m=s, sd_m_per_s=sd, limit_m_per_s=limit, end=what, reason="above_limit",
+    )
+
+
+def boundary_speed(sd, what: str) -> float:
+    """``sd`` as a path speed (m/s) at the path ``what`` ("start", "end").
+
+    Raises:
+        OptionError: not a finite number >= 0.
+    """
+    try:
+        value = float(sd)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if isinstance(sd, bool) or not (np.isfinite(value) and value >= 0.0):
+        raise OptionError(f"the {what} speed must be a finite number >= 0 (the path speed sd "
+                          f"at the path {what}, m/s); got {sd!r}")
+    return value
+
 
 def _accelerate(plane, s0: float, sd0: float, options):
     """Acceleration curve from (s0, sd0) to s_f, the MVC, the VLC or a stall.
@@ -296,7 +340,8 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
     """Deceleration curve integrated backward from (s0, sd0) until it crosses ``profile``.
 
     Returns:
-        (curve, s_cross) or (curve, None) when it met the MVC or s = 0 first.
+        (curve, s_cross); s_cross None when it met the MVC or s = 0 first, ``_BELOW_START``
+        when it reached s = 0 below a moving start's speed.
     """
 
     def reach_start(tau, y):
@@ -309,40 +354,84 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
     run = integrate_curve(plane, [s0, sd0], -1, "min", events, options)
     if run.hits[2] is not None:
         return run.curve, run.hits[2][1][0]
+    if run.hits[0] is not None and profile.pieces and profile.sd_at(0.0) > 0.0:
+        # back at the start, below a moving start: braking from sd_start cannot reach this curve
+        return run.curve, _BELOW_START
     return run.curve, None
 
-def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) -> PhasePlaneSolution:
+
+#: :func:`_decelerate` reached s = 0 below the start speed
+_BELOW_START = -1.0
+
+#: a moving start within this relative distance below the braking curve into the end lies on it
+START_RTOL = 1e-6
+
+def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
+                 sd_start: float = 0.0, sd_end: float = 0.0) -> PhasePlaneSolution:
     """Time-optimal profile along a path, with as many switches as it needs.
 
     Args:
         plane: phase plane of the path (grid from 0 to s_f).
         options: integration tolerances.
+        sd_start: path speed at s = 0, m/s (0: the motion starts at rest).
+        sd_end: path speed at s_f, m/s (0: it ends at rest).
 
     Returns:
-        The profile, its duration and its switches.
+        The profile, its duration and its switches; it starts at (0, sd_start) and ends at
+        (s_f, sd_end).
 
     Raises:
+        OptionError: a boundary speed is not a finite number >= 0.
+        BoundarySpeedError: a boundary speed lies above the speed limit at its end, or the arm
+            cannot slow from sd_start to sd_end within the path.
         TorqueInfeasibleError: the limits cannot start the motion from rest at s = 0, stop it at
-            s_f, or hold the arm at rest there.
+            s_f, or hold the arm at rest at an end that is at rest.
         SolverError: a curve stalls inside the path, or no switch point lets the profile continue
             past a point where it meets the MVC.
     """
-    _check_rest_ends(plane)
+    sd_start, sd_end = boundary_speed(sd_start, "start"), boundary_speed(sd_end, "end")
+    _check_rest_ends(plane, sd_start, sd_end)
     s_f = plane.length
     tried: list[tuple[str, object]] = []
     profile = _Profile()
-    done = _advance(plane, 0.0, 0.0, None, profile, tried, "acceleration from rest", options)
+    on_vlc = sd_start > 0.0 and sd_start >= plane.vlc_at(0.0)[0] * (1.0 - 1e-9)
+    label = "acceleration from rest" if sd_start == 0.0 else (
+        f"acceleration from sd = {sd_start:.4g} m/s")
+    done = _advance(plane, 0.0, sd_start, None, profile, tried, label, options,
+                    slide_first=on_vlc)
     candidates: list[SwitchPoint] | None = None
+    end_label = "deceleration to rest" if sd_end == 0.0 else (
+        f"deceleration to sd = {sd_end:.4g} m/s")
     while True:
-        # can the deceleration curve from rest at s_f close the profile built so far?
-        backward, s_cross = _decelerate(plane, s_f, 0.0, profile, options)
+        # can the deceleration curve into the end state close the profile built so far?
+        backward, s_cross = _decelerate(plane, s_f, sd_end, profile, options)
+        if s_cross == _BELOW_START:
+            if float(backward.sd_at(0.0)[0]) < sd_start * (1.0 - START_RTOL):
+                raise _cannot_slow(plane, sd_start, sd_end, backward)
+            # the start lies on the braking curve into the end (to the integration's accuracy):
+            # the whole profile is that curve
+            profile.pieces = []
+            tried.append((end_label, backward))
+            profile.pieces.append(_Piece(backward, 0.0, s_f, None))
+            return _assemble(plane, profile, tried)
         if s_cross is not None:
-            tried.append(("deceleration to rest", backward))
+            tried.append((end_label, backward))
             break
+        if done and sd_end > 0.0 and profile.sd_at(s_f) < sd_end:
+            reach = profile.sd_at(s_f)
+            raise BoundarySpeedError(
+                f"the end speed {sd_end:.6g} m/s cannot be reached within the path "
+                f"({s_f:.4f} m long): accelerating as hard as the limits allow from the start "
+                f"speed {sd_start:.6g} m/s, the arm reaches only {reach:.6g} m/s at its end; "
+                f"lower the end speed, raise the start speed or lengthen the path",
+                s_m=s_f, end="end", sd_m_per_s=sd_end, limit_m_per_s=reach,
+                reason="cannot_reach",
+            )
         if done:
             raise SolverError(
-                f"the deceleration curve from rest at s_f = {s_f:.4f} m never crossed the "
-                f"acceleration profile (it stopped at s = {backward.s_range[0]:.4f} m)"
+                f"the deceleration curve from (s_f = {s_f:.4f} m, sd = {sd_end:.4g} m/s) never "
+                f"crossed the acceleration profile (it stopped at s = "
+                f"{backward.s_range[0]:.4f} m)"
             )
         s_hit = profile.reach
         if candidates is None:
@@ -351,12 +440,24 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
         # singular point's, or the break interval of a jump in the rows)
         ahead = [p for p in candidates if p.s_left_m > s_hit + 1e-9 * s_f
                  or p.s_left_m < p.s_right_m and p.s_left_m <= s_hit < p.s_right_m]
+        below_start = False
         for point in ahead:
             dec, s_dec = _decelerate(plane, point.s_left_m, point.sd_start_m_per_s, profile, options)
+            if s_dec == _BELOW_START:
+                below_start = True
+                continue
             if s_dec is not None:
                 break
         else:
             sd_hit = profile.sd_at(s_hit)
+            if below_start:
+                raise BoundarySpeedError(
+                    f"from the start speed {sd_start:.6g} m/s the profile meets the maximum "
+                    f"velocity curve at s = {s_hit:.4f} m (sd = {sd_hit:.4f} m/s), and no "
+                    f"braking curve from a switch point beyond it stays above the start: the "
+                    f"arm cannot slow down in time; lower the start speed",
+                    s_m=s_hit, end="start", sd_m_per_s=sd_start, reason="cannot_slow",
+                )
             raise NeedsMultipleSwitchingError(
                 f"the profile meets the maximum velocity curve at s = {s_hit:.4f} m, "
                 f"sd = {sd_hit:.4f} m/s, and no switch point beyond it lets it continue "
@@ -381,6 +482,20 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions()) ->
     profile.cut(s_cross)
     profile.pieces.append(_Piece(backward, s_cross, s_f, SwitchKind.CROSSING))
     return _assemble(plane, profile, tried)
+
+
+def _cannot_slow(plane: PhasePlane, sd_start: float, sd_end: float, braking) -> BoundarySpeedError:
+    """The error for a start speed the arm cannot brake from to ``sd_end`` within the path."""
+    sd_max = float(braking.sd_at(0.0)[0])
+    target = "rest" if sd_end == 0.0 else f"{sd_end:.6g} m/s"
+    return BoundarySpeedError(
+        f"from the start speed {sd_start:.6g} m/s the arm cannot slow to {target} within the "
+        f"path ({plane.length:.4f} m long): braking as hard as the limits allow all the way, it "
+        f"would have to start at most at {sd_max:.6g} m/s; lower the start speed, raise the end "
+        f"speed or lengthen the path",
+        s_m=0.0, end="start", sd_m_per_s=sd_start, limit_m_per_s=sd_max, reason="cannot_slow",
+    )
+
 
 def _assemble(plane: PhasePlane, profile: _Profile, tried) -> PhasePlaneSolution:
     segments, switches = [], []

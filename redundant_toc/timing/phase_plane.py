@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from dataclasses import replace
 
 import numpy as np
 
@@ -155,6 +156,40 @@ class PhasePlane:
         rows = [_checked_rows(c, dyn, ConstraintRows) for c in second]
         vrows = [_checked_rows(c, dyn, VelocityRows) for c in first]
         return cls(stack_rows(rows), stack_velocity_rows(vrows), getattr(dyn, "breaks", ()))
+
+    def restricted(self, s0: float) -> "PhasePlane":
+        """The plane of the rest of the path, [s0, s_f], with s measured from s0: the same rows,
+        exactly (the grid interval holding s0 is re-expanded about it), so that a profile from
+        a state at s0 needs no new path dynamics.
+
+        Raises:
+            ValueError: s0 not inside [0, s_f).
+        """
+        s0 = float(s0)
+        if not 0.0 <= s0 < self.length:
+            raise ValueError(f"s0 = {s0!r} is not inside the path [0, {self.length!r})")
+        if s0 == 0.0:
+            return self
+        k = min(bisect_right(self._knots, s0) - 1, len(self._knots) - 2)
+        x = np.concatenate(([0.0], self.s_grid[k + 1:] - s0))
+        new = object.__new__(PhasePlane)
+        new.__dict__.update(self.__dict__)
+        new.s_grid, new.length, new._knots = x, float(x[-1]), x.tolist()
+        new.breaks = tuple(b - k for b in self.breaks if b >= k)
+        new._spline = _shifted(self._spline, k, s0, x)
+        new._coef = np.ascontiguousarray(new._spline.c.transpose(1, 0, 2))
+        if self.velocity is not None:
+            new._vspline = _shifted(self._vspline, k, s0, x)
+            new._vcoef = np.ascontiguousarray(new._vspline.c.transpose(1, 0, 2))
+        if not self.affine:
+            fn = self.rows.bounds_fn
+            new.rows = replace(self.rows, s=x,
+                               bounds_fn=lambda s, sd: fn(np.asarray(s) + s0, sd))
+        new.offset = getattr(self, "offset", 0.0) + s0
+        return new
+
+    #: where this plane's s = 0 lies on the path it was restricted from (:meth:`restricted`), m
+    offset = 0.0
 
     # ------------------------------------------------------------------ velocity-limit curve
     @property
@@ -378,6 +413,18 @@ class PhasePlane:
             hi_v[idx] = np.where(good, hi_v[idx], mid)
         out[idx] = lo_v[idx]
         return out
+
+
+def _shifted(spline: PiecewisePolynomial, k: int, s0: float, x: np.ndarray) -> PiecewisePolynomial:
+    """``spline`` from interval k on, its polynomials about s0 (inside interval k) and the next
+    knots, over the breakpoints ``x`` (measured from s0)."""
+    c = spline.c[:, k:].copy()           # (4, N-1-k, P), highest power first
+    d = s0 - spline.x[k]
+    c3, c2, c1, c0 = spline.c[:, k]      # p = c3 u^3 + c2 u^2 + c1 u + c0, u = s - x_k
+    c[1, 0] = c2 + 3.0 * c3 * d
+    c[2, 0] = c1 + (2.0 * c2 + 3.0 * c3 * d) * d
+    c[3, 0] = c0 + (c1 + (c2 + c3 * d) * d) * d
+    return PiecewisePolynomial(c, x)
 
 
 def _first_positive_root(P2, P1, P0) -> np.ndarray:

@@ -97,6 +97,8 @@ def solve_toppra(
     path: JointPath,
     constraints: Union[Constraint, Sequence[Constraint]],
     grid_points: int,
+    sd_start: float = 0.0,
+    sd_end: float = 0.0,
 ) -> ToppraResult:
     """Solve the time-optimal parameterization of ``path`` with toppra.
 
@@ -111,6 +113,7 @@ def solve_toppra(
         path: the joint path.
         constraints: the constraints (or one); all must be linear in x = sd^2.
         grid_points: number of grid points (uniform in s), at least 2.
+        sd_start, sd_end: path speeds at the ends, m/s (toppra's ``sd_start``, ``sd_end``).
 
     Raises:
         ConstraintError: a constraint toppra cannot take (velocity-dependent torque limits, a
@@ -130,7 +133,7 @@ def solve_toppra(
     algo = toppra.algorithm.TOPPRA(
         tp_constraints, tp_path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
     )
-    sdd_vec, sd_vec, _ = algo.compute_parameterization(0.0, 0.0)
+    sdd_vec, sd_vec, _ = algo.compute_parameterization(float(sd_start), float(sd_end))
     elapsed = time.perf_counter() - start
     if sd_vec is None or not np.all(np.isfinite(sd_vec)):
         raise SolverError(

@@ -1,0 +1,340 @@
+"""Motions that start and end moving, re-timing from a state, and the fastest stop on the path.
+
+References: toppra with ``sd_start``/``sd_end`` on the same joint path; the optimal profile
+itself (a re-timing from one of its states is the rest of it); the closed form of braking at a
+constant deceleration; the 1 kHz stream, recomputed here from its positions.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import redundant_toc as rt
+from redundant_toc.constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
+from redundant_toc.constraints.torque import ConstantTorqueLimits
+from redundant_toc.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INFEASIBLE,
+    BoundarySpeedError,
+    ConstraintError,
+    OptionError,
+    ProblemFileError,
+)
+from redundant_toc.cli import main
+from redundant_toc.paths.joint import TailJointPath, WaypointJointPath
+from redundant_toc.pipeline import build
+from redundant_toc.retiming import retime, state_at, stop_along_path
+from redundant_toc.stream import on_period, stream_times
+
+from marks import robot_data
+
+GRID = 1000
+
+
+@pytest.fixture(scope="module")
+def example2_constant(robot, reference_paths):
+    """Example 2's joint path under constant torque limits (toppra takes them)."""
+    return robot, reference_paths["example2"], (ConstantTorqueLimits([50.0, 30.0, 10.0]),)
+
+
+@pytest.fixture(scope="module")
+def panda_line():
+    parts = build(rt.load_problem("panda_line"))
+    return parts.robot, parts.joint_path, parts.constraints
+
+
+@pytest.fixture(scope="module")
+def example1():
+    parts = build(rt.load_problem("example1"))
+    result = rt.time_optimal(parts.robot, parts.joint_path, parts.constraints, 200)
+    return parts, result
+
+
+def _speeds(result):
+    return result.profile.sample(np.array([0.0, result.duration_s]))[1]
+
+
+# ------------------------------------------------------------------ boundary speeds
+
+@pytest.mark.parametrize("sd_start, sd_end", [(0.3, 0.0), (0.0, 0.3), (0.5, 0.5), (0.9, 0.1)])
+def test_boundary_speeds_agree_with_toppra_on_the_reference_arm(example2_constant, sd_start,
+                                                               sd_end):
+    robot, path, cons = example2_constant
+    ours = rt.time_optimal(robot, path, cons, GRID, sd_start=sd_start, sd_end=sd_end)
+    theirs = rt.time_optimal(robot, path, cons, 4000, solver="toppra", sd_start=sd_start,
+                             sd_end=sd_end)
+    assert abs(ours.duration_s / theirs.duration_s - 1.0) < 1e-3
+    np.testing.assert_allclose(_speeds(ours), [sd_start, sd_end], atol=1e-9)
+    rest = rt.time_optimal(robot, path, cons, GRID)
+    assert ours.duration_s < rest.duration_s   # a moving end saves time
+    assert ours.max_ratio <= 1.001 and ours.controller.max_ratio() <= 1.001
+
+
+@robot_data
+@pytest.mark.parametrize("sd_start, sd_end", [(0.5, 0.0), (0.0, 1.0), (1.2, 0.8)])
+def test_boundary_speeds_agree_with_toppra_on_the_panda(panda_line, sd_start, sd_end):
+    robot, path, cons = panda_line
+    ours = rt.time_optimal(robot, path, cons, GRID, sd_start=sd_start, sd_end=sd_end)
+    theirs = rt.time_optimal(robot, path, cons, 4000, solver="toppra", sd_start=sd_start,
+                             sd_end=sd_end)
+    assert abs(ours.duration_s / theirs.duration_s - 1.0) < 1e-3
+    np.testing.assert_allclose(_speeds(ours), [sd_start, sd_end], atol=1e-9)
+
+
+def test_the_controller_sees_a_moving_start_continue(example2_constant):
+    """The stream's differences at a moving start: the arm was moving at the start velocity."""
+    robot, path, cons = example2_constant
+    result = rt.time_optimal(robot, path, cons, GRID, sd_start=0.8)
+    stream = on_period(result.trajectory, 1000.0)
+    t = stream_times(result.duration_s, 1000.0)
+    t[-1] = stream.duration_s
+    q = path.q(stream.profile.sample(t)[0])
+    qd0 = path.dq(0.0) * 0.8 / (stream.duration_s / result.duration_s)
+    v_first = (q[1] - q[0]) * 1000.0   # the first backward difference inside the stream
+    np.testing.assert_allclose(v_first, qd0, rtol=0.0, atol=0.02 * np.abs(qd0).max())
+    assert result.controller.ratios["torque"] <= 1.001
+
+
+def test_speeds_above_the_limit_are_refused(example2_constant):
+    robot, path, cons = example2_constant
+    with pytest.raises(BoundarySpeedError, match="start speed 50 m/s lies above") as exc:
+        rt.time_optimal(robot, path, cons, 200, sd_start=50.0)
+    assert exc.value.end == "start" and exc.value.reason == "above_limit"
+    assert 0.0 < exc.value.limit_m_per_s < 50.0 and exc.value.s_m == 0.0
+    with pytest.raises(BoundarySpeedError, match="end speed 50 m/s lies above"):
+        rt.time_optimal(robot, path, cons, 200, sd_end=50.0)
+
+
+def test_an_end_speed_out_of_reach_and_a_start_too_fast_to_brake_are_refused(robot):
+    """A short joint path under small acceleration limits: 1 rad/s cannot be reached in 0.01
+    rad from rest, nor braked from to rest."""
+    path = WaypointJointPath([[0.0, 0.5, 0.5], [0.01, 0.5, 0.5]])
+    cons = (JointAccelerationLimits([1.0, 1.0, 1.0]),)
+    with pytest.raises(BoundarySpeedError, match="cannot be reached") as exc:
+        rt.time_optimal(robot, path, cons, 200, sd_end=1.0)
+    assert exc.value.reason == "cannot_reach"
+    np.testing.assert_allclose(exc.value.limit_m_per_s, np.sqrt(2 * 1.0 * 0.01), rtol=1e-6)
+    with pytest.raises(BoundarySpeedError, match="cannot slow to rest") as exc:
+        rt.time_optimal(robot, path, cons, 200, sd_start=1.0)
+    assert exc.value.reason == "cannot_slow"
+    np.testing.assert_allclose(exc.value.limit_m_per_s, np.sqrt(2 * 1.0 * 0.01), rtol=1e-6)
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf"), "fast", True])
+def test_boundary_speeds_that_are_not_speeds_are_refused(example2_constant, bad):
+    robot, path, cons = example2_constant
+    with pytest.raises(OptionError, match="start speed must be a finite number >= 0"):
+        rt.time_optimal(robot, path, cons, 200, sd_start=bad)
+
+
+def test_boundary_speeds_under_third_order_limits_are_refused(example2_constant):
+    robot, path, cons = example2_constant
+    jerk = rt.JointJerkLimits([100.0, 100.0, 100.0])
+    with pytest.raises(ConstraintError, match="third-order .* not supported yet"):
+        rt.time_optimal(robot, path, (*cons, jerk), 200, sd_start=0.2)
+
+
+def test_problem_file_speeds(tmp_path):
+    text = (rt.load_problem("example2").source.read_text()
+            .replace("[path]", "[path]\nstart_speed = 0.4\nend_speed = 0.2"))
+    problem_file = tmp_path / "moving.toml"
+    problem_file.write_text(text)
+    problem = rt.load_problem(problem_file)
+    assert (problem.path.start_speed, problem.path.end_speed) == (0.4, 0.2)
+    solution = rt.solve(problem, grid_points=300)
+    np.testing.assert_allclose(_speeds(solution.result), [0.4, 0.2], atol=1e-9)
+    report = solution.report.to_dict()
+    assert (report["start_speed"], report["end_speed"]) == (0.4, 0.2)
+    for value, match in (("-1.0", "is a path speed sd and must be >= 0"),
+                         ('"fast"', "must be a number")):
+        problem_file.write_text(text.replace("start_speed = 0.4", f"start_speed = {value}"))
+        with pytest.raises(ProblemFileError, match=f"path.start_speed {match}"):
+            rt.load_problem(problem_file)
+    problem_file.write_text(text.replace("start_speed = 0.4", "start_speed = 40.0"))
+    assert main(["solve", str(problem_file), "--grid-points", "200"]) == EXIT_INFEASIBLE
+
+
+def test_the_cli_refuses_a_speed_above_the_limit_in_one_line(tmp_path):
+    text = rt.load_problem("example2").source.read_text().replace(
+        "[path]", "[path]\nstart_speed = 40.0")
+    problem_file = tmp_path / "too_fast.toml"
+    problem_file.write_text(text)
+    run = subprocess.run([sys.executable, "-m", "redundant_toc.cli", "solve", str(problem_file),
+                          "--grid-points", "200"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == EXIT_INFEASIBLE
+    assert run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
+    assert "start speed 40 m/s lies above" in run.stderr and "(path.start_speed)" in run.stderr
+
+
+# ------------------------------------------------------------------ re-timing
+
+@pytest.mark.parametrize("fraction", [0.05, 0.3, 0.5, 0.75, 0.97])
+def test_retiming_from_a_state_of_the_optimal_profile_is_its_rest(example1, fraction):
+    parts, result = example1
+    t = fraction * result.duration_s
+    again = retime(result, t=t)
+    assert abs(again.duration_s - (result.duration_s - t)) < 1e-6
+    state = state_at(result, t)
+    s0, sd0, _ = again.profile.sample(np.array([0.0]))
+    assert abs(s0[0]) < 1e-12 and abs(sd0[0] - state.sd_m_per_s) < 1e-9
+    # the rest of the motion is the same motion: joint angles at the same remaining times
+    tau = np.linspace(0.0, again.duration_s, 7)
+    np.testing.assert_allclose(again.trajectory.sample(tau).q,
+                               result.trajectory.sample(t + tau).q, atol=1e-6)
+    assert isinstance(again.trajectory.path, TailJointPath)
+    assert again.trajectory.path.offset_m == pytest.approx(state.s_m)
+    assert again.max_ratio <= 1.001
+
+
+@robot_data
+def test_retiming_on_the_panda_and_afresh_from_the_path(panda_line):
+    robot, path, cons = panda_line
+    result = rt.time_optimal(robot, path, cons, 200)
+    for fraction in (0.2, 0.5, 0.8):
+        t = fraction * result.duration_s
+        assert abs(retime(result, t=t).duration_s - (result.duration_s - t)) < 1e-6
+        assert abs(retime(result, t=t, check=False).duration_s
+                   - (result.duration_s - t)) < 1e-6
+    state = state_at(result, 0.5 * result.duration_s)
+    fresh = retime(robot, path, cons, s=state.s_m, sd=state.sd_m_per_s, grid_points=1000)
+    assert abs(fresh.duration_s - 0.5 * result.duration_s) < 2e-4 * result.duration_s
+    # a slower state (after a speed override) takes longer than the plan's rest
+    slow = retime(result, s=state.s_m, sd=0.5 * state.sd_m_per_s)
+    assert slow.duration_s > 0.5 * result.duration_s
+    assert slow.max_ratio <= 1.001 and slow.controller.max_ratio() <= 1.001
+
+
+def test_retiming_refusals(example1):
+    parts, result = example1
+    with pytest.raises(OptionError, match=r"must lie in the motion"):
+        retime(result, t=result.duration_s + 1.0)
+    with pytest.raises(OptionError, match="give t"):
+        retime(result)
+    with pytest.raises(OptionError, match="not both"):
+        retime(result, t=0.1, s=0.1, sd=0.1)
+    with pytest.raises(BoundarySpeedError, match="lies above the speed limit") as exc:
+        retime(result, s=0.2, sd=30.0)
+    assert exc.value.end == "state" and exc.value.s_m == pytest.approx(0.2)
+    with pytest.raises(BoundarySpeedError, match="must lie on the path"):
+        retime(result, s=0.6, sd=0.1)
+    with pytest.raises(OptionError, match="give the joint path"):
+        retime(parts.robot, s=0.1, sd=0.1)
+
+
+def test_the_cli_retimes_from_a_state(tmp_path, capsys):
+    out = tmp_path / "rest.json"
+    assert main(["solve", "example1", "--grid-points", "200", "--from-s", "0.2", "--from-sd",
+                 "0.3", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["from_s"] == pytest.approx(0.2) and data["start_speed"] == pytest.approx(0.3)
+    assert data["max_path_error_m"] < 1e-6 and data["max_torque_ratio"] <= 1.001
+    assert all(sw["s_m"] > 0.2 for sw in data["switches"])
+    assert "re-timed from     s = 0.200000 m" in capsys.readouterr().out
+    assert main(["solve", "example1", "--from-s", "0.2"]) == EXIT_BAD_INPUT
+    assert "go together" in capsys.readouterr().err
+    assert main(["solve", "example1", "--from-s", "0.2", "--from-sd", "30"]) == EXIT_INFEASIBLE
+    assert "cannot re-time from the state s = 0.2 m" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ stops
+
+@pytest.mark.parametrize("fraction", [0.1, 0.4, 0.6, 0.9])
+def test_the_stop_meets_the_plan_and_keeps_every_limit(example1, fraction):
+    parts, result = example1
+    t = fraction * result.duration_s
+    stop = stop_along_path(result, t=t)
+    planned = result.profile.sample(np.array([t]))
+    start = stop.profile.sample(np.array([0.0]))
+    assert abs(start[0][0] - planned[0][0]) < 1e-12 and abs(start[1][0] - planned[1][0]) < 1e-9
+    end = stop.profile.sample(np.array([stop.stop_time_s]))
+    assert end[1][0] < 1e-9 and end[0][0] == pytest.approx(stop.s_stop_m)
+    assert stop.max_ratio <= 1.001
+    # the stop never takes longer, nor goes farther, than the plan's own rest of the motion
+    assert stop.stop_time_s <= result.duration_s - t + 1e-9
+    assert stop.s_stop_m <= parts.joint_path.length + 1e-12
+    # the braking profile is the fastest: at every s it is at or below the planned speed (on
+    # the plan's own deceleration they are one curve: equal to the sampling's accuracy)
+    s = np.linspace(stop.state.s_m, stop.s_stop_m, 50)[1:-1]
+    tb = np.linspace(0.0, stop.stop_time_s, 4000)
+    sb, sdb, _ = stop.profile.sample(tb)
+    tp = np.linspace(0.0, result.duration_s, 20000)
+    sp, sdp, _ = result.profile.sample(tp)
+    assert np.all(np.interp(s, sb, sdb) <= np.interp(s, sp, sdp) + 1e-5 * sdp.max())
+
+
+def test_the_stop_of_a_single_joint_is_the_closed_form(robot):
+    """One joint moving on a straight joint path under an acceleration limit a: from sd0 the
+    stop takes sd0 / a and covers sd0^2 / (2 a)."""
+    path = WaypointJointPath([[0.0, 0.5, 0.5], [1.0, 0.5, 0.5]])
+    a, v = 2.0, 1.0
+    cons = (JointAccelerationLimits([a, 10.0, 10.0]), JointVelocityLimits([v, 5.0, 5.0]))
+    result = rt.time_optimal(robot, path, cons, 500)
+    np.testing.assert_allclose(result.duration_s, 1.0 / v + v / a, rtol=1e-6)   # trapezoid
+    for t in (0.3, 0.9):
+        stop = stop_along_path(result, t=t)
+        sd0 = stop.state.sd_m_per_s
+        np.testing.assert_allclose(stop.stop_time_s, sd0 / a, rtol=1e-7)
+        np.testing.assert_allclose(stop.stop_distance_m, sd0 ** 2 / (2 * a), rtol=1e-7)
+        assert stop.controller.ratios["joint_acceleration"] <= 1.001
+    direct = stop_along_path(robot, path, cons, s=0.2, sd=1.0, grid_points=200)
+    np.testing.assert_allclose(direct.stop_time_s, 0.5, rtol=1e-7)
+
+
+def test_a_stop_beyond_the_path_or_after_the_motion_is_refused(robot, example1):
+    path = WaypointJointPath([[0.0, 0.5, 0.5], [0.1, 0.5, 0.5]])
+    cons = (JointAccelerationLimits([1.0, 1.0, 1.0]),)
+    with pytest.raises(BoundarySpeedError, match="reaches the path's end") as exc:
+        stop_along_path(robot, path, cons, s=0.05, sd=1.0, grid_points=100)
+    assert exc.value.reason == "cannot_slow"
+    _, result = example1
+    with pytest.raises(OptionError, match="must lie in the motion"):
+        stop_along_path(result, t=2 * result.duration_s)
+    at_rest = stop_along_path(result, t=0.0)
+    assert at_rest.stop_time_s == 0.0 and at_rest.stop_distance_m == 0.0
+
+
+def test_the_stop_command(tmp_path, capsys):
+    out, fig = tmp_path / "stop.json", tmp_path / "stop.png"
+    assert main(["stop", "example1", "--at", "0.4", "--grid-points", "200", "--json", str(out),
+                 "--plot", str(fig)]) == 0
+    text = capsys.readouterr().out
+    assert "stopping time" in text and "stopping distance" in text
+    data = json.loads(out.read_text())
+    assert data["t_s"] == 0.4 and 0.0 < data["stop_time_s"] and data["max_ratio"] <= 1.001
+    assert data["s_stop"] == pytest.approx(data["s"] + data["stop_distance"])
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["stop", "example1", "--at", "9"]) == EXIT_BAD_INPUT
+    assert "outside the planned motion" in capsys.readouterr().err
+    assert main(["stop", "example1", "--at", "0.4", "--plot", str(tmp_path / "x.txt")]) == \
+        EXIT_BAD_INPUT
+
+
+# ------------------------------------------------------------------ the pieces
+
+def test_a_restricted_plane_is_the_same_plane(example1):
+    _, result = example1
+    plane = result.profile.plane
+    s0 = 0.123456
+    rest = plane.restricted(s0)
+    s = np.linspace(0.0, rest.length, 97)
+    for got, want in zip(rest.coefficients(s), plane.coefficients(s + s0)):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(rest.mvc(s), plane.mvc(s + s0), rtol=1e-10)
+    assert rest.length == pytest.approx(plane.length - s0) and rest.offset == s0
+    assert rest.restricted(0.1).offset == pytest.approx(s0 + 0.1)
+
+
+def test_a_tail_path_is_the_path_shifted(reference_paths):
+    path = reference_paths["example1"]
+    tail = TailJointPath(path, 0.2)
+    s = np.linspace(0.0, tail.length, 11)
+    for got, want in zip(tail.derivatives(s), path.derivatives(s + 0.2)):
+        np.testing.assert_array_equal(got, want)
+    assert TailJointPath(tail, 0.1).offset_m == pytest.approx(0.3)
+    with pytest.raises(rt.PathGeometryError, match="outside"):
+        TailJointPath(path, path.length)
