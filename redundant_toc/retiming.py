@@ -27,7 +27,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 
 from .constraints.base import Constraint, third_order
-from .errors import BoundarySpeedError, ConstraintError, OptionError, SolverError
+from .errors import BoundarySpeedError, ConstraintError, OptionError
 from .model.robot import RobotModel
 from .paths.joint import JointPath, TailJointPath
 from .solver import TimeOptimalResult, _constraint_list, time_optimal, verify

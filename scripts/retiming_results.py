@@ -18,7 +18,6 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 
 import redundant_toc as rt
 from redundant_toc.constraints.torque import ConstantTorqueLimits
@@ -80,8 +79,8 @@ def speeds_table(examples, grid: int, toppra_grid: int) -> None:
 
 
 def speed_table(examples, grid: int, repeats: int) -> None:
-    print(f"\n| example | grid | t_f (s) | rest from t_f/2 (s) | − (t_f − t) | re-time, no check "
-          f"(ms) | re-time, checked (ms) | stop (ms) | stop time (s) | stop distance |")
+    print("\n| example | grid | t_f (s) | rest from t_f/2 (s) | − (t_f − t) | re-time, no check "
+          "(ms) | re-time, checked (ms) | stop (ms) | stop time (s) | stop distance |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in examples:
         parts = build(rt.load_problem(name))

@@ -338,3 +338,24 @@ def test_a_tail_path_is_the_path_shifted(reference_paths):
     assert TailJointPath(tail, 0.1).offset_m == pytest.approx(0.3)
     with pytest.raises(rt.PathGeometryError, match="outside"):
         TailJointPath(path, path.length)
+
+
+def test_the_readme_block_runs(tmp_path):
+    from readme_blocks import run_block
+
+    out = run_block(4, tmp_path, timeout=300)
+    assert "moving ends" in out and "stop from t = 0.4 s" in out
+
+
+def test_the_stop_mirrors_the_start_where_the_base_joint_binds(robot, reference_paths):
+    """A closed form on the reference arm: without gravity the base joint's coordinate is
+    cyclic, so its torque is the rate of its generalized momentum p1 (tau1 = dp1/dt). Where
+    |tau1| <= T1 binds both while accelerating from rest and while braking, p1 grows by T1 per
+    second and falls by T1 per second: the fastest stop from the state at t takes t again."""
+    path = reference_paths["example1"]
+    plan = rt.time_optimal(robot, path, [ConstantTorqueLimits([50.0, 30.0, 10.0])], 200)
+    for t in (0.2, 0.3, 0.4, 0.5):
+        stop = stop_along_path(plan, t=t)
+        assert abs(stop.stop_time_s - t) < 1e-8
+        binding = np.abs(stop.check.tau[:, 0]) / 50.0
+        assert binding.min() > 0.999   # joint 1 at its limit all the way
