@@ -215,6 +215,15 @@ def format_report(report) -> str:
         lines.append(f"  boundary speeds   start {report.start_speed:.6g} {unit}/s, end "
                      f"{report.end_speed:.6g} {unit}/s")
     lines.append(f"  duration          {report.duration_s:.6f} s")
+    if report.segments is not None:
+        how = "stopping at each joint" if report.stop_between else "no stop at the joints"
+        lines.append(f"  segments          {len(report.segments)} ({how}):")
+        unit = report.path_parameter_unit
+        for row in report.segments:
+            lines.append(
+                f"    {row['segment']:>2} {row['kind']:<9} s = {row['s_start_m']:.4f} .. "
+                f"{row['s_end_m']:.4f} {unit}, t = {row['t_start_s']:.6f} .. "
+                f"{row['t_end_s']:.6f} s ({row['duration_s']:.6f} s)")
     if third:
         bound = report.second_order_bound_s
         lines.append(f"  second-order bound {bound:.6f} s (bobrow, same velocity, acceleration "

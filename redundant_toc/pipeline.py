@@ -38,6 +38,7 @@ from .io.problem import (
     JOINT_WAYPOINTS,
     MAX_MAGNITUDE,
     MIN_PATH_LENGTH_M,
+    SEGMENTS,
     SOLVERS,
     Problem,
     joint_path_from_spec,
@@ -45,6 +46,7 @@ from .io.problem import (
 from .io.resources import resolve_urdf
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
+from .paths.chain import ChainedTaskPath
 from .paths.joint import JointPath, TailJointPath
 from .paths.spatial import BlendedWaypointPath, PosePath
 from .paths.task import ArcPath, LinePath, TaskPath
@@ -249,18 +251,34 @@ def make_task_path(problem: Problem, start: np.ndarray,
     """
     spec = problem.path
     where = problem.source or "problem"
+    if spec.kind == SEGMENTS:
+        paths = []
+        for k, seg in enumerate(spec.segments, 1):
+            at = start if not paths else paths[-1].end
+            try:
+                paths.append(_single_path(seg, at))
+            except PathGeometryError as exc:
+                raise PathGeometryError(f"{where}: [[path.segments]] {k}: {exc}") from None
+        try:
+            return ChainedTaskPath(paths, check_c1=not spec.stop_between)
+        except PathGeometryError as exc:
+            raise PathGeometryError(f"{where}: [path]: {exc}", s_m=exc.s_m) from None
     try:
-        if spec.kind == "line":
-            path = LinePath(start, spec.direction, spec.length)
-        elif spec.kind == "waypoints":
-            path = BlendedWaypointPath(start, spec.points, spec.blend_radius, spec.blend)
-        else:
-            path = ArcPath(start, spec.center, spec.angle, spec.axis)
+        path = _single_path(spec, start)
         if start_rotation is not None:
             path = PosePath(path, start_rotation, spec.rotation)
     except PathGeometryError as exc:
         raise PathGeometryError(f"{where}: [path]: {exc}") from None
     return path
+
+
+def _single_path(spec, start: np.ndarray) -> TaskPath:
+    """The line, arc or waypoints path of a [path] (or [[path.segments]]) table from ``start``."""
+    if spec.kind == "line":
+        return LinePath(start, spec.direction, spec.length)
+    if spec.kind == "waypoints":
+        return BlendedWaypointPath(start, spec.points, spec.blend_radius, spec.blend)
+    return ArcPath(start, spec.center, spec.angle, spec.axis)
 
 
 def check_joint_ranges(where, robot: RobotModel, q0: np.ndarray) -> None:
@@ -486,7 +504,9 @@ class Report:
     ``start_speed`` and ``end_speed`` are the path speeds sd at the ends (in
     ``path_parameter_unit`` per second; absent when the motion starts and ends at rest);
     ``from_s`` the s on the whole path from which the rest was re-timed (``--from-s``), the
-    report's path, times and joint angles being then those of the rest.
+    report's path, times and joint angles being then those of the rest. ``segments`` (a chain of
+    [[path.segments]]) lists per segment its kind, ``s_start_m``, ``s_end_m``, ``t_start_s``,
+    ``t_end_s`` and ``duration_s``; ``stop_between`` whether the motion stops at the joints.
     """
 
     name: str
@@ -539,13 +559,15 @@ class Report:
     start_speed: Optional[float] = None
     end_speed: Optional[float] = None
     from_s: Optional[float] = None
+    segments: Optional[list] = None
+    stop_between: Optional[bool] = None
 
     #: keys left out of the JSON when they do not apply (None)
     OPTIONAL = ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad",
                 "acceleration_limits", "jerk_limits", "torque_rate_limits",
                 "max_acceleration_ratio", "max_jerk_ratio", "max_torque_rate_ratio",
                 "second_order_bound_s", "limits_file", "scaling_factors", "start_speed",
-                "end_speed", "from_s")
+                "end_speed", "from_s", "segments", "stop_between")
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -633,6 +655,47 @@ def orientation_error(parts: Parts, sample: TrajectorySample) -> Optional[float]
     return max_orientation_error(parts.robot, parts.task_path, _on_path(parts, sample), sample.q)
 
 
+def _stops(parts: Parts, problem: Problem) -> tuple[float, ...]:
+    """Where the motion stops: the chain's joints with path.stop_between (on the rest of the
+    path from its offset), else nowhere."""
+    chain = parts.task_path
+    if not (isinstance(chain, ChainedTaskPath) and problem.path.stop_between):
+        return ()
+    offset = getattr(parts.joint_path, "offset_m", 0.0)
+    return tuple(j - offset for j in chain.joints if j > offset + 1e-12)
+
+
+def segment_table(parts: Parts, profile) -> Optional[list]:
+    """Per segment of a chained task path: its kind, where it starts and ends (s, m), when the
+    motion passes there (s) and its duration; None for a single path."""
+    chain = parts.task_path
+    if not isinstance(chain, ChainedTaskPath):
+        return None
+    from .obstacles.clearance import time_at
+
+    offset = getattr(parts.joint_path, "offset_m", 0.0)
+    edges = [0.0, *chain.joints, chain.length]
+    # a motion that stops at the joints: its pieces' own start times, exact
+    starts = dict(zip(np.round(getattr(profile, "offsets", []), 12).tolist() + [None],
+                      getattr(profile, "starts", [])))
+
+    def passes(x):
+        local = max(x - offset, 0.0)
+        if x >= chain.length:
+            return float(profile.duration_s)
+        return float(starts.get(round(local, 12), time_at(profile, local)))
+
+    rows = []
+    for k, seg in enumerate(chain.segments):
+        lo, hi = edges[k], edges[k + 1]
+        if hi <= offset:
+            continue   # before the state a re-timing starts from
+        t0, t1 = passes(lo), passes(hi)
+        rows.append({"segment": k + 1, "kind": seg.kind, "s_start_m": lo, "s_end_m": hi,
+                     "t_start_s": t0, "t_end_s": t1, "duration_s": t1 - t0})
+    return rows
+
+
 def _on_path(parts: Parts, sample: TrajectorySample) -> np.ndarray:
     """The samples' s on the whole task path (the rest of a path starts at its offset)."""
     return sample.s + getattr(parts.joint_path, "offset_m", 0.0)
@@ -714,7 +777,8 @@ def solve(
         compiled_load = time.perf_counter() - t_load
     try:
         result = time_optimal(robot, path, parts.constraints, grid_points, solver, options,
-                              CHECK_RATE_HZ, sd_start=sd_start, sd_end=sd_end)
+                              CHECK_RATE_HZ, sd_start=sd_start, sd_end=sd_end,
+                              stops=_stops(parts, problem))
     except BoundarySpeedError as exc:   # the problem-file layer names the key to change
         if from_state is not None and exc.end == "start":
             from .retiming import State, _state_error
@@ -797,6 +861,8 @@ def solve(
         start_speed=sd_start if sd_start or sd_end else None,
         end_speed=sd_end if sd_start or sd_end else None,
         from_s=None if from_state is None else path.offset_m,
+        segments=segment_table(parts, trajectory.profile),
+        stop_between=(problem.path.stop_between if problem.path.kind == SEGMENTS else None),
     )
     bad = [k for k, v in report.to_dict().items() if isinstance(v, float) and not np.isfinite(v)]
     if bad:

@@ -141,6 +141,7 @@ def time_optimal(
     third_order_options: Optional["ThirdOrderOptions"] = None,
     sd_start: float = 0.0,
     sd_end: float = 0.0,
+    stops: Sequence[float] = (),
 ) -> TimeOptimalResult:
     """The time-optimal motion along ``path`` under ``constraints``, checked.
 
@@ -164,6 +165,9 @@ def time_optimal(
         sd_start: path speed at the start, in the path parameter's units per second (0: the
             motion starts at rest).
         sd_end: path speed at the end (0: it ends at rest).
+        stops: values of s inside the path where the motion comes to rest (increasing): each
+            piece between them is timed on its own, and the result's profile
+            (:class:`~redundant_toc.timing.chained.ChainedProfile`) plays them in turn.
 
     Raises:
         ConstraintError: a constraint is not one, or none bounds the acceleration.
@@ -176,6 +180,11 @@ def time_optimal(
     """
     constraints = _constraint_list(constraints)
     sd_start, sd_end = boundary_speed(sd_start, "start"), boundary_speed(sd_end, "end")
+    if len(stops):
+        return _with_stops(robot, path, constraints, stops, sd_start, sd_end, dict(
+            grid_points=grid_points, solver=solver, options=options, check_rate_hz=check_rate_hz,
+            max_ratio=max_ratio, max_refinements=max_refinements,
+            third_order_options=third_order_options))
     if (sd_start or sd_end) and (solver == "slp" or third_order(constraints)):
         raise ConstraintError(
             "boundary speeds with third-order limits (joint jerk, torque rate) are not "
@@ -209,6 +218,39 @@ def time_optimal(
                                   max_ratio, max_refinements, third_order_options)
     return solve_time_optimal(robot, path, constraints, grid_points, options, check_rate_hz,
                               max_ratio, max_refinements, sd_start, sd_end)
+
+
+def _with_stops(robot, path, constraints, stops, sd_start, sd_end, settings) -> TimeOptimalResult:
+    """:func:`time_optimal` with the motion at rest at each s of ``stops``: each piece solved on
+    its own, the pieces chained."""
+    from .paths.joint import TailJointPath
+    from .timing.chained import ChainedProfile
+
+    try:
+        at = [float(x) for x in stops]
+    except (TypeError, ValueError):
+        raise OptionError(f"stops must be values of s inside the path; got {stops!r}") from None
+    bounds = [0.0, *at, float(path.length)]
+    if not all(np.isfinite(at)) or any(b <= a for a, b in zip(bounds[:-1], bounds[1:])):
+        raise OptionError(f"stops must be increasing values of s strictly inside the path "
+                          f"(0, {path.length:.6g}); got {list(stops)!r}")
+    results = []
+    for k, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+        piece = TailJointPath(path, lo, hi)
+        results.append(time_optimal(
+            robot, piece, constraints, sd_start=sd_start if k == 0 else 0.0,
+            sd_end=sd_end if k == len(bounds) - 2 else 0.0, **settings))
+    profile = ChainedProfile([r.profile for r in results], bounds[:-1])
+    trajectory = Trajectory(robot, path, constraints, profile)
+    t1 = time.perf_counter()
+    check, controller, _, _ = verify(trajectory, settings["check_rate_hz"],
+                                     int(settings["grid_points"]))
+    bounds_s = [r.lower_bound_s for r in results]
+    return TimeOptimalResult(
+        profile, None, trajectory, check, constraints, results[0].solver,
+        int(settings["grid_points"]), max(r.grid_points for r in results),
+        sum(r.solve_time_s for r in results), time.perf_counter() - t1,
+        lower_bound_s=None if None in bounds_s else float(sum(bounds_s)), controller=controller)
 
 
 def solve_time_optimal(

@@ -359,3 +359,116 @@ def test_the_stop_mirrors_the_start_where_the_base_joint_binds(robot, reference_
         assert abs(stop.stop_time_s - t) < 1e-8
         binding = np.abs(stop.check.tau[:, 0]) / 50.0
         assert binding.min() > 0.999   # joint 1 at its limit all the way
+
+
+# ------------------------------------------------------------------ chained segments
+
+def _chain_problem(tmp_path, extra: str = "", segments: str | None = None) -> "rt.Problem":
+    text = (REPO_EXAMPLES / "example1_chain.toml").read_text()
+    if segments is not None:
+        head = text[:text.index("[[path.segments]]")]
+        text = head + segments + text[text.index("[initial]"):]
+    text = text.replace('kind = "segments"', 'kind = "segments"\n' + extra)
+    path = tmp_path / "chain.toml"
+    path.write_text(text)
+    return rt.load_problem(path)
+
+
+REPO_EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
+
+
+def test_a_chain_equals_one_path_through_the_same_points(tmp_path, robot):
+    """Two collinear lines are example 1's line; line, quarter circle, line is the waypoints
+    path through the same corner with a blend of that radius."""
+    lines = _chain_problem(tmp_path, segments=(
+        '[[path.segments]]\nkind = "line"\ndirection = [0.0, -1.0]\nlength = 0.25\n'
+        '[[path.segments]]\nkind = "line"\ndirection = [0.0, -1.0]\nlength = 0.25\n'))
+    one = rt.solve(rt.load_problem("example1"), grid_points=1000).report.duration_s
+    assert abs(rt.solve(lines, grid_points=1000).report.duration_s - one) < 1e-9
+    chain = rt.solve(_chain_problem(tmp_path), grid_points=1000)
+    q0 = np.array([0.12, 0.406, 0.659])
+    start = robot.fk(q0)
+    corner = start + [0.0, -0.4]
+    blended = rt.BlendedWaypointPath(start, [corner, corner + [-0.4, 0.0]], 0.2)
+    joint_path = rt.resolve(robot, blended, q0)
+    single = rt.time_optimal(robot, joint_path, chain.parts.constraints, 1000)
+    assert abs(chain.report.duration_s / single.duration_s - 1.0) < 1e-6
+    table = chain.report.segments
+    assert [row["kind"] for row in table] == ["line", "arc", "line"]
+    assert table[0]["t_start_s"] == 0.0 and table[-1]["t_end_s"] == pytest.approx(
+        chain.report.duration_s, abs=1e-9)
+    assert sum(row["duration_s"] for row in table) == pytest.approx(chain.report.duration_s)
+
+
+def test_a_chain_agrees_with_toppra(tmp_path):
+    problem = replace_limits(_chain_problem(tmp_path))
+    ours = rt.solve(problem, grid_points=1000).report.duration_s
+    theirs = rt.solve(problem, solver="toppra", grid_points=4000).report.duration_s
+    assert abs(ours / theirs - 1.0) < 2e-3
+
+
+def replace_limits(problem):
+    from dataclasses import replace
+
+    return replace(problem, limits_kind="constant")
+
+
+def test_stopping_between_segments(tmp_path):
+    passing = rt.solve(_chain_problem(tmp_path), grid_points=500)
+    stopping = rt.solve(_chain_problem(tmp_path, "stop_between = true"), grid_points=500)
+    assert stopping.report.duration_s > passing.report.duration_s
+    table = stopping.report.segments
+    joints = [row["s_end_m"] for row in table[:-1]]
+    s, sd, _ = stopping.result.profile.sample(
+        np.array([row["t_end_s"] for row in table[:-1]]))
+    np.testing.assert_allclose(s, joints, atol=1e-9)
+    assert np.all(sd < 1e-9)      # at rest at every joint
+    # each piece is the time-optimal motion of that segment alone, from rest to rest
+    robot, path, cons = stopping.parts.robot, stopping.parts.joint_path, stopping.parts.constraints
+    alone = rt.time_optimal(robot, TailJointPath(path, joints[0], joints[1]), cons, 500)
+    assert abs(table[1]["duration_s"] - alone.duration_s) < 1e-9
+    assert stopping.result.max_ratio <= 1.001 and stopping.result.controller.max_ratio() <= 1.001
+
+
+def test_a_chain_with_a_corner_is_refused_unless_it_stops(tmp_path):
+    corner = ('[[path.segments]]\nkind = "line"\ndirection = [0.0, -1.0]\nlength = 0.2\n'
+              '[[path.segments]]\nkind = "line"\ndirection = [-1.0, 0.0]\nlength = 0.2\n')
+    with pytest.raises(rt.PathGeometryError, match="turns by 90 deg there") as exc:
+        rt.solve(_chain_problem(tmp_path, segments=corner), grid_points=200)
+    assert exc.value.s_m == pytest.approx(0.2)
+    stops = rt.solve(_chain_problem(tmp_path, "stop_between = true", segments=corner),
+                     grid_points=200)
+    assert stops.report.segments[1]["t_start_s"] > 0.0
+
+
+@pytest.mark.parametrize("segments, match", [
+    ('[[path.segments]]\nkind = "line"\nstart = [1.0, 0.6]\ndirection = [0.0, -1.0]\n'
+     'length = 0.2\n', "remove start"),
+    ('[[path.segments]]\nkind = "lyne"\ndirection = [0.0, -1.0]\nlength = 0.2\n',
+     "did you mean 'line'"),
+    ('[[path.segments]]\nkind = "line"\ndirektion = [0.0, -1.0]\nlength = 0.2\n',
+     "did you mean 'direction'"),
+    ('[[path.segments]]\nkind = "line"\ncenter = [0.0, 0.0]\nlength = 0.2\n',
+     "path.center is for arcs"),
+    ('[[path.segments]]\ndirection = [0.0, -1.0]\nlength = 0.2\n', "missing key kind"),
+])
+def test_bad_segments_are_refused_in_one_line(tmp_path, segments, match):
+    with pytest.raises(ProblemFileError, match=match):
+        _chain_problem(tmp_path, segments=segments)
+
+
+def test_chain_keys_on_the_path_table_are_refused(tmp_path):
+    with pytest.raises(ProblemFileError, match="belongs in a \\[\\[path.segments\\]\\] table"):
+        _chain_problem(tmp_path, "length = 0.3")
+    with pytest.raises(ProblemFileError, match="needs the segments"):
+        _chain_problem(tmp_path, segments="")
+
+
+def test_stops_in_python(example2_constant):
+    robot, path, cons = example2_constant
+    stopped = rt.time_optimal(robot, path, cons, 300, stops=[0.2])
+    first = rt.time_optimal(robot, TailJointPath(path, 0.0, 0.2), cons, 300)
+    second = rt.time_optimal(robot, TailJointPath(path, 0.2), cons, 300)
+    assert abs(stopped.duration_s - first.duration_s - second.duration_s) < 1e-12
+    with pytest.raises(OptionError, match="strictly inside the path"):
+        rt.time_optimal(robot, path, cons, 300, stops=[0.3, 0.2])

@@ -40,7 +40,10 @@ if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file 
 
 #: the path kind that is a joint path already (no task path, no redundancy resolution)
 JOINT_WAYPOINTS = "joint_waypoints"
-PATH_KINDS = ("line", "arc", "waypoints", JOINT_WAYPOINTS)
+SEGMENTS = "segments"
+PATH_KINDS = ("line", "arc", "waypoints", JOINT_WAYPOINTS, SEGMENTS)
+#: a chain has at most this many [[path.segments]] tables
+MAX_SEGMENTS = 50
 #: the [path] keys of a task path (line, arc), refused for a joint_waypoints path
 _TASK_PATH_KEYS = ("start", "direction", "length", "center", "angle")
 #: the [path] keys of each task-path kind (besides start and the orientation keys)
@@ -109,6 +112,8 @@ _SCHEMA: dict[str, Any] = {
         "parameter": list,
         "start_speed": float,
         "end_speed": float,
+        "segments": list,
+        "stop_between": bool,
     },
     "initial": {"joint_angles": list},
     "torque_limits": {"kind": str, "limits": list, "coefficient": (float, list)},
@@ -166,6 +171,10 @@ class PathSpec:
         start_speed, end_speed: path speed sd at the start and the end, in the path
             parameter's units per second (m/s on a task path, rad/s on a joint-waypoint path);
             0 (at rest) by default.
+        segments: for kind "segments", the [[path.segments]] tables (lines, arcs, waypoint
+            paths), each starting where the previous one ends; None otherwise.
+        stop_between: the motion along the segments stops at every joint between two (else
+            it passes them at speed, and the chain must be C1 there).
         waypoints: (K, n) joint angles, rad, one row per waypoint, K >= 2 (joint_waypoints only).
         parameter: (K,) strictly increasing path parameter at the waypoints, as written in the
             file (the path shifts it to start at 0); None for the cumulative joint-space chord
@@ -188,6 +197,8 @@ class PathSpec:
     rotation: Optional[tuple[float, ...]] = None
     start_speed: float = 0.0
     end_speed: float = 0.0
+    segments: Optional[tuple["PathSpec", ...]] = None
+    stop_between: bool = False
 
 
 @dataclass(frozen=True)
@@ -430,6 +441,12 @@ def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
     if kind == JOINT_WAYPOINTS:
         path = _joint_waypoints(ptab, data, where)
         q0 = _waypoint_start(data, where, path.waypoints[0])
+    elif kind == SEGMENTS:
+        path = _segments(ptab, where, dim, task == "pose")
+        itab = _table(data, "initial", where, required=True)
+        if "joint_angles" not in itab:
+            raise ProblemFileError(f"{where}: missing key initial.joint_angles (rad)")
+        q0 = _vector(itab["joint_angles"], where, "initial.joint_angles")
     else:
         path = _task_path(ptab, where, kind, dim, task == "pose")
         itab = _table(data, "initial", where, required=True)
@@ -755,6 +772,62 @@ def _objectives(raw, where: str, method: str) -> tuple[str, ...]:
 _KEY_OWNER = {"direction": "lines", "length": "lines", "center": "arcs", "angle": "arcs",
               "axis": "arcs", "points": "waypoints paths", "blend_radius": "waypoints paths",
               "blend": "waypoints paths"}
+
+
+#: keys of one [[path.segments]] table
+_SEGMENT_KEYS = ("kind",) + tuple(k for kind in ("line", "arc", "waypoints")
+                                  for k in _KIND_KEYS[kind])
+#: keys of a [path] table of kind "segments"
+_CHAIN_KEYS = ("kind", "start", "segments", "stop_between", "start_speed", "end_speed")
+
+
+def _segments(ptab: dict, where: str, dim: int, pose: bool) -> PathSpec:
+    """Check a kind = "segments" [path] table and its [[path.segments]] tables.
+
+    Raises:
+        ProblemFileError: a key of a single path on the chain's table, no or too many segments,
+            a segment that is not a table, an unknown or misplaced key in one, a segment of a
+            kind that cannot be chained (joint waypoints), a pose task.
+    """
+    for key in ptab:
+        if key not in _CHAIN_KEYS:
+            raise ProblemFileError(
+                f"{where}: path.{key} belongs in a [[path.segments]] table (kind = \"segments\" "
+                f"takes start, stop_between, start_speed, end_speed and the segments)")
+    if pose:
+        raise ProblemFileError(
+            f"{where}: path.kind = \"segments\" chains position paths; a pose task (robot.task "
+            f"= \"pose\") cannot be chained yet: give one pose path")
+    raw = ptab.get("segments")
+    if not isinstance(raw, list) or not raw or not all(isinstance(t, dict) for t in raw):
+        raise ProblemFileError(
+            f"{where}: path.kind = \"segments\" needs the segments as [[path.segments]] tables "
+            f"(one per line, arc or waypoints path, each with its kind); got {_show(raw)}")
+    if len(raw) > MAX_SEGMENTS:
+        raise ProblemFileError(
+            f"{where}: {len(raw)} [[path.segments]] tables, more than the {MAX_SEGMENTS} a chain "
+            f"may have")
+    stop = ptab.get("stop_between", False)
+    if not isinstance(stop, bool):
+        raise ProblemFileError(f"{where}: path.stop_between must be true or false; got "
+                               f"{_show(stop)}")
+    specs = []
+    for k, table in enumerate(raw, 1):
+        at = f"{where}: [[path.segments]] {k}"
+        for key in table:
+            if key == "start":
+                raise ProblemFileError(
+                    f"{at}: a segment starts where the previous one ends (the first at fk(q0) or "
+                    f"path.start): remove start")
+            if key not in _SEGMENT_KEYS:
+                raise ProblemFileError(f"{at}: unknown key {_show(key)}"
+                                       f"{_suggest(key, _SEGMENT_KEYS)}")
+        if "kind" not in table:
+            raise ProblemFileError(f"{at}: missing key kind (line, arc or waypoints)")
+        seg_kind = _choice(table["kind"], at, "kind", ("line", "arc", "waypoints"))
+        specs.append(_task_path(table, at, seg_kind, dim))
+    start = _vector(ptab["start"], where, "path.start", dim) if "start" in ptab else None
+    return PathSpec(SEGMENTS, start, segments=tuple(specs), stop_between=stop)
 
 
 def _boundary_speeds(path: PathSpec, ptab: dict, where: str) -> PathSpec:

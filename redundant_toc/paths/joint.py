@@ -125,41 +125,56 @@ class JointPath(ABC):
 
 
 class TailJointPath(JointPath):
-    """The rest of a joint path from ``offset_m`` on, with s measured from there:
-    q_tail(s) = q(offset_m + s), s in [0, length - offset_m] (what a re-timing or a stop from
-    a state inside the path moves along).
+    """A piece of a joint path, from ``offset_m`` on (to ``end_m``, or its end), with s measured
+    from there: q_piece(s) = q(offset_m + s), s in [0, end_m - offset_m] (what a re-timing or a
+    stop from a state inside the path moves along, or one segment of a chain).
 
     Args:
         parent: the whole path.
-        offset_m: where the tail starts on it, in [0, parent.length).
+        offset_m: where the piece starts on it, in [0, parent.length).
+        end_m: where it ends, in (offset_m, parent.length] (None: the path's end).
 
     Raises:
-        PathGeometryError: offset_m outside [0, parent.length).
+        PathGeometryError: offset_m or end_m outside the path, or end_m <= offset_m.
     """
 
-    def __init__(self, parent: JointPath, offset_m: float) -> None:
+    def __init__(self, parent: JointPath, offset_m: float, end_m: float | None = None) -> None:
         offset = float(offset_m)
         if not (np.isfinite(offset) and 0.0 <= offset < parent.length):
             raise PathGeometryError(
                 f"the rest of the path must start inside it: s = {offset_m!r} is outside "
                 f"[0, {parent.length:.6g})", s_m=offset if np.isfinite(offset) else None)
-        if isinstance(parent, TailJointPath):   # a tail of a tail: one offset on the whole path
+        if isinstance(parent, TailJointPath):   # a piece of a piece: offsets on the whole path
+            end_m = parent.end_m if end_m is None else parent.offset_m + float(end_m)
             parent, offset = parent.parent, parent.offset_m + offset
-        self.parent, self.offset_m = parent, offset
+        end = float(parent.length) if end_m is None else float(end_m)
+        if not (offset < end <= float(parent.length)):
+            raise PathGeometryError(
+                f"a piece of the path must end after its start, inside the path: [{offset:.6g}, "
+                f"{end:.6g}] is not inside [0, {parent.length:.6g}]", s_m=offset)
+        self.parent, self.offset_m, self.end_m = parent, offset, end
 
     @property
     def length(self) -> float:
-        return float(self.parent.length) - self.offset_m
+        return self.end_m - self.offset_m
 
     @property
     def dof(self) -> int:
         return self.parent.dof
 
+    def _on_parent(self, s) -> np.ndarray:
+        """s on the whole path; at a piece's end inside the path, just before it (1e-12 of the
+        path's length), so that the piece sees the side of a jump of q' or q'' it ends on."""
+        s_abs = np.asarray(s, dtype=float) + self.offset_m
+        if self.end_m < float(self.parent.length):
+            s_abs = np.minimum(s_abs, self.end_m - 1e-12 * float(self.parent.length))
+        return s_abs
+
     def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self.parent.derivatives(np.asarray(s, dtype=float) + self.offset_m)
+        return self.parent.derivatives(self._on_parent(s))
 
     def _inside(self, points) -> tuple[float, ...]:
-        return tuple(p - self.offset_m for p in points if p > self.offset_m)
+        return tuple(p - self.offset_m for p in points if self.offset_m < p < self.end_m)
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -170,7 +185,7 @@ class TailJointPath(JointPath):
         return self._inside(self.parent.kinks)
 
     def third_derivative(self, s) -> np.ndarray:
-        return self.parent.third_derivative(np.asarray(s, dtype=float) + self.offset_m)
+        return self.parent.third_derivative(self._on_parent(s))
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
