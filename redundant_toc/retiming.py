@@ -213,7 +213,9 @@ def retime(
         if isinstance(path, TailJointPath):   # a re-timing of a re-timing: on the whole path
             path = path.parent
         if sd_end is None:   # the plan's own end speed
-            sd_end = state_at(result, result.duration_s).sd_m_per_s
+            sd_end = getattr(result.profile, "sd_end", None)
+            if sd_end is None:
+                sd_end = state_at(result, result.duration_s).sd_m_per_s
     else:
         if path is None or constraints is None:
             raise OptionError("retime(robot, path, constraints, s=..., sd=...): give the joint "

@@ -450,7 +450,8 @@ def simulate(
     if len(options.initial_offset_rad):
         offset = np.broadcast_to(np.asarray(options.initial_offset_rad, dtype=float), (n,))
         q0 = q0 + offset
-    y = np.concatenate((q0, np.zeros(n)))  # at rest
+    qd0 = np.atleast_2d(trajectory.sample(np.array([0.0])).qd)[0]   # 0 for a start at rest
+    y = np.concatenate((q0, qd0))
     t_parts, y_parts = [], []
     calls = 0  # right-hand-side evaluations so far, against options.max_evaluations
     pieces = len(bounds) - 1

@@ -472,3 +472,16 @@ def test_stops_in_python(example2_constant):
     assert abs(stopped.duration_s - first.duration_s - second.duration_s) < 1e-12
     with pytest.raises(OptionError, match="strictly inside the path"):
         rt.time_optimal(robot, path, cons, 300, stops=[0.3, 0.2])
+
+
+def test_a_moving_start_is_simulated_from_its_velocity(example2_constant, line):
+    """Forward dynamics (Pinocchio's ABA) from q0 moving at q'(0) sd_start, driven by the
+    planned torques, follows the plan."""
+    from redundant_toc.simulation import simulate
+
+    robot, _, cons = example2_constant
+    q0 = np.array([0.12, 0.406, 0.659])
+    path = rt.resolve(robot, line, q0)
+    plan = rt.time_optimal(robot, path, cons, 500, sd_start=0.4, sd_end=0.2)
+    run = simulate(plan.trajectory, line)
+    assert run.max_joint_error_rad < 1e-6

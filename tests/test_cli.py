@@ -6,7 +6,6 @@ import json
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -101,14 +100,7 @@ def test_console_script_refuses_without_traceback(tmp_path):
     assert "Traceback" not in run.stderr and run.stderr.count("\n") == 1
 
 
-def test_demo_runs(tmp_path):
-    run = subprocess.run(
-        [sys.executable, "-m", "redundant_toc.cli", "demo"],
-        capture_output=True, text=True, timeout=300, cwd=tmp_path,
-    )
-    assert run.returncode == 0, run.stderr
-    assert "example 1" in run.stdout and "duration" in run.stdout
-    assert "toppra" in run.stdout
+# the demo itself: tests/test_plots.py::test_demo_writes_figures_and_replay
 
 
 def test_compare_writes_both_solvers(tmp_path, capsys):

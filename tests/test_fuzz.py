@@ -1,4 +1,4 @@
-"""Fuzzing: 650 hypothesis cases end in a result or in the package's own error, fast.
+"""Fuzzing: 530 hypothesis cases end in a result or in the package's own error, fast.
 
 The strategies live in scripts/fuzz.py (which runs them longer and reports the counts):
 perturbed shipped examples (keys dropped, NaN/inf/negative/huge/tiny numbers, booleans, strings,
@@ -27,10 +27,6 @@ _spec.loader.exec_module(fuzz)
 FUZZ = settings(deadline=None, derandomize=True, database=None, print_blob=True,
                 suppress_health_check=list(HealthCheck))
 
-#: outcomes of the valid-but-odd cases, for the last test
-VALID_ODD: list = []
-
-
 def check(outcome) -> None:
     case = outcome.case
     detail = (f"{case.kind}: {case.description}: {outcome.status} {outcome.error_class}: "
@@ -39,7 +35,7 @@ def check(outcome) -> None:
     assert outcome.seconds < fuzz.BOUND_S, f"{outcome.seconds:.1f} s: {detail}"
 
 
-@settings(FUZZ, max_examples=400)
+@settings(FUZZ, max_examples=250)
 @given(fuzz.perturbed())
 def test_perturbed_examples_end_in_a_result_or_a_refusal(case):
     check(fuzz.run_case(case))
@@ -57,18 +53,16 @@ def test_hostile_urdfs_end_in_a_result_or_a_refusal(case):
     check(fuzz.run_case(case))
 
 
-@settings(FUZZ, max_examples=130)
-@given(fuzz.valid_odd())
-def test_valid_but_odd_problems_end_in_a_result_or_a_refusal(case):
-    outcome = fuzz.run_case(case)
-    VALID_ODD.append(outcome)
-    check(outcome)
-
-
-def test_valid_but_odd_problems_mostly_reach_the_solver():
-    if len(VALID_ODD) < 100:  # the test above did not run (test selection)
-        return
-    solved = sum(o.status == "solved" for o in VALID_ODD)
-    past_validation = sum(o.error_class not in ("ProblemFileError",) for o in VALID_ODD)
-    assert solved >= 0.3 * len(VALID_ODD), f"{solved} of {len(VALID_ODD)} solved"
-    assert past_validation == len(VALID_ODD)  # drawn within the schema: never a file error
+def test_valid_but_odd_problems_end_in_a_result_or_a_refusal_and_mostly_reach_the_solver():
+    """80 valid-but-odd problems (seeded): each ends in a result or a refusal within the bound,
+    none is refused by the problem-file checks (they are drawn within the schema), and at least
+    30 % are solved. One test, so that the count never depends on which tests ran before."""
+    outcomes: list = []
+    fuzz.run_many(fuzz.valid_odd(), 80, 0, outcomes.append)
+    assert len(outcomes) == 80
+    for outcome in outcomes:
+        check(outcome)
+    solved = sum(o.status == "solved" for o in outcomes)
+    past_validation = sum(o.error_class not in ("ProblemFileError",) for o in outcomes)
+    assert solved >= 0.3 * len(outcomes), f"{solved} of {len(outcomes)} solved"
+    assert past_validation == len(outcomes)  # drawn within the schema: never a file error

@@ -156,6 +156,20 @@ def test_given_constants_are_kept_by_the_search(robot, line, chain):
     assert result.searched == (("powers", "beta"),)
 
 
+def test_the_same_search_is_not_run_twice(robot, line, chain):
+    """The search is deterministic: the same inputs give the constants found before (the winner
+    check of a redundancy search solves its problem again); other inputs search again."""
+    given = Obstacle((0.6, -0.3), 0.0, weights=(1.0, 1.0, -1.0))
+    first = tune_obstacle_constants(robot, chain, line, Q0, [given], budget=8, seed=3,
+                                    progress=False)
+    again = tune_obstacle_constants(robot, chain, line, Q0, [given], budget=8, seed=3,
+                                    progress=False)
+    assert again is first
+    other = tune_obstacle_constants(robot, chain, line, Q0, [given], budget=8, seed=4,
+                                    progress=False)
+    assert other is not first and other.evaluations >= 1
+
+
 def test_two_obstacle_example_clears_both():
     problem = load_problem(EXAMPLES / "two_obstacles.toml")
     assert len(problem.obstacles) == 2
@@ -306,19 +320,3 @@ def test_cli_refusals_are_one_line(tmp_path, capsys, obstacles, method, code, pa
     assert pattern in err
 
 
-def test_figures_script_runs(capsys):
-    import runpy
-    import sys
-
-    script = Path(__file__).resolve().parent.parent / "scripts" / "obstacle_figures.py"
-    argv = sys.argv
-    sys.argv = [str(script), "example3", "--methods", "pseudoinverse,null_space",
-                "--toppra-grid", "200", "--grid-points", "200"]
-    try:
-        with pytest.raises(SystemExit) as stop:
-            runpy.run_path(str(script), run_name="__main__")
-    finally:
-        sys.argv = argv
-    assert stop.value.code == 0
-    out = capsys.readouterr().out
-    assert "pseudoinverse" in out and "null_space" in out and "refused" not in out

@@ -91,13 +91,18 @@ def test_plot_without_simulation_skips_the_tracking_figure(tmp_path):
     assert not (out / "example2_tracking.png").exists()
 
 
-def test_demo_writes_figures_and_replay(tmp_path, capsys):
-    out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out)]) == 0
+def test_demo_writes_figures_and_replay(tmp_path):
+    """The main job as a user runs it: ``python -m redundant_toc.cli demo`` in a fresh folder
+    (the default output folder), once for the whole suite (it takes half a minute)."""
+    run = subprocess.run([sys.executable, "-m", "redundant_toc.cli", "demo"],
+                         capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    out = tmp_path / "redundant_toc_output"
     check_figures(out, "example1")
     html = out / "example1_replay.html"
     assert html.stat().st_size > 500_000  # meshcat's viewer is embedded
-    text = capsys.readouterr().out
+    text = run.stdout
+    assert "example 1" in text and "duration" in text and "toppra" in text
     assert str(out.resolve()) in text and html.resolve().as_uri() in text
 
 

@@ -222,8 +222,38 @@ def tune_obstacle_constants(
         ObstacleError: no candidate passes the guards (none keeps the path tracked, the joints in
             range and [J; grad F] well conditioned).
     """
-    start = time.perf_counter()
     obstacles = tuple(obstacles)
+    key = _search_key(robot, task_path, q0, obstacles, options, conditioning_threshold, budget,
+                      seed, grid_points)
+    if key in _FOUND:   # the search is deterministic: the same inputs find the same constants
+        return _FOUND[key]
+    found = _tune(robot, chain, task_path, q0, obstacles, options, conditioning_threshold,
+                  budget, seed, grid_points, progress)
+    if len(_FOUND) >= _FOUND_SIZE:
+        _FOUND.pop(next(iter(_FOUND)))
+    _FOUND[key] = found
+    return found
+
+
+#: constants found in this process, by what the search saw (a problem solved again -- the
+#: winner check of a redundancy search, a re-run -- does not search again)
+_FOUND: dict = {}
+_FOUND_SIZE = 32
+
+
+def _search_key(robot, task_path, q0, obstacles, options, *settings) -> tuple:
+    """What the search depends on: the arm, the task path (its type, length, and r, v, w at 17
+    points, to the bit), q0, the obstacles, the options and the search's own settings."""
+    s = np.linspace(0.0, task_path.length, 17)
+    samples = np.concatenate([np.ravel(task_path(s, k)) for k in range(3)])
+    return (robot.cache_key, type(task_path).__name__, float(task_path.length),
+            samples.tobytes(), np.asarray(q0, dtype=float).tobytes(), obstacles, options,
+            settings)
+
+
+def _tune(robot, chain, task_path, q0, obstacles, options, conditioning_threshold, budget,
+          seed, grid_points, progress) -> TuningResult:
+    start = time.perf_counter()
     space = ConstantSpace(obstacles, chain.links, chain.points(q0))
     if space.dim == 0:
         raise ValueError("nothing to search: every obstacle gives weights, powers and beta")

@@ -22,7 +22,7 @@ Units: s in m, sd in m/s, sdd in m/s^2, t in s.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
@@ -413,7 +413,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
             profile.pieces = []
             tried.append((end_label, backward))
             profile.pieces.append(_Piece(backward, 0.0, s_f, None))
-            return _assemble(plane, profile, tried)
+            return replace(_assemble(plane, profile, tried), sd_start=sd_start, sd_end=sd_end)
         if s_cross is not None:
             tried.append((end_label, backward))
             break
@@ -481,7 +481,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
 
     profile.cut(s_cross)
     profile.pieces.append(_Piece(backward, s_cross, s_f, SwitchKind.CROSSING))
-    return _assemble(plane, profile, tried)
+    return replace(_assemble(plane, profile, tried), sd_start=sd_start, sd_end=sd_end)
 
 
 def _cannot_slow(plane: PhasePlane, sd_start: float, sd_end: float, braking) -> BoundarySpeedError:

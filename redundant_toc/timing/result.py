@@ -130,6 +130,7 @@ class PhasePlaneSolution:
         plane: the phase plane the profile was computed on.
         curves: every integrated curve (for plots), with its label.
         grid_points: number of grid points the path coefficients were evaluated on.
+        sd_start, sd_end: the path speeds it starts and ends at, m/s.
     """
 
     duration_s: float
@@ -138,6 +139,8 @@ class PhasePlaneSolution:
     plane: PhasePlane
     curves: tuple[tuple[str, Curve], ...] = field(default=())
     grid_points: int = 0
+    sd_start: float = 0.0
+    sd_end: float = 0.0
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s (m), sd (m/s), sdd (m/s^2) at times t (K,) in s, clipped to [0, t_f]."""
