@@ -31,9 +31,16 @@ from .errors import BoundarySpeedError, ConstraintError, OptionError
 from .model.robot import RobotModel
 from .paths.joint import JointPath, TailJointPath
 from .solver import TimeOptimalResult, _constraint_list, time_optimal, verify
-from .timing.bobrow import boundary_speed, solve_bobrow
+from .timing.bobrow import (
+    boundary_speed,
+    check_moving_end,
+    mvc_event,
+    reach_end_event,
+    solve_bobrow,
+    stall_event,
+    vlc_event,
+)
 from .timing.curves import integrate_curve
-from .timing.events import EV_END, EV_MVC, EV_STALL, EV_VLC
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions, PhasePlaneSolution, Segment
 from .trajectory import Trajectory
@@ -108,6 +115,32 @@ def _state(result, t, s, sd, sdd) -> State:
         raise OptionError("give t (a time on the result's motion) or the state s and sd")
     return State(_finite(s, "s"), boundary_speed(sd, "state's"),
                  None if sdd is None else _finite(sdd, "sdd"))
+
+
+def _source(source, path, constraints, t, s, sd, sdd, call: str):
+    """What :func:`retime` and :func:`stop_along_path` work on: (the result or None, the robot,
+    the whole joint path, the constraints, the state).
+
+    Raises:
+        OptionError: a result with a path or constraints, a robot without them, a t without a
+            result, neither t nor a state.
+    """
+    if isinstance(source, TimeOptimalResult):
+        if path is not None or constraints is not None:
+            raise OptionError("with a result, give the state only (t, or s and sd): the path and "
+                              "constraints are the result's")
+        path = source.trajectory.path
+        if isinstance(path, TailJointPath):   # from a re-timed result: on the whole path
+            path = path.parent
+        return (source, source.trajectory.robot, path, source.constraints,
+                _state(source, t, s, sd, sdd))
+    if path is None or constraints is None:
+        raise OptionError(f"{call}(robot, path, constraints, s=..., sd=...): give the joint path "
+                          f"and the constraints with the robot")
+    if t is not None:
+        raise OptionError("t is a time on a result's motion: pass the result, or give the state "
+                          "s and sd")
+    return None, source, path, constraints, _state(None, None, s, sd, sdd)
 
 
 def _finite(x, name: str) -> float:
@@ -201,30 +234,12 @@ def retime(
         ConstraintError: third-order limits (a third-order motion is re-timed from rest only,
             for now).
     """
-    if isinstance(source, TimeOptimalResult):
-        if path is not None or constraints is not None:
-            raise OptionError("with a result, give the state only (t, or s and sd): the path and "
-                              "constraints are the result's")
-        result = source
-        robot = result.trajectory.robot
-        path = result.trajectory.path
-        constraints = result.constraints
-        state = _state(result, t, s, sd, sdd)
-        if isinstance(path, TailJointPath):   # a re-timing of a re-timing: on the whole path
-            path = path.parent
-        if sd_end is None:   # the plan's own end speed
-            sd_end = getattr(result.profile, "sd_end", None)
-            if sd_end is None:
-                sd_end = state_at(result, result.duration_s).sd_m_per_s
-    else:
-        if path is None or constraints is None:
-            raise OptionError("retime(robot, path, constraints, s=..., sd=...): give the joint "
-                              "path and the constraints with the robot")
-        if t is not None:
-            raise OptionError("t is a time on a result's motion: pass the result, or give the "
-                              "state s and sd")
-        result, robot = None, source
-        state = _state(None, None, s, sd, sdd)
+    result, robot, path, constraints, state = _source(source, path, constraints, t, s, sd, sdd,
+                                                      "retime")
+    if result is not None and sd_end is None:   # the plan's own end speed
+        sd_end = getattr(result.profile, "sd_end", None)
+        if sd_end is None:
+            sd_end = state_at(result, result.duration_s).sd_m_per_s
     constraints = _constraint_list(constraints)
     if third_order(constraints):
         raise ConstraintError(
@@ -341,22 +356,9 @@ def stop_along_path(
             falling faster than the arm can brake).
         ConstraintError: third-order limits (not supported yet).
     """
-    if isinstance(source, TimeOptimalResult):
-        if path is not None or constraints is not None:
-            raise OptionError("with a result, give the state only (t, or s and sd)")
-        planned = source
-        robot, path = planned.trajectory.robot, planned.trajectory.path
-        constraints = planned.constraints
-        state = _state(planned, t, s, sd, None)
-        if isinstance(path, TailJointPath):
-            path = path.parent
-        plane = _reusable_plane(planned, state)
-    else:
-        if path is None or constraints is None:
-            raise OptionError("stop_along_path(robot, path, constraints, s=..., sd=...): give "
-                              "the joint path and the constraints with the robot")
-        planned, robot, plane = None, source, None
-        state = _state(None, t, s, sd, None)
+    planned, robot, path, constraints, state = _source(source, path, constraints, t, s, sd,
+                                                       None, "stop_along_path")
+    plane = _reusable_plane(planned, state)
     constraints = _constraint_list(constraints)
     if third_order(constraints):
         raise ConstraintError(
@@ -391,48 +393,22 @@ def brake(plane: PhasePlane, s0: float, sd0: float,
         BoundarySpeedError: (s0, sd0) above the speed limit; the end of the path reached at
             speed; the braking curve leaving the limits.
     """
-    from .timing.bobrow import _check_moving_end
-
     s_f = plane.length
     if sd0 == 0.0:   # at rest already: no motion
         hold = _Rest(s0)
         return PhasePlaneSolution(0.0, (), (Segment(0.0, 0.0, hold, 0.0),), plane,
                                   (("at rest", hold),), plane.s_grid.shape[0])
     try:
-        _check_moving_end(plane, s0, "state", sd0)
+        check_moving_end(plane, s0, "state", sd0)
     except BoundarySpeedError as exc:
         raise BoundarySpeedError(
             f"cannot stop from the state s = {s0:.6g} m, sd = {sd0:.6g} m/s: it lies above the "
             f"speed limit there (at most {exc.limit_m_per_s:.6g} m/s)", s_m=s0, end="state",
             sd_m_per_s=sd0, limit_m_per_s=exc.limit_m_per_s, reason="above_limit") from None
 
-    def reach_end(tau, y):
-        return y[0] - s_f
-
-    reach_end.terminal, reach_end.direction, reach_end.code = True, 1, EV_END
-
-    def stall(tau, y):
-        return y[1] if tau > 0.0 else 1.0
-
-    stall.terminal, stall.direction, stall.code = True, -1, EV_STALL
-    skip = 1e-9 * s_f
-
-    def leave(tau, y):   # the braking curve leaves the feasible set (f > g or a row unmet)
-        if abs(y[0] - s0) < skip:
-            return 1.0
-        return plane.margin_at(y[0], max(y[1], 0.0))
-
-    leave.terminal, leave.direction, leave.code = True, -1, EV_MVC
-    events = [reach_end, stall, leave]
+    events = [reach_end_event(plane), stall_event(), mvc_event(plane, s0)]
     if plane.has_velocity_limits:
-        def over_vlc(tau, y):
-            if abs(y[0] - s0) < skip:
-                return 1.0
-            return plane.vlc_at(y[0])[0] - y[1]
-
-        over_vlc.terminal, over_vlc.direction, over_vlc.code = True, -1, EV_VLC
-        over_vlc.ahead_of = -np.inf
-        events.append(over_vlc)
+        events.append(vlc_event(plane, s0))
     run = integrate_curve(plane, [s0, sd0], +1, "min", events, options)
     if run.hits[0] is not None:
         s_end, sd_left = run.hits[0][1]

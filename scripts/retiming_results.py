@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
 import time
 
@@ -22,6 +21,7 @@ import time
 import redundant_toc as rt
 from redundant_toc.constraints.torque import ConstantTorqueLimits
 from redundant_toc.pipeline import build
+from third_order_results import machine_speed  # scripts/: the same calibration
 
 #: (example, [(sd_start, sd_end), ...]) for the toppra table
 SPEED_CASES = {
@@ -48,16 +48,6 @@ def median_ms(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(times)
-
-
-def machine_speed(repeats: int = 5) -> float:
-    """Median wall time of ``python -c "import numpy, pinocchio"`` in a new process, s."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import numpy, pinocchio"], check=True)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def speeds_table(examples, grid: int, toppra_grid: int) -> None:

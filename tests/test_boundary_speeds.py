@@ -485,3 +485,26 @@ def test_a_moving_start_is_simulated_from_its_velocity(example2_constant, line):
     plan = rt.time_optimal(robot, path, cons, 500, sd_start=0.4, sd_end=0.2)
     run = simulate(plan.trajectory, line)
     assert run.max_joint_error_rad < 1e-6
+
+
+def test_a_chain_of_joint_paths(robot):
+    """Two straight joint paths in one direction are the straight joint path through both; a
+    corner is refused unless the motion stops there."""
+    from redundant_toc.paths.chain import ChainedJointPath
+
+    cons = (ConstantTorqueLimits([50.0, 30.0, 10.0]),)
+    a = WaypointJointPath([[0.1, 0.4, 0.6], [0.3, 0.5, 0.7]])
+    b = WaypointJointPath([[0.3, 0.5, 0.7], [0.5, 0.6, 0.8]])
+    chain = ChainedJointPath([a, b])
+    whole = WaypointJointPath([[0.1, 0.4, 0.6], [0.5, 0.6, 0.8]])
+    assert chain.length == pytest.approx(whole.length) and chain.joints == (a.length,)
+    np.testing.assert_allclose(chain.q(np.linspace(0, chain.length, 9)),
+                               whole.q(np.linspace(0, whole.length, 9)), atol=1e-12)
+    ours = rt.time_optimal(robot, chain, cons, 400).duration_s
+    assert abs(ours - rt.time_optimal(robot, whole, cons, 400).duration_s) < 1e-9
+    turn = WaypointJointPath([[0.3, 0.5, 0.7], [0.3, 0.7, 0.7]])
+    with pytest.raises(rt.PathGeometryError, match="q' jumps there"):
+        ChainedJointPath([a, turn])
+    stopping = ChainedJointPath([a, turn], check_c1=False)
+    result = rt.time_optimal(robot, stopping, cons, 400, stops=stopping.joints)
+    assert result.max_ratio <= 1.001 and result.controller.max_ratio() <= 1.001

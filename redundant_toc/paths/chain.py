@@ -57,23 +57,65 @@ class _Pieces:
         return tuple(sorted(points))
 
 
+def _check_joints(segments, pieces: _Pieces, check_c1: bool, kind: str, unit: str, *, end,
+                  start, tangent) -> None:
+    """Refuse a chain whose segment k+1 does not start at k's end (1e-9), or (``check_c1``)
+    whose tangent (task: unit r'; joint: q', relative to its size) jumps at a joint."""
+    for k in range(len(segments) - 1):
+        s_joint = float(pieces.offsets[k + 1])
+        gap = float(np.linalg.norm(end(segments[k]) - start(segments[k + 1])))
+        if gap > 1e-9:
+            raise PathGeometryError(
+                f"segment {k + 2} starts {gap:.3g} {unit} from the end of segment {k + 1} (s = "
+                f"{s_joint:.6g} {unit}); each segment must start where the previous one ends",
+                s_m=s_joint)
+        before = tangent(segments[k], segments[k].length)
+        after = tangent(segments[k + 1], 0.0)
+        scale = 1.0 if kind == "task" else max(float(np.linalg.norm(before)), 1e-12)
+        if check_c1 and np.linalg.norm(after - before) > C1_TOLERANCE * scale:
+            raise _joint_error(kind, k, s_joint, before, after, unit)
+
+
 def _joint_error(kind: str, k: int, s_joint: float, before, after, unit: str) -> PathGeometryError:
     before, after = np.asarray(before, float), np.asarray(after, float)
     if kind == "task":
         cos = float(np.clip(before @ after / (np.linalg.norm(before) * np.linalg.norm(after)),
                             -1.0, 1.0))
-        what = f"turns by {np.degrees(np.arccos(cos)):.4g} deg there (its tangent jumps)"
+        what = f"the chain turns by {np.degrees(np.arccos(cos)):.4g} deg there (its tangent jumps)"
     else:
-        what = (f"its q' jumps there by {np.linalg.norm(after - before):.4g} rad/{unit} "
+        what = (f"the chain's q' jumps there by {np.linalg.norm(after - before):.4g} rad/{unit} "
                 f"(from {np.round(before, 4).tolist()} to {np.round(after, 4).tolist()})")
     return PathGeometryError(
-        f"segment {k + 2} does not continue segment {k + 1} smoothly: the chain {what}, at s = "
+        f"segment {k + 2} does not continue segment {k + 1} smoothly: {what}, at s = "
         f"{s_joint:.6g} {unit}; a motion through it at speed would need an infinite "
         f"acceleration, so give segments whose tangents agree at the joint (a blend), or stop "
         f"there (path.stop_between = true)", s_m=s_joint)
 
 
-class ChainedTaskPath(TaskPath):
+class _Chain:
+    """What both chains share: their joints, and the segments' breakpoints and kinks on the
+    chain (the joints are breakpoints)."""
+
+    segments: tuple
+    pieces: _Pieces
+
+    @property
+    def joints(self) -> tuple[float, ...]:
+        """s of each joint between two segments."""
+        return tuple(float(x) for x in self.pieces.offsets[1:-1])
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return self.pieces.inside([seg.breakpoints for seg in self.segments])
+
+    @property
+    def kinks(self) -> tuple[float, ...]:
+        joints = set(self.joints)
+        inner = self.pieces.inside([seg.kinks for seg in self.segments])
+        return tuple(p for p in inner if p not in joints)
+
+
+class ChainedTaskPath(_Chain, TaskPath):
     """Task paths one after another, by arc length: segment k+1 starts where k ends.
 
     Args:
@@ -101,32 +143,9 @@ class ChainedTaskPath(TaskPath):
         self.pieces = _Pieces([seg.length for seg in segments])
         super().__init__(segments[0].start, self.pieces.length)
         self.segments = segments
-        for k in range(len(segments) - 1):
-            s_joint = float(self.pieces.offsets[k + 1])
-            gap = float(np.linalg.norm(segments[k].end - segments[k + 1].start))
-            if gap > 1e-9:
-                raise PathGeometryError(
-                    f"segment {k + 2} starts {gap:.3g} m from the end of segment {k + 1} (s = "
-                    f"{s_joint:.6g} m); each segment must start where the previous one ends",
-                    s_m=s_joint)
-            before = segments[k].tangent(segments[k].length)
-            after = segments[k + 1].tangent(0.0)
-            if check_c1 and np.linalg.norm(after - before) > C1_TOLERANCE:
-                raise _joint_error("task", k, s_joint, before, after, "m")
-
-    @property
-    def joints(self) -> tuple[float, ...]:
-        """s of each joint between two segments, m."""
-        return tuple(float(x) for x in self.pieces.offsets[1:-1])
-
-    @property
-    def breakpoints(self) -> tuple[float, ...]:
-        return self.pieces.inside([seg.breakpoints for seg in self.segments])
-
-    @property
-    def kinks(self) -> tuple[float, ...]:
-        inner = self.pieces.inside([seg.kinks for seg in self.segments])
-        return tuple(p for p in inner if p not in set(self.joints))
+        _check_joints(segments, self.pieces, check_c1, "task", "m",
+                      end=lambda seg: seg.end, start=lambda seg: seg.start,
+                      tangent=lambda seg, s: seg.tangent(s))
 
     def _eval(self, s, order: int) -> np.ndarray:
         s, scalar = _shape(s)
@@ -151,7 +170,7 @@ class ChainedTaskPath(TaskPath):
         return f"{len(self.segments)} segments, {self.length:.4g} m ({parts})"
 
 
-class ChainedJointPath(JointPath):
+class ChainedJointPath(_Chain, JointPath):
     """Joint paths one after another: segment k+1's parameter continues k's.
 
     Args:
@@ -171,19 +190,9 @@ class ChainedJointPath(JointPath):
             raise PathGeometryError("the segments of a joint-path chain must move the same joints")
         self.segments = segments
         self.pieces = _Pieces([seg.length for seg in segments])
-        for k in range(len(segments) - 1):
-            s_joint = float(self.pieces.offsets[k + 1])
-            gap = float(np.abs(segments[k].q_end - segments[k + 1].q_start).max())
-            if gap > 1e-9:
-                raise PathGeometryError(
-                    f"segment {k + 2} starts {gap:.3g} rad from the end of segment {k + 1} (s = "
-                    f"{s_joint:.6g}); each segment must start where the previous one ends",
-                    s_m=s_joint)
-            before = segments[k].dq(segments[k].length)
-            after = segments[k + 1].dq(0.0)
-            scale = max(float(np.linalg.norm(before)), 1e-12)
-            if check_c1 and np.linalg.norm(after - before) > C1_TOLERANCE * scale:
-                raise _joint_error("joint", k, s_joint, before, after, "rad")
+        _check_joints(segments, self.pieces, check_c1, "joint", "rad",
+                      end=lambda seg: seg.q_end, start=lambda seg: seg.q_start,
+                      tangent=lambda seg, s: seg.dq(s))
 
     @property
     def length(self) -> float:
@@ -192,20 +201,6 @@ class ChainedJointPath(JointPath):
     @property
     def dof(self) -> int:
         return self.segments[0].dof
-
-    @property
-    def joints(self) -> tuple[float, ...]:
-        return tuple(float(x) for x in self.pieces.offsets[1:-1])
-
-    @property
-    def breakpoints(self) -> tuple[float, ...]:
-        return self.pieces.inside([seg.breakpoints for seg in self.segments])
-
-    @property
-    def kinks(self) -> tuple[float, ...]:
-        joints = set(self.joints)
-        inner = self.pieces.inside([seg.kinks for seg in self.segments])
-        return tuple(p for p in inner if p not in joints)
 
     def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))

@@ -98,7 +98,27 @@ class _Profile:
         event.profile = self
         return event
 
-def _mvc_event(plane: PhasePlane, s_start: float):
+def reach_end_event(plane: PhasePlane):
+    """The curve reaches the path's end s_f (terminal)."""
+    s_f = plane.length
+
+    def event(tau, y):
+        return y[0] - s_f
+
+    event.terminal, event.direction, event.code = True, 1, EV_END
+    return event
+
+
+def stall_event():
+    """The curve's speed falls back to zero (terminal)."""
+    def event(tau, y):
+        return y[1] if tau > 0.0 else 1.0
+
+    event.terminal, event.direction, event.code = True, -1, EV_STALL
+    return event
+
+
+def mvc_event(plane: PhasePlane, s_start: float):
     """The curve leaves the feasible set (reaches the MVC), ignoring its first 1e-9 of the path."""
     skip = 1e-9 * plane.length
 
@@ -152,7 +172,7 @@ def _check_rest_ends(plane: PhasePlane, sd_start: float = 0.0, sd_end: float = 0
     at_rest = {}
     for s_check, what, sd in ((0.0, "start", sd_start), (s_f, "end", sd_end)):
         if sd > 0.0:
-            _check_moving_end(plane, s_check, what, sd)
+            check_moving_end(plane, s_check, what, sd)
             continue
         f, g, z = at_rest[what] = plane.limits_at(s_check, 0.0)
         if z < 0.0 or f > g:
@@ -163,7 +183,7 @@ def _check_rest_ends(plane: PhasePlane, sd_start: float = 0.0, sd_end: float = 0
         raise _rest_error(plane, s_f, "end", "stop")
 
 
-def _check_moving_end(plane: PhasePlane, s: float, what: str, sd: float) -> None:
+def check_moving_end(plane: PhasePlane, s: float, what: str, sd: float) -> None:
     """Refuse a boundary speed ``sd`` at the path end ``s`` above the speed limit there."""
     vlc = plane.vlc_at(s)[0]
     if sd <= vlc * (1.0 + 1e-9) and plane.margin_at(s, sd) >= 0.0:
@@ -201,20 +221,9 @@ def _accelerate(plane, s0: float, sd0: float, options):
         (curve, stop) with stop "end" (reached s_f), "mvc" or "vlc" (the point where it stopped is
         the curve's end).
     """
-    s_f = plane.length
-
-    def reach_end(tau, y):
-        return y[0] - s_f
-
-    reach_end.terminal, reach_end.direction, reach_end.code = True, 1, EV_END
-
-    def stall(tau, y):
-        return y[1] if tau > 0.0 else 1.0
-
-    stall.terminal, stall.direction, stall.code = True, -1, EV_STALL
-    events = [reach_end, _mvc_event(plane, s0), stall]
+    events = [reach_end_event(plane), mvc_event(plane, s0), stall_event()]
     if plane.has_velocity_limits:
-        events.append(_vlc_event(plane, s0))
+        events.append(vlc_event(plane, s0))
     run = integrate_curve(plane, [s0, sd0], +1, "max", events, options)
     if run.hits[2] is not None:
         raise SolverError(
@@ -321,7 +330,7 @@ def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label
                       f"more than 10000 times before s = {s:.4f} m; check the velocity limits")
 
 
-def _vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None):
+def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None):
     """The curve reaches the velocity-limit curve, ignoring its first 1e-9 of the path and,
     with ``ahead_of``, everything at or behind that s (a profile there is crossed first)."""
     skip = 1e-9 * plane.length
@@ -348,9 +357,9 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
         return y[0]
 
     reach_start.terminal, reach_start.direction, reach_start.code = True, -1, EV_START
-    events = [reach_start, _mvc_event(plane, s0), profile.crossing_event()]
+    events = [reach_start, mvc_event(plane, s0), profile.crossing_event()]
     if plane.has_velocity_limits:
-        events.append(_vlc_event(plane, s0, ahead_of=profile.reach))
+        events.append(vlc_event(plane, s0, ahead_of=profile.reach))
     run = integrate_curve(plane, [s0, sd0], -1, "min", events, options)
     if run.hits[2] is not None:
         return run.curve, run.hits[2][1][0]
