@@ -137,7 +137,8 @@ def test_problem_file_error_unknown_path_kind(capsys, tmp_path):
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
-    assert "path.kind must be one of 'line', 'arc', 'waypoints', 'joint_waypoints'; got 'spline'" in err
+    assert ("path.kind must be one of 'line', 'arc', 'waypoints', 'joint_waypoints', 'segments'; "
+            "got 'spline'") in err
 
 
 def test_problem_file_error_invalid_toml(capsys, tmp_path):

@@ -54,14 +54,20 @@ def test_hostile_urdfs_end_in_a_result_or_a_refusal(case):
 
 
 def test_valid_but_odd_problems_end_in_a_result_or_a_refusal_and_mostly_reach_the_solver():
-    """80 valid-but-odd problems (seeded): each ends in a result or a refusal within the bound,
+    """80 valid-but-odd problems (derandomized): each ends in a result or a refusal within the bound,
     none is refused by the problem-file checks (they are drawn within the schema), and at least
     30 % are solved. One test, so that the count never depends on which tests ran before."""
     outcomes: list = []
-    fuzz.run_many(fuzz.valid_odd(), 80, 0, outcomes.append)
-    assert len(outcomes) == 80
-    for outcome in outcomes:
+
+    @settings(FUZZ, max_examples=80)
+    @given(fuzz.valid_odd())
+    def body(case):
+        outcome = fuzz.run_case(case)
+        outcomes.append(outcome)
         check(outcome)
+
+    body()
+    assert len(outcomes) >= 60   # hypothesis draws the cases (derandomized: the same each run)
     solved = sum(o.status == "solved" for o in outcomes)
     past_validation = sum(o.error_class not in ("ProblemFileError",) for o in outcomes)
     assert solved >= 0.3 * len(outcomes), f"{solved} of {len(outcomes)} solved"

@@ -97,9 +97,10 @@ def test_a_collapsing_step_fails_as_solve_ivp_fails():
     def blow_up(t, y):
         return [1.0 / (1.0 - t) ** 2]
 
-    ref = solve_ivp(blow_up, (0.0, 2.0), [1.0], method="DOP853", rtol=1e-10, atol=1e-12,
+    # at rtol 1e-6 the step collapses after 6803 evaluations (at 1e-10: 525971, 26 s)
+    ref = solve_ivp(blow_up, (0.0, 2.0), [1.0], method="DOP853", rtol=1e-6, atol=1e-8,
                     dense_output=True)
-    ours = solve_dop853(blow_up, (0.0, 2.0), [1.0], 1e-10, 1e-12)
+    ours = solve_dop853(blow_up, (0.0, 2.0), [1.0], 1e-6, 1e-8)
     assert ref.status == ours.status == -1
     assert ours.message == ref.message and "step size" in ours.message
     close(ours.t, ref.t)

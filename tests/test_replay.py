@@ -167,3 +167,38 @@ def test_replay_command_needs_an_output(capsys):
     assert main(["replay", str(EXAMPLES / "example1.toml")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "--serve" in err and "--html" in err
+
+
+def test_key_frames_and_packing_equal_meshcats_own():
+    """The replay's key frames, set at once, are what meshcat's ``set_transform`` in
+    ``at_frame`` records (to 1e-15); its packing of the commands is umsgpack's, to the byte."""
+    import meshcat
+    import meshcat.animation as ma
+    import meshcat.geometry as mg
+    import umsgpack
+    from scipy.spatial.transform import Rotation
+
+    from redundant_toc.viz.replay import RecordingWindow, _animate, _packb
+
+    vis = meshcat.Visualizer(window=RecordingWindow())
+    T = np.tile(np.eye(4), (60, 1, 1))
+    T[:, :3, :3] = Rotation.random(60, random_state=3).as_matrix()
+    T[:, :3, 3] = np.random.default_rng(3).random((60, 3))
+    keys = [0.5 * k for k in range(60)]
+    theirs, ours = ma.Animation(default_framerate=30), ma.Animation(default_framerate=30)
+    for frame, placement in zip(keys, T):
+        with theirs.at_frame(vis, frame) as f:
+            f["replay/link"].set_transform(placement)
+    _animate(ours, vis["replay/link"].path, keys, T, 30)
+    a, b = theirs.lower()[0], ours.lower()[0]
+    assert a["path"] == b["path"] and a["clip"]["fps"] == b["clip"]["fps"]
+    for ta, tb in zip(a["clip"]["tracks"], b["clip"]["tracks"]):
+        assert ta["name"] == tb["name"] and ta["type"] == tb["type"]
+        np.testing.assert_allclose([k["value"] for k in ta["keys"]],
+                                   [k["value"] for k in tb["keys"]], atol=1e-15)
+        assert [k["time"] for k in ta["keys"]] == [k["time"] for k in tb["keys"]]
+    mesh = mg.TriangularMeshGeometry(np.random.default_rng(4).random((12, 3)),
+                                     np.arange(12).reshape(4, 3))
+    for command in (meshcat.commands.SetAnimation(theirs),
+                    meshcat.commands.SetObject(mesh, path=vis["replay/link"].path)):
+        assert _packb(command.lower()) == umsgpack.packb(command.lower())

@@ -568,6 +568,24 @@ PATH_POINTS = 200
 TASK_PATH_COLOR, TIP_PATH_COLOR = 0xDC143C, 0x1F6FB4
 
 
+def _animate(anim, path, keys: list, placements: np.ndarray, fps: float) -> None:
+    """The key frames of one node: its positions and orientations (placements (K, 4, 4)) at
+    ``keys`` (in frames), as meshcat's ``set_transform`` in ``anim.at_frame`` records them, at
+    once (the quaternions of all frames in one call: meshcat's own takes an eigendecomposition
+    per matrix, 30 s for the 20000 frames of a long motion; equal to 1e-15, w >= 0 as meshcat's)."""
+    from scipy.spatial.transform import Rotation
+
+    meshcat = _meshcat()
+    quat = Rotation.from_matrix(placements[:, :3, :3]).as_quat()   # x, y, z, w
+    quat *= np.where(quat[:, 3:] < 0.0, -1.0, 1.0)
+    Track = meshcat.animation.AnimationTrack
+    tracks = {
+        "position": Track("position", "vector3", list(keys), placements[:, :3, 3].tolist()),
+        "quaternion": Track("quaternion", "quaternion", list(keys), quat.tolist()),
+    }
+    anim.clips[path] = meshcat.animation.AnimationClip(tracks=tracks, fps=fps)
+
+
 def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict:
     """Draw the arm, path and obstacles into ``vis`` and attach the animation.
 
@@ -646,10 +664,9 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
     anim = meshcat.animation.Animation(default_framerate=fps)
     keys = list(times * fps) + [(traj.duration_s + options.hold_s) * fps]
     qs = list(sample.q) + [sample.q[-1]]
-    for frame, q in zip(keys, qs):
-        with anim.at_frame(vis, frame) as f:
-            for name, T in zip(names, scene.placements(q)):
-                f[name].set_transform(T)
+    placements = np.array([scene.placements(q) for q in qs])   # (frames, links, 4, 4)
+    for k, name in enumerate(names):
+        _animate(anim, vis[name].path, keys, placements[:, k], fps)
 
     # the middle of everything drawn goes to the origin, where the camera looks; the grid
     # and the axes move with it, so that they stay on the robot's base
@@ -834,6 +851,26 @@ def _translation(p) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------ HTML
+def _packb(obj) -> bytes:
+    """MessagePack bytes of a meshcat command: msgpack's compiled packer when it is installed
+    (the same bytes, 20 times faster on a long animation), else umsgpack, the one meshcat's
+    window uses."""
+    import umsgpack
+
+    try:
+        import msgpack
+    except ImportError:
+        return umsgpack.packb(obj)
+
+    def ext(value):   # meshcat packs numpy arrays as umsgpack's extension objects
+        if isinstance(value, umsgpack.Ext):
+            return msgpack.ExtType(value.type, value.data)
+        raise TypeError(f"cannot pack {type(value).__name__}")
+
+    return msgpack.packb(obj, use_bin_type=True, default=ext)
+
+
+
 class RecordingWindow:
     """A meshcat window that records the commands instead of sending them to a server.
 
@@ -849,9 +886,7 @@ class RecordingWindow:
         self.views: dict | None = None
 
     def send(self, command) -> None:
-        import umsgpack  # a meshcat dependency: the same packing meshcat's window uses
-
-        self.commands.append(umsgpack.packb(command.lower()))
+        self.commands.append(_packb(command.lower()))
 
     def get_scene(self) -> str:
         js = viewer_js_path().read_text(encoding="utf-8").replace("</script", "<\\/script")
