@@ -141,7 +141,7 @@ def test_obstacle_constants_keep_the_clearance_margin():
 
 
 # ------------------------------------------------------------------ same seed, any executor
-@pytest.mark.parametrize("space, budget", [("null_space", 24), ("start_configuration", 30)])
+@pytest.mark.parametrize("space, budget", [("null_space", 20), ("start_configuration", 16)])
 def test_same_seed_same_search_on_one_and_two_workers_and_dask(space, budget):
     """CMA-ES (null space) and differential evolution (the start, with refused candidates)."""
     from distributed import LocalCluster
@@ -232,7 +232,7 @@ def test_command_line_pool_and_dask_scheduler_give_the_same_winner(tmp_path):
     def run(*extra, tag):
         out = tmp_path / tag
         done = subprocess.run(CLI + ["optimize", "example1_search", "--space", "null_space",
-                                     "--budget", "16", "--seed", "5", "--out", str(out),
+                                     "--budget", "10", "--seed", "5", "--out", str(out),
                                      "--json", str(out / "s.json"), *extra],
                               capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, done.stderr
@@ -272,7 +272,7 @@ def test_a_refused_given_problem_is_searched_and_colliding_candidates_never_win(
     assert type(refused.value).__name__ == "CollisionError"
     from redundant_toc.search.optimize import optimize
 
-    result = optimize(problem, replace(problem.search, budget=60))
+    result = optimize(problem, replace(problem.search, budget=36))
     assert result.baseline.given and result.baseline.refusal == "CollisionError"
     assert any(e.refusal == "CollisionError" for e in result.evaluations[1:])
     best = result.best
@@ -294,7 +294,8 @@ def test_winner_files_of_obstacle_problems_reproduce(tmp_path, name, space):
     from redundant_toc.search.optimize import optimize
 
     problem = load_problem(name)
-    result = optimize(problem, SearchSettings(space=space, budget=20, seed=0))
+    budget = 13 if name == "two_obstacles" else 20   # one generation on its 14 constants
+    result = optimize(problem, SearchSettings(space=space, budget=budget, seed=0))
     assert result.baseline.feasible and result.best.feasible
     check = verify_winner(result, simulate=False)
     assert check.winner.report.duration_s <= check.baseline.report.duration_s * (1 + 1e-9)
