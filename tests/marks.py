@@ -32,3 +32,14 @@ CHROMIUM_ARGS = [
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--no-first-run", "--disable-quic",
 ]
+
+
+def default_signals() -> None:
+    """``preexec_fn`` of a process a test signals: SIGINT and SIGHUP back to their default
+    dispositions. A test run started in the background (``cmd &``) or under ``nohup`` ignores
+    them, and ignored signals stay ignored across exec: the process would never see the signal
+    the test sends it."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)

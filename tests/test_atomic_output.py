@@ -18,6 +18,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from marks import default_signals
 
 from redundant_toc.errors import OutputError
 from redundant_toc.io.output import write_atomic, write_json
@@ -60,7 +61,8 @@ def old_file(tmp_path):
 
 def start_slow_writer(target: Path) -> subprocess.Popen:
     proc = subprocess.Popen([sys.executable, "-c", SLOW_WRITER, str(target)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)
     assert proc.stdout.readline().strip() == "writing", proc.stderr.read()
     return proc
 

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import pytest
+from marks import default_signals
 
 from redundant_toc.io.resources import models_dir
 
@@ -526,7 +527,8 @@ def test_replay_serve_leaves_no_listener_after_a_signal(signum, code, stderr):
     port = _free_port()
     proc = subprocess.Popen([*CLI, "replay", "example1", "--serve", "--port", str(port),
                              "--grid-points", "300", "--fps", "30"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_signals)
     lines: queue.Queue = queue.Queue()
     threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
     try:
