@@ -1106,7 +1106,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     with _signals_as_exceptions(), _checked_stdout():
         code = _run(args)
     # the command is done and its outputs are closed: spare the interpreter's exit a garbage
-    # collection over numba's ~1e5 objects (0.25 s of a 1 s run)
+    # collection over the objects of the imported libraries
     gc.freeze()
     return code
 

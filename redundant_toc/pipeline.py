@@ -610,13 +610,9 @@ def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySamp
 
 
 def load_compiled() -> None:
-    """Load the compiled phase-plane core now (nothing when numba is missing)."""
-    from .timing.phase_plane import compiled_available
-
-    if compiled_available():
-        from .timing.compiled import load
-
-        load()
+    """Import the compiled phase-plane core now (an extension module, built at install), so that
+    a caller can time its loading apart from the solve."""
+    from .timing import compiled  # noqa: F401
 
 
 def describe_path(parts: Parts) -> str:

@@ -17,8 +17,8 @@ continuity at the interior knots,
 
 (Delta_k = x_{k+1} - x_k, m_k the chord slope of interval k), closed by not-a-knot rows (y'''
 continuous at x_1 and x_{N-2}), solved by Gaussian elimination with partial pivoting as LAPACK's
-``gtsv`` (which scipy calls) does it (:func:`gtsv`; the phase plane passes its compiled twin,
-``tridiagonal=``, for grids of thousands of points). Special cases, as scipy's: with N = 2 both
+``gtsv`` does it (:func:`redundant_toc._core.gtsv`, compiled: LAPACK's results to the last bit,
+tested against ``scipy.linalg.lapack.dgtsv``). Special cases, as scipy's: with N = 2 both
 end slopes are the chord slope (the straight line); with N = 3 the not-a-knot rows coincide and
 the spline is the parabola through the three points. Each interval is then the cubic Hermite
 polynomial of its end values and slopes.
@@ -29,10 +29,9 @@ sum_m c[m, j] (x - x_j)^(k-1-m); outside [x_0, x_{N-1}] the end polynomials are 
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
-
 import numpy as np
+
+from ._core import gtsv
 
 
 class PiecewisePolynomial:
@@ -101,23 +100,22 @@ class PiecewisePolynomial:
         return PiecewisePolynomial(c, self.x)
 
 
-def cubic_spline(x, y, tridiagonal: Callable | None = None) -> PiecewisePolynomial:
+def cubic_spline(x, y) -> PiecewisePolynomial:
     """The not-a-knot cubic spline through y (N, ...) at x (N,), along axis 0.
 
     Args:
         x: (N,) strictly increasing, finite.
         y: (N, ...) finite samples.
-        tridiagonal: a drop-in for :func:`gtsv` (the same operations, compiled), or None.
 
     Raises:
         ValueError: x not 1-D, fewer than 2 points, lengths that differ, non-finite x or y, or x
             not strictly increasing (scipy's checks).
     """
     x = np.asarray(x, dtype=float)
-    return PiecewisePolynomial(not_a_knot_coefficients(x, y, tridiagonal), x)
+    return PiecewisePolynomial(not_a_knot_coefficients(x, y), x)
 
 
-def not_a_knot_coefficients(x, y, tridiagonal: Callable | None = None) -> np.ndarray:
+def not_a_knot_coefficients(x, y) -> np.ndarray:
     """The (4, N-1, ...) coefficients of :func:`cubic_spline` (scipy ``PPoly`` layout)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -169,7 +167,7 @@ def not_a_knot_coefficients(x, y, tridiagonal: Callable | None = None) -> np.nda
         diag[-1] = dx[-2]
         lower[-1] = d
         b[-1] = (dxr[-1] ** 2 * slope[-2] + (2.0 * d + dxr[-1]) * dxr[-2] * slope[-1]) / d
-        s = (tridiagonal or gtsv)(lower, diag, upper, b)
+        s = gtsv(lower, diag, upper, b)
     t = (s[:-1] + s[1:] - 2.0 * slope) / dxr  # the cubic Hermite coefficients
     c = np.empty((4, n - 1, y2.shape[1]))
     c[0] = t / dxr
@@ -177,51 +175,3 @@ def not_a_knot_coefficients(x, y, tridiagonal: Callable | None = None) -> np.nda
     c[2] = s[:-1]
     c[3] = y2[:-1]
     return c.reshape((4, n - 1) + trailing)
-
-
-def gtsv(lower, diag, upper, b) -> np.ndarray:
-    """Solve the tridiagonal system with sub-, main and super-diagonal ``lower`` (N-1,), ``diag``
-    (N,), ``upper`` (N-1,) for b (N, P), as LAPACK ``gtsv`` does: Gaussian elimination with
-    partial pivoting (a row swap where the sub-diagonal entry is the larger), then back
-    substitution, in the same floating-point operations (LAPACK's results to the last bit).
-
-    A Python loop over the rows, about 2.5 us a row: the multipliers and swaps depend on the
-    matrix only, so they are found in Python floats and applied to all P columns at once.
-    :func:`redundant_toc.timing.compiled.gtsv` is the same loop compiled, for phase-plane grids.
-    Returns a new array.
-    """
-    n = len(diag)
-    dl = [float(v) for v in lower]
-    d = [float(v) for v in diag]
-    du = [float(v) for v in upper]
-    du2 = [0.0] * max(n - 2, 0)  # second super-diagonal: the fill-in of a swap
-    out = np.array(b, dtype=float)
-    rows = list(out)  # views of the rows of out
-    with np.errstate(all="ignore"):  # as LAPACK: inf/nan, no warning
-        for i in range(n - 1):
-            if abs(d[i]) >= abs(dl[i]):  # no swap
-                fact = dl[i] / d[i] if d[i] != 0.0 else math.nan
-                d[i + 1] -= fact * du[i]
-                rows[i + 1] -= fact * rows[i]
-            else:  # swap rows i and i+1
-                fact = d[i] / dl[i] if dl[i] != 0.0 else math.nan  # (d is NaN)
-                d[i] = dl[i]
-                temp = d[i + 1]
-                d[i + 1] = du[i] - fact * temp
-                if i < n - 2:
-                    du2[i] = du[i + 1]
-                    du[i + 1] = -fact * du2[i]
-                du[i] = temp
-                top = rows[i].copy()
-                rows[i][...] = rows[i + 1]
-                rows[i + 1][...] = top - fact * rows[i + 1]
-        rows[n - 1] /= d[n - 1]
-        if n > 1:
-            rows[n - 2] -= du[n - 2] * rows[n - 1]
-            rows[n - 2] /= d[n - 2]
-        for i in range(n - 3, -1, -1):
-            rows[i] -= du[i] * rows[i + 1]
-            if du2[i] != 0.0:
-                rows[i] -= du2[i] * rows[i + 2]
-            rows[i] /= d[i]
-    return out

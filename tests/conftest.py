@@ -81,13 +81,6 @@ def panda_pose() -> RobotModel:
 def pytest_configure(config):
     config.addinivalue_line(
         "markers", "robot_data: needs example-robot-data (in the test extra; fails if missing)")
-    if not hasattr(config, "workerinput"):
-        # the controller, before any worker starts: compile (first run after an install, about
-        # 40 s) or load the phase-plane core once, so that the workers and the processes the
-        # tests start load it from the on-disk cache instead of all compiling it at once
-        from redundant_toc.pipeline import load_compiled
-
-        load_compiled()
 
 
 def pytest_runtest_setup(item):

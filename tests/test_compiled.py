@@ -1,6 +1,7 @@
-"""The compiled phase-plane core (numba) against the pure-Python one (scipy's solve_ivp and the
-numpy MVC): the same durations, switches, MVC, f, g and velocity-limit curve on every shipped
-example."""
+"""The compiled phase-plane core (the extension module built at install) against independent
+references on every shipped example: the Python DOP853 integrator (the same durations and
+switches), the rows evaluated by numpy (f, g), a scan and bisection of the margin (the MVC's
+closed form), the velocity rows' bounds and their finite differences (the VLC and its slope)."""
 
 from __future__ import annotations
 
@@ -32,20 +33,15 @@ def planes():
     return out
 
 
-@pytest.fixture
-def numpy_only(monkeypatch):
-    """The pure-numpy MVC, f, g and VLC (as without numba)."""
-    monkeypatch.setattr(phase_plane, "_COMPILED", False)
-
-
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_compiled_and_python_durations_agree(planes, name):
     plane = planes[name]
     ours = solve_bobrow(plane, BobrowOptions(integrator="compiled", **TIGHT))
     python = solve_bobrow(plane, BobrowOptions(integrator="dop853", **TIGHT))
-    # on a path with clothoid blends the MVC's slope jumps at the blends' kinks, where the two
-    # locate their events a little differently: 7e-10 there
-    tol = 2e-9 if name.endswith("waypoints_franka") else 1e-10
+    # two implementations of DOP853 at rtol 1e-12 (compiled; numpy's operations in Python) that
+    # locate their events to 4 eps on slightly different dense outputs: 1.5e-10 on example 3;
+    # on a path with clothoid blends the MVC's slope jumps at the blends' kinks: 7e-10 there
+    tol = 2e-9 if name.endswith("waypoints_franka") else 3e-10
     assert abs(ours.duration_s - python.duration_s) <= tol * python.duration_s
     assert [sw.kind for sw in ours.switches] == [sw.kind for sw in python.switches]
     for a, b in zip(ours.switches, python.switches):
@@ -53,23 +49,44 @@ def test_compiled_and_python_durations_agree(planes, name):
 
 
 @pytest.mark.parametrize("name", EXAMPLES)
-def test_compiled_plane_functions_equal_numpy(planes, name, monkeypatch):
+def test_compiled_limits_are_the_rows_evaluated_by_numpy(planes, name):
     plane = planes[name]
     rng = np.random.default_rng(7)
     s = rng.uniform(0.0, plane.length, 2000)
     sd = rng.uniform(0.0, 2.0, 2000)
-    compiled = plane.mvc(s), plane.limits(s, sd), plane.vlc_slope(s)
-    monkeypatch.setattr(phase_plane, "_COMPILED", False)
-    numpy = plane.mvc(s), plane.limits(s, sd), plane.vlc_slope(s)
-    assert np.allclose(compiled[0], numpy[0], rtol=1e-12, atol=1e-12)
-    for c, n in zip(compiled[1] + compiled[2], numpy[1] + numpy[2]):
-        finite = np.isfinite(n)
-        assert np.array_equal(finite, np.isfinite(c))
-        assert np.allclose(c[finite], n[finite], rtol=1e-9, atol=1e-9)
+    f, g, z = plane.limits(s, sd)
+    low, up, slack = plane.row_ends(s, sd)  # numpy, from the spline's own evaluation
+    for ours, ref in ((f, low.max(axis=1)), (g, up.min(axis=1)), (z, slack.min(axis=1))):
+        finite = np.isfinite(ref)
+        assert np.array_equal(finite, np.isfinite(ours))
+        assert np.allclose(ours[finite], ref[finite], rtol=1e-12, atol=1e-9)
 
 
-def test_pure_python_solver_still_solves(planes, numpy_only):
-    """Without numba (numpy MVC, scipy curves) the solver gives the same example 1."""
-    plane = planes["example1"]
-    a = solve_bobrow(plane, BobrowOptions(integrator="dop853"))
-    assert a.duration_s == pytest.approx(1.211971, abs=2e-6)
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_compiled_mvc_is_where_the_margin_turns_negative(planes, name):
+    """The closed form against a scan and bisection of the margin g - f (numpy)."""
+    plane = planes[name]
+    s = np.random.default_rng(3).uniform(0.0, plane.length, 300)
+    ours = plane.mvc(s)
+    scanned = plane._mvc_numeric(s, 1e3)
+    assert np.allclose(ours, scanned, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", [n for n in EXAMPLES if "velocity" in n or "franka" in n
+                                  or "moveit" in n])
+def test_compiled_vlc_is_the_tightest_velocity_row(planes, name):
+    plane = planes[name]
+    assert plane.has_velocity_limits
+    s = np.random.default_rng(5).uniform(1e-3, plane.length - 1e-3, 500)
+    v, p = plane.vlc_slope(s)
+    rows = plane._vspline(s)
+    m = plane.mv
+    e, lo, hi = rows[:, :m], rows[:, m:2 * m], rows[:, 2 * m:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(e > 0, hi / e, np.where(e < 0, lo / e, np.inf)).min(axis=1)
+    assert np.allclose(v, np.minimum(bound, phase_plane.VLC_CAP), rtol=1e-12)
+    h = 1e-6 * plane.length  # p = sd_v sd_v', by central differences away from the kinks
+    dv = (plane.vlc(s + h) - plane.vlc(s - h)) / (2.0 * h)
+    smooth = np.abs(plane.vlc(s + h) - 2.0 * v + plane.vlc(s - h)) < 1e-6 * np.maximum(v, 1.0)
+    assert smooth.mean() > 0.9
+    assert np.allclose(p[smooth], (v * dv)[smooth], rtol=1e-4, atol=1e-6 * np.abs(p).max())

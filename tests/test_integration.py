@@ -19,7 +19,7 @@ from scipy.optimize import minimize_scalar
 from redundant_toc import dop853_coefficients as ours_tableau
 from redundant_toc.brent import brentq, fminbound
 from redundant_toc.integration import BudgetExceeded, integrate_budgeted, solve_dop853
-from redundant_toc.timing import compiled
+from redundant_toc import _core
 
 #: agreement asked, relative to the largest value compared (the brief's 1e-12; the algorithm is
 #: scipy's operation for operation and agrees to the last bit here)
@@ -40,11 +40,13 @@ def test_tableau_is_scipys(name):
 
 
 def test_compiled_core_steps_with_the_same_tableau():
-    n = scipy_tableau.N_STAGES
-    np.testing.assert_array_equal(compiled.A, scipy_tableau.A[:n, :n])
-    np.testing.assert_array_equal(compiled.A_EXTRA, scipy_tableau.A[n + 1:])
-    np.testing.assert_array_equal(compiled.C_EXTRA, scipy_tableau.C[n + 1:])
-    np.testing.assert_array_equal(compiled.D, scipy_tableau.D)
+    """The coefficients the extension module copied into its C arrays are scipy's, bit for bit."""
+    A, B, E3, E5, D = _core.tableau()
+    np.testing.assert_array_equal(A, scipy_tableau.A)
+    np.testing.assert_array_equal(B, scipy_tableau.B)
+    np.testing.assert_array_equal(E3, scipy_tableau.E3)
+    np.testing.assert_array_equal(E5, scipy_tableau.E5)
+    np.testing.assert_array_equal(D, scipy_tableau.D)
 
 
 def random_problem(rng):
@@ -166,7 +168,7 @@ def test_fminbound_equals_bounded_minimize_scalar(seed):
 
 
 def test_a_solve_imports_no_scipy_integrator_interpolator_or_optimizer():
-    """What ``solve example1`` imports (``-X importtime``; numba itself loads scipy.linalg)."""
+    """What ``solve example1`` imports (``-X importtime``)."""
     proc = subprocess.run(
         [sys.executable, "-X", "importtime", "-m", "redundant_toc.cli", "solve", "example1",
          "--quiet"], capture_output=True, text=True, timeout=300, check=False)

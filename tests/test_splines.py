@@ -9,9 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
+from scipy.linalg.lapack import dgtsv
 
-from redundant_toc.splines import PiecewisePolynomial, cubic_spline, gtsv
-from redundant_toc.timing import phase_plane
+from redundant_toc._core import gtsv
+from redundant_toc.splines import PiecewisePolynomial, cubic_spline
 
 #: agreement asked of every comparison, relative to the largest value compared (the brief's
 #: 1e-12; the construction is scipy's operation for operation and agrees to the last bit here)
@@ -104,33 +105,26 @@ def test_bad_input_is_refused_as_scipy_refuses_it(x, y, match):
 
 
 @pytest.mark.parametrize("seed", range(20))
-def test_gtsv_pivots_as_lapack(seed):
-    """Random tridiagonal systems, most of them needing row swaps: the solution solves them."""
+def test_gtsv_is_lapacks_to_the_last_bit(seed):
+    """Random tridiagonal systems, most of them needing row swaps: the compiled solve gives
+    LAPACK's dgtsv result bit for bit, and it solves them."""
     rng = np.random.default_rng(seed)
-    n = int(rng.integers(2, 40))
+    n = int(rng.choice([2, 3, int(rng.integers(4, 40)), 1000]))
     lower, diag, upper = rng.normal(size=n - 1), rng.normal(size=n), rng.normal(size=n - 1)
     b = rng.normal(size=(n, 3))
     x = gtsv(lower, diag, upper, b)
+    np.testing.assert_array_equal(x, dgtsv(lower, diag, upper, b)[3])
     A = np.diag(diag) + np.diag(upper, 1) + np.diag(lower, -1)
     np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-8 * np.linalg.cond(A))
 
 
 @pytest.mark.parametrize("seed", range(10))
-def test_compiled_tridiagonal_solve_is_the_python_one(seed):
-    if not phase_plane.compiled_available():
-        pytest.skip("numba is not installed: the phase plane uses the Python solve")
-    from redundant_toc.timing.compiled import gtsv as compiled_gtsv
-
+def test_splines_on_long_grids_are_scipys(seed):
     rng = np.random.default_rng(seed)
     n = int(rng.choice([4, 17, 1000]))
     x = knots(rng, n, SPACINGS[seed % 3])
     y = rng.normal(size=(n, 18))
-    ours = cubic_spline(x, y, compiled_gtsv)
-    np.testing.assert_array_equal(ours.c, cubic_spline(x, y).c)
-    close(ours.c, CubicSpline(x, y, axis=0).c)
-    lower, diag, upper = rng.normal(size=n - 1), rng.normal(size=n), rng.normal(size=n - 1)
-    b = rng.normal(size=(n, 2))
-    np.testing.assert_array_equal(compiled_gtsv(lower, diag, upper, b), gtsv(lower, diag, upper, b))
+    close(cubic_spline(x, y).c, CubicSpline(x, y, axis=0).c)
 
 
 def test_piecewise_polynomial_contract():

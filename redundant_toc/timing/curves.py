@@ -352,8 +352,7 @@ def _run_compiled(plane: PhasePlane, y0, mode: int, sign: int, events, options: 
         float(options.rtol), float(options.atol), int(options.max_evaluations), codes,
         float(y0[0]), 1e-9 * plane.length, plane.length, float(ahead_of),
         plane._coef, plane.s_grid, plane.m, plane._a_eps, vcoef, mv, *parr,
-        float(reach), float(sd_reach), cc.A, cc.B, cc.C, cc.E3, cc.E5, cc.D, cc.A_EXTRA,
-        cc.C_EXTRA,
+        float(reach), float(sd_reach),
     )
     if status == 2:
         raise SolverError(

@@ -47,24 +47,7 @@ from ..splines import PiecewisePolynomial, cubic_spline, not_a_knot_coefficients
 ZERO_INERTIA_RTOL = 1e-9
 
 
-_COMPILED = None
-
-
-def compiled_available() -> bool:
-    """True when numba is installed (the compiled f, g and MVC are then used for affine rows)."""
-    return _compiled() is not None
-
-
-def _compiled():
-    global _COMPILED
-    if _COMPILED is None:
-        try:
-            from . import compiled
-        except ImportError:  # numba missing: numpy everywhere
-            _COMPILED = False
-        else:
-            _COMPILED = compiled
-    return _COMPILED or None
+from . import compiled as _core
 
 
 #: the VLC is reported as at most this speed where no first-order row binds (finite, for events)
@@ -75,18 +58,16 @@ def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks=()) -> PiecewisePolynom
     """Not-a-knot cubic splines of y (N, P) over x (N,), fitted separately on each side of every
     break interval [x_k, x_k+1] (k in ``breaks``) and linear across it: a jump of the data
     inside such an interval rings nowhere. Without breaks, one spline
-    (:func:`redundant_toc.splines.cubic_spline`, with the compiled tridiagonal solve when numba
-    is there: the same operations, faster on thousands of points)."""
-    solve = _compiled().gtsv if compiled_available() else None  # scipy's operations, compiled
+    (:func:`redundant_toc.splines.cubic_spline`)."""
     if not breaks:
-        return cubic_spline(x, y, solve)
+        return cubic_spline(x, y)
     n = x.shape[0]
     coef = np.zeros((4, n - 1, y.shape[1]))
     edges = [-1] + sorted(int(k) for k in breaks) + [n - 1]
     for lo, hi in zip(edges[:-1], edges[1:]):  # the smooth run x[lo + 1] ... x[hi]
         i0, i1 = lo + 1, hi
         if i1 > i0:
-            coef[:, i0:i1] = not_a_knot_coefficients(x[i0:i1 + 1], y[i0:i1 + 1], solve)
+            coef[:, i0:i1] = not_a_knot_coefficients(x[i0:i1 + 1], y[i0:i1 + 1])
         if hi < n - 1:  # the break interval [x_hi, x_hi+1]: a straight line
             coef[2, hi] = (y[hi + 1] - y[hi]) / (x[hi + 1] - x[hi])
             coef[3, hi] = y[hi]
@@ -107,7 +88,7 @@ class PhasePlane:
                  breaks=()) -> None:
         self.rows = rows
         self.velocity = velocity
-        self.s_grid = np.asarray(rows.s, dtype=float)
+        self.s_grid = np.ascontiguousarray(rows.s, dtype=float)
         self.length = float(self.s_grid[-1])
         self.m = rows.a.shape[1]
         self.affine = rows.bounds_fn is None
@@ -206,24 +187,7 @@ class PhasePlane:
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if self.velocity is None:
             return np.full(s.shape, VLC_CAP), np.zeros(s.shape)
-        if compiled_available():
-            return _compiled().vlc_many(self._vcoef, self.s_grid, self.mv, s)
-        m = self.mv
-        vals = self._vspline(s)
-        der = self._vspline(s, 1)
-        e, lo, hi = vals[:, :m], vals[:, m : 2 * m], vals[:, 2 * m :]
-        de, dlo, dhi = der[:, :m], der[:, m : 2 * m], der[:, 2 * m :]
-        pos, neg = e > 0.0, e < 0.0
-        num = np.where(pos, hi, np.where(neg, lo, 1.0))
-        dnum = np.where(pos, dhi, np.where(neg, dlo, 0.0))
-        e_safe = np.where(pos | neg, e, 1.0)
-        bound = np.where(pos | neg, num / e_safe, np.inf)
-        j = np.argmin(bound, axis=1)
-        k = np.arange(s.shape[0])
-        v = bound[k, j]
-        dv = (dnum[k, j] * e_safe[k, j] - num[k, j] * de[k, j]) / e_safe[k, j] ** 2
-        capped = ~(v < VLC_CAP)
-        return np.where(capped, VLC_CAP, v), np.where(capped, 0.0, v * dv)
+        return _core.vlc_many(self._vcoef, self.s_grid, self.mv, s)
 
     def vlc_at(self, s: float) -> tuple[float, float]:
         """Scalar fast path of :meth:`vlc_slope`: (sd_v, p) at s."""
@@ -305,10 +269,10 @@ class PhasePlane:
             f (K,), g (K,) in m/s^2, and z (K,) >= 0 where every zero-inertia row holds
             (z is the smallest slack of those rows; +inf where there are none).
         """
-        if self.affine and compiled_available():
+        if self.affine:
             s = np.atleast_1d(np.asarray(s, dtype=float))
             sd = np.broadcast_to(np.asarray(sd, dtype=float), s.shape).astype(float)
-            return _compiled().limits_many(self._coef, self.s_grid, self.m, self._a_eps, s, sd)
+            return _core.limits_many(self._coef, self.s_grid, self.m, self._a_eps, s, sd)
         low, up, slack = self.row_ends(s, sd)
         return low.max(axis=1), up.min(axis=1), slack.min(axis=1)
 
@@ -360,37 +324,14 @@ class PhasePlane:
     def mvc(self, s, sd_cap: float = 1e3) -> np.ndarray:
         r"""Maximum velocity curve sd_max(s), (K,) in m/s, at s (K,).
 
-        Affine rows: closed form, the first positive root of the pairwise quadratics
-        U_k(sd) - L_j(sd) (and of the zero-inertia rows' slacks). Callable bounds: scan and
-        bisection on the margin. Values are capped at ``sd_cap`` (no constraint binds there).
+        Affine rows: closed form (in the compiled core), the first positive root of the pairwise
+        quadratics U_k(sd) - L_j(sd) (and of the zero-inertia rows' slacks). Callable bounds:
+        scan and bisection on the margin. Values are capped at ``sd_cap`` (no constraint binds there).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if not self.affine:
             return self._mvc_numeric(s, sd_cap)
-        if compiled_available():
-            return _compiled().mvc_many(self._coef, self.s_grid, self.m, self._a_eps, s,
-                                        float(sd_cap))
-        a, b, e, c, lo, hi = self.coefficients(s)
-        small = np.abs(a) <= self._a_eps
-        a_safe = np.where(small, 1.0, a)
-        pos = a_safe > 0
-        # lower end L_j = (beta_j - r_j)/a_j, upper end U_k = (gamma_k - r_k)/a_k
-        beta = np.where(pos, lo, hi)
-        gamma = np.where(pos, hi, lo)
-        inv = 1.0 / a_safe
-        # phi_jk(sd) = U_k - L_j = P2 sd^2 + P1 sd + P0
-        P2 = (-b * inv)[:, None, :] + (b * inv)[:, :, None]
-        P1 = (-e * inv)[:, None, :] + (e * inv)[:, :, None]
-        P0 = ((gamma - c) * inv)[:, None, :] - ((beta - c) * inv)[:, :, None]
-        active = ~(small[:, None, :] | small[:, :, None])
-        roots = np.where(active, _first_positive_root(P2, P1, P0), np.inf)
-        sd_max = roots.reshape(s.shape[0], -1).min(axis=1)
-        # zero-inertia rows: lo <= b sd^2 + e sd + c <= hi
-        if small.any():
-            r_hi = np.where(small, _first_positive_root(-b, -e, hi - c), np.inf)
-            r_lo = np.where(small, _first_positive_root(b, e, c - lo), np.inf)
-            sd_max = np.minimum(sd_max, np.minimum(r_hi, r_lo).min(axis=1))
-        return np.minimum(sd_max, sd_cap)
+        return _core.mvc_many(self._coef, self.s_grid, self.m, self._a_eps, s, float(sd_cap))
 
     def _mvc_numeric(self, s: np.ndarray, sd_cap: float) -> np.ndarray:
         """First sd where the margin turns negative, for every s at once: scan, then bisect."""
@@ -425,30 +366,6 @@ def _shifted(spline: PiecewisePolynomial, k: int, s0: float, x: np.ndarray) -> P
     c[2, 0] = c1 + (2.0 * c2 + 3.0 * c3 * d) * d
     c[3, 0] = c0 + (c1 + (c2 + c3 * d) * d) * d
     return PiecewisePolynomial(c, x)
-
-
-def _first_positive_root(P2, P1, P0) -> np.ndarray:
-    r"""Smallest x > 0 where P2 x^2 + P1 x + P0 turns negative (inf if never; 0 if P0 < 0)."""
-    P2, P1, P0 = np.broadcast_arrays(P2, P1, P0)
-    out = np.full(P0.shape, np.inf)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.maximum(np.abs(P2) + np.abs(P1) + np.abs(P0), 1e-300)
-        quad = np.abs(P2) > 1e-14 * scale
-        disc = P1 * P1 - 4.0 * P2 * P0
-        sq = np.sqrt(np.where(disc >= 0.0, disc, 0.0))
-        # numerically stable roots: q = -(P1 + sign(P1) sq)/2, x1 = q/P2, x2 = P0/q
-        qv = -0.5 * (P1 + np.where(P1 >= 0.0, sq, -sq))
-        x1 = np.where(quad, qv / np.where(quad, P2, 1.0), np.inf)
-        x2 = np.where(qv != 0.0, P0 / np.where(qv != 0.0, qv, 1.0), np.inf)
-        x1 = np.where((disc >= 0.0) & (x1 > 0.0), x1, np.inf)
-        x2 = np.where((disc >= 0.0) & (x2 > 0.0), x2, np.inf)
-        # a root of multiplicity two with P2 > 0 only touches zero: not a crossing
-        touch = quad & (disc <= 0.0) & (P2 > 0.0)
-        roots_q = np.where(touch, np.inf, np.minimum(x1, x2))
-        lin = np.where(P1 < 0.0, -P0 / np.where(P1 < 0.0, P1, -1.0), np.inf)
-        out = np.where(quad, roots_q, lin)
-    out = np.where(P0 < 0.0, 0.0, out)
-    return out
 
 
 def _checked_rows(constraint, dyn, kind):

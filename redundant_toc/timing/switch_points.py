@@ -41,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..brent import brentq
-from .phase_plane import PhasePlane, compiled_available
+from . import compiled as _core
+from .phase_plane import PhasePlane
 
 
 @dataclass(frozen=True)
@@ -75,10 +76,8 @@ JUMP_MARGIN = 1e-6
 
 def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float):
     """MVC speed v, its slope m (central differences of width 2h) and alpha at s (K,)."""
-    if plane.affine and compiled_available():
-        from .compiled import mvc_terms_many
-
-        return mvc_terms_many(plane._coef, plane.s_grid, plane.m, plane._a_eps,
+    if plane.affine:
+        return _core.mvc_terms_many(plane._coef, plane.s_grid, plane.m, plane._a_eps,
                               np.atleast_1d(np.asarray(s, dtype=float)), float(h),
                               plane.length, 1e3)
     v = plane.mvc(s)
