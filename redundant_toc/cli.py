@@ -842,6 +842,9 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--quiet", action="store_true",
                         help="no progress bars (they are drawn on a terminal only anyway)")
+    common.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit 4), print its traceback after the "
+                             "one-line message")
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", parents=[common],
         help="solve the reference example 1, check it against toppra, simulate it, write the "
@@ -1082,9 +1085,14 @@ def _run(args) -> int:
     except OSError as exc:  # an input or output the operating system refuses: bad input
         _error(f"error: {_os_error(exc)}")
         code = EXIT_BAD_INPUT
-    except Exception as exc:  # a bug: still one line, never a traceback
+    except Exception as exc:  # a bug: one line, and the traceback only when asked (--debug)
         _error(f"internal error: {type(exc).__name__}: {exc} (please report it with the "
-               f"problem file)")
+               f"problem file{'' if getattr(args, 'debug', False) else ' and the output of --debug'})")
+        if getattr(args, "debug", False):
+            import traceback
+
+            with contextlib.suppress(OSError, ValueError):
+                traceback.print_exception(exc, file=sys.stderr)
         code = EXIT_INTERNAL
     with contextlib.suppress(OSError, ValueError, OutputError):
         sys.stdout.flush()

@@ -409,7 +409,30 @@ def test_internal_error_is_one_line_with_exit_code_4(capsys, monkeypatch):
     code, err = run_cli(capsys, ["solve", "example1"])
     assert code == EXIT_INTERNAL
     assert_one_line(err, prefix="internal error: ")
-    assert "ZeroDivisionError: a bug (please report it with the problem file)" in err
+    assert ("ZeroDivisionError: a bug (please report it with the problem file and the output "
+            "of --debug)") in err
+
+
+def test_debug_prints_the_traceback_of_an_internal_error(capsys, monkeypatch):
+    import redundant_toc.pipeline as pipeline
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(pipeline, "time_optimal", broken)
+    code, err = run_cli(capsys, ["solve", "example1", "--debug"])
+    assert code == EXIT_INTERNAL
+    lines = err.splitlines()
+    assert lines[0] == ("internal error: ZeroDivisionError: a bug (please report it with the "
+                        "problem file)")
+    assert lines[1] == "Traceback (most recent call last):"
+    assert "in broken" in err and lines[-1] == "ZeroDivisionError: a bug"
+
+
+def test_debug_leaves_bad_input_one_line(capsys):
+    code, err = run_cli(capsys, ["solve", "no_such_problem", "--debug"])
+    assert code == EXIT_BAD_INPUT
+    assert_one_line(err)
 
 
 def test_interrupt_exits_130(capsys, monkeypatch):

@@ -35,6 +35,7 @@ RUNS = {
                                "--out", "{tmp}"],
     "retiming_results.py": ["--examples", "example2", "panda_line", "--grid-points", "200",
                             "--toppra-grid", "300", "--repeats", "3"],
+    "startup.py": ["--runs", "1", "--search-runs", "1"],
 }
 
 #: scripts that need the robots of example-robot-data (the robots extra)
