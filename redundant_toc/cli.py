@@ -26,9 +26,9 @@ import re
 import signal
 import sys
 import threading
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable, Optional, Sequence
 
 from . import __version__
 from .errors import (
@@ -120,9 +120,9 @@ def _os_error(exc: OSError) -> str:
 
 
 # ------------------------------------------------------------------ output options
-def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Optional[Path]]]:
+def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Path | None]]:
     """The run's input files: the problem file and, once it is read, its URDF."""
-    found: list[tuple[str, Optional[Path]]] = [("the problem file", problem_path)]
+    found: list[tuple[str, Path | None]] = [("the problem file", problem_path)]
     if problem is not None:
         from .io.resources import resolve_urdf
 
@@ -151,7 +151,7 @@ def _checked_problem(problem_arg, check: Callable):
     return problem, check(_inputs(path, problem), problem)
 
 
-def _file_options(args, inputs, options) -> dict[str, Optional[OutputTarget]]:
+def _file_options(args, inputs, options) -> dict[str, OutputTarget | None]:
     """Check the file options ``(attribute, option, stdout allowed)`` that ``args`` sets."""
     targets = {}
     for attr, option, stdout in options:
@@ -162,7 +162,7 @@ def _file_options(args, inputs, options) -> dict[str, Optional[OutputTarget]]:
     return targets
 
 
-def _summary_stream(target: Optional[OutputTarget]):
+def _summary_stream(target: OutputTarget | None):
     """Where the human summary goes: standard error when the JSON goes to standard output."""
     return sys.stderr if target is not None and target.is_stdout else sys.stdout
 
@@ -312,7 +312,7 @@ def _cmd_solve(args) -> int:
     return 0
 
 
-def _from_state(args) -> Optional[tuple[float, float]]:
+def _from_state(args) -> tuple[float, float] | None:
     """``--from-s`` and ``--from-sd`` (both or neither)."""
     if args.from_s is None and args.from_sd is None:
         return None
@@ -635,14 +635,14 @@ def format_simulation(report) -> str:
     return "\n".join(lines)
 
 
-def _positive(flag: str, value: float, unit: str = "", maximum: Optional[float] = None) -> None:
+def _positive(flag: str, value: float, unit: str = "", maximum: float | None = None) -> None:
     """Refuse a non-finite, non-positive or too large option value."""
     if not (math.isfinite(value) and value > 0.0) or (maximum is not None and value > maximum):
         most = f" and at most {maximum:g}{unit}" if maximum is not None else ""
         raise OptionError(f"{flag} must be positive{most}; got {value}{unit}")
 
 
-def _grid(flag: str, value: Optional[int]) -> None:
+def _grid(flag: str, value: int | None) -> None:
     from .io.problem import GRID_POINTS_RANGE
 
     lo, hi = GRID_POINTS_RANGE
@@ -650,7 +650,7 @@ def _grid(flag: str, value: Optional[int]) -> None:
         raise OptionError(f"{flag} must be in [{lo}, {hi}]; got {value}")
 
 
-def _solve_for(args, check: Optional[Callable] = None):
+def _solve_for(args, check: Callable | None = None):
     """Solve ``args.problem`` once its outputs pass ``check`` (see :func:`_checked_problem`).
 
     Returns:
@@ -903,7 +903,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
                      help="start every joint this far from q0, rad (default 0)")
     sim.set_defaults(run=_cmd_simulate)
-    plot = sub.add_parser("plot", parents=[common], help="write the strobe, phase plane, joint, torque and rate figures "
+    plot = sub.add_parser("plot", parents=[common],
+                          help="write the strobe, phase plane, joint, torque and rate figures "
                           "(PNG and SVG)")
     plot.add_argument("problem", help="problem file (TOML) or a shipped example name")
     plot.add_argument("--out", metavar="DIR", required=True, help="output folder")
@@ -1101,7 +1102,7 @@ def _run(args) -> int:
     return code
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``redundant-toc``; returns the exit code.
 
     Exit codes: 0 done, 2 bad input (an OS error on an input or output among them), 3

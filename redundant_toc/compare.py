@@ -21,7 +21,6 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, replace
-from typing import Optional
 
 import numpy as np
 import pinocchio as pin
@@ -57,7 +56,7 @@ class SolverRun:
     solve_time_s: float
     grid_points: int
     repeats: int
-    path_time_s: Optional[float] = None
+    path_time_s: float | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -197,7 +196,7 @@ def compare(
     bobrow_grid: int = 200,
     toppra_grid: int = 2000,
     repeats: int = 5,
-    parts: Optional[Parts] = None,
+    parts: Parts | None = None,
 ) -> dict:
     """Both solvers on the problem's joint path with constant limits.
 

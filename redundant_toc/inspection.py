@@ -19,9 +19,9 @@ robot's ``task_axes``), m; sigma_min(J) the smallest singular value of the task 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -57,8 +57,8 @@ class JointFigures:
     name: str
     kind: str
     axis: str
-    lower: Optional[float]
-    upper: Optional[float]
+    lower: float | None
+    upper: float | None
     effort: float
     velocity: float
     q: float
@@ -159,14 +159,14 @@ class PathFigures:
     problem: str
     source: str
     kind: str
-    length: Optional[float]
+    length: float | None
     points: tuple[PointFigures, ...]
-    stated_offset_m: Optional[float] = None
-    start_tolerance_m: Optional[float] = None
-    distance_range_m: Optional[tuple[float, float]] = None
-    distance_in_reach: Optional[bool] = None
+    stated_offset_m: float | None = None
+    start_tolerance_m: float | None = None
+    distance_range_m: tuple[float, float] | None = None
+    distance_in_reach: bool | None = None
     waypoints: int = 0
-    waypoints_in_range: Optional[bool] = None
+    waypoints_in_range: bool | None = None
 
     @property
     def in_reach(self) -> bool:
@@ -214,8 +214,8 @@ class Inspection:
     fk_m: tuple[float, ...]
     sigma_min_m_per_rad: float
     singularity_threshold_m_per_rad: float
-    path: Optional[PathFigures] = None
-    note: Optional[str] = None
+    path: PathFigures | None = None
+    note: str | None = None
 
     def to_dict(self) -> dict:
         """The figures as plain JSON types (what ``inspect --json`` writes)."""
@@ -267,12 +267,13 @@ def _is_urdf_file(path: Path) -> bool:
         return False
 
 
-def resolve_target(text: str) -> tuple[str, Path, Optional[str]]:
+def resolve_target(text: str) -> tuple[str, Path, str | None]:
     """Decide whether ``text`` names a robot or a problem.
 
     ``example-robot-data:NAME`` is that package's robot. An existing file is a URDF if it ends
-    in ``.urdf`` or starts with ``<``, else a problem file. Otherwise a bare name is looked up among the shipped examples and models; a name that
-    is both is taken as the example, and the note says so.
+    in ``.urdf`` or starts with ``<``, else a problem file. Otherwise a bare name is looked up
+    among the shipped examples and models; a name that is both is taken as the example, and the
+    note says so.
 
     Returns:
         ("robot" or "problem", the file, a note or None).
@@ -310,7 +311,7 @@ def resolve_target(text: str) -> tuple[str, Path, Optional[str]]:
 # ----------------------------------------------------------------------------- the figures
 
 
-def _limit(value: float) -> Optional[float]:
+def _limit(value: float) -> float | None:
     value = float(value)
     return None if not math.isfinite(value) or abs(value) >= _UNLIMITED else value
 
@@ -341,9 +342,9 @@ def _in_annulus(distance: float, inner: float, outer: float) -> bool:
 
 def inspect_robot(
     robot: RobotModel,
-    q: Optional[Sequence[float]] = None,
-    q_source: Optional[str] = None,
-    singularity_threshold: Optional[float] = None,
+    q: Sequence[float] | None = None,
+    q_source: str | None = None,
+    singularity_threshold: float | None = None,
 ) -> Inspection:
     """The figures of ``robot`` at ``q``.
 
@@ -376,7 +377,7 @@ def inspect_robot(
         q_source = q_source or "--q"
     info = robot.joints
     joints = []
-    for i, j in enumerate(range(1, model.njoints)):
+    for _i, j in enumerate(range(1, model.njoints)):
         kind, axis = _joint_kind(model.joints[j])
         k = model.joints[j].idx_q
         joints.append(JointFigures(
@@ -416,7 +417,7 @@ def inspect_robot(
     )
 
 
-def inspect_problem(problem, q: Optional[Sequence[float]] = None, note: Optional[str] = None):
+def inspect_problem(problem, q: Sequence[float] | None = None, note: str | None = None):
     """The figures of a problem's arm at q (default q0) and of its path's ends.
 
     The path is not resolved: a task path starts at fk(q) (as ``solve`` starts it at fk(q0))
@@ -503,7 +504,7 @@ def inspect_problem(problem, q: Optional[Sequence[float]] = None, note: Optional
     return replace(fig, path=path, note=note)
 
 
-def _bare_robot(path: Path) -> tuple[RobotModel, Optional[str]]:
+def _bare_robot(path: Path) -> tuple[RobotModel, str | None]:
     """The arm of a bare URDF: its frame ``tip``, or else its last frame (with a note)."""
     import pinocchio as pin
 
@@ -520,7 +521,7 @@ def _bare_robot(path: Path) -> tuple[RobotModel, Optional[str]]:
         f"the URDF has no frame 'tip'; its last frame {frames[-1]!r} is taken as the tip")
 
 
-def inspect_target(text: str, q: Optional[Sequence[float]] = None) -> Inspection:
+def inspect_target(text: str, q: Sequence[float] | None = None) -> Inspection:
     """Inspect a shipped model name, a URDF path, a shipped example name or a problem file.
 
     Args:

@@ -20,8 +20,8 @@ no motion within a jerk or torque-rate limit passes it.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -198,7 +198,7 @@ def second_order_bound(robot: RobotModel, path: JointPath, constraints: Sequence
 
 
 def jerk_limited_profile(robot: RobotModel, path: JointPath, constraints: Sequence[Constraint],
-                         grid_points: int, lower, settings: Optional[ThirdOrderOptions] = None):
+                         grid_points: int, lower, settings: ThirdOrderOptions | None = None):
     """The third-order solution on ``grid_points`` (graded, the kinks and the second-order
     switches made nodes), not resampled or checked.
 
@@ -237,7 +237,7 @@ def solve_jerk_limited(
     check_rate_hz: float = 1000.0,
     max_ratio: float = 1.001,
     max_refinements: int = 5,
-    third_order_options: Optional[ThirdOrderOptions] = None,
+    third_order_options: ThirdOrderOptions | None = None,
 ):
     """The time-optimal motion under third-order limits (the module docstring's steps).
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Optional, Union
 
 import numpy as np
 
@@ -90,12 +89,12 @@ class Parts:
     task_path: TaskPath
     limits: TorqueLimits
     joint_path: JointPath
-    start_offset_m: Optional[float]
+    start_offset_m: float | None
     resolve_time_s: float
     obstacles: tuple[Obstacle, ...] = ()
     resolution_method: str = "pseudoinverse"
-    avoidance: Optional[AvoidanceResult] = None
-    velocity_limits: Optional[JointVelocityLimits] = None
+    avoidance: AvoidanceResult | None = None
+    velocity_limits: JointVelocityLimits | None = None
     load_time_s: float = 0.0
     rate_limits: tuple[Constraint, ...] = ()
 
@@ -134,7 +133,7 @@ def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
     return VelocityDependentTorqueLimits(T, k)
 
 
-def make_velocity_limits(problem: Problem, robot: RobotModel) -> Optional[JointVelocityLimits]:
+def make_velocity_limits(problem: Problem, robot: RobotModel) -> JointVelocityLimits | None:
     """Joint-velocity limits of the problem's [velocity_limits] table (None without one).
 
     Raises:
@@ -205,7 +204,7 @@ def make_robot(problem: Problem) -> RobotModel:
 
 
 def make_rate_limits(problem: Problem, robot: RobotModel
-                     ) -> tuple[Optional[JointVelocityLimits], tuple[Constraint, ...]]:
+                     ) -> tuple[JointVelocityLimits | None, tuple[Constraint, ...]]:
     """The limits beyond torque: the joint-velocity limits of a limits file (the file's over
     the URDF's, scaled when [robot] apply_scaling_factors is set; None without a file) and the
     acceleration, jerk and torque-rate limits, each from its problem-file table, else from the
@@ -242,7 +241,7 @@ def make_rate_limits(problem: Problem, robot: RobotModel
 
 
 def make_task_path(problem: Problem, start: np.ndarray,
-                   start_rotation: Optional[np.ndarray] = None) -> TaskPath:
+                   start_rotation: np.ndarray | None = None) -> TaskPath:
     """The problem's task path, starting at ``start`` (m); for a pose task (``start_rotation``,
     the tip's orientation at q0) with the orientation of path.orientation.
 
@@ -316,7 +315,7 @@ def check_stated_start(where, robot: RobotModel, start: np.ndarray) -> None:
         )
 
 
-def task_path_of(problem: Problem, robot: RobotModel) -> tuple[np.ndarray, TaskPath, Optional[float]]:
+def task_path_of(problem: Problem, robot: RobotModel) -> tuple[np.ndarray, TaskPath, float | None]:
     """The start configuration q0 (n,), rad, the task path from fk(q0), and the stated start's
     offset from it (m, None when no start is stated): the part of :func:`build` before the
     redundancy is resolved.
@@ -355,8 +354,8 @@ def task_path_of(problem: Problem, robot: RobotModel) -> tuple[np.ndarray, TaskP
     return q0, task_path, offset
 
 
-def build(problem: Problem, robot: Optional[RobotModel] = None,
-          progress: Optional[bool] = None) -> Parts:
+def build(problem: Problem, robot: RobotModel | None = None,
+          progress: bool | None = None) -> Parts:
     """Robot, task path, limits and joint path of a problem.
 
     Args:
@@ -459,12 +458,12 @@ class Solution:
     parts: Parts
     solver: str
     grid_points: int
-    dynamics: Optional[PathDynamics]
-    profile: Union[PhasePlaneSolution, ToppraResult]
+    dynamics: PathDynamics | None
+    profile: PhasePlaneSolution | ToppraResult
     trajectory: Trajectory
     solve_time_s: float
-    report: "Report"
-    result: Optional[TimeOptimalResult] = None
+    report: Report
+    result: TimeOptimalResult | None = None
 
 
 @dataclass(frozen=True)
@@ -516,17 +515,17 @@ class Report:
     duration_s: float
     switches: list
     start_point_m: list
-    stated_start_m: Optional[list]
-    start_offset_m: Optional[float]
+    stated_start_m: list | None
+    start_offset_m: float | None
     end_point_m: list
     initial_joint_angles_rad: list
     final_joint_angles_rad: list
-    max_path_error_m: Optional[float]
-    joint_path_max_task_error_m: Optional[float]
+    max_path_error_m: float | None
+    joint_path_max_task_error_m: float | None
     max_torque_ratio: float
     min_bang_bang_ratio: float
-    max_velocity_ratio: Optional[float]
-    velocity_limits: Optional[str]
+    max_velocity_ratio: float | None
+    velocity_limits: str | None
     path_parameter_unit: str
     solve_time_s: float
     resolve_time_s: float
@@ -536,31 +535,31 @@ class Report:
     total_time_s: float
     path: str
     resolution_method: str = "pseudoinverse"
-    min_clearance_m: Optional[float] = None
-    clearance_by_link_m: Optional[list] = None
-    clearance_where: Optional[list] = None
-    obstacles: Optional[list] = None
-    obstacle_search: Optional[dict] = None
-    grid_points_requested: Optional[int] = None
+    min_clearance_m: float | None = None
+    clearance_by_link_m: list | None = None
+    clearance_where: list | None = None
+    obstacles: list | None = None
+    obstacle_search: dict | None = None
+    grid_points_requested: int | None = None
     check_rate_hz: float = CHECK_RATE_HZ
-    max_orientation_error_rad: Optional[float] = None
-    holding_torque_ratio: Optional[float] = None
+    max_orientation_error_rad: float | None = None
+    holding_torque_ratio: float | None = None
     task: str = "xy"
-    acceleration_limits: Optional[str] = None
-    jerk_limits: Optional[str] = None
-    torque_rate_limits: Optional[str] = None
-    max_acceleration_ratio: Optional[float] = None
-    max_jerk_ratio: Optional[float] = None
-    max_torque_rate_ratio: Optional[float] = None
-    second_order_bound_s: Optional[float] = None
-    controller_check: Optional[dict] = None
-    limits_file: Optional[str] = None
-    scaling_factors: Optional[str] = None
-    start_speed: Optional[float] = None
-    end_speed: Optional[float] = None
-    from_s: Optional[float] = None
-    segments: Optional[list] = None
-    stop_between: Optional[bool] = None
+    acceleration_limits: str | None = None
+    jerk_limits: str | None = None
+    torque_rate_limits: str | None = None
+    max_acceleration_ratio: float | None = None
+    max_jerk_ratio: float | None = None
+    max_torque_rate_ratio: float | None = None
+    second_order_bound_s: float | None = None
+    controller_check: dict | None = None
+    limits_file: str | None = None
+    scaling_factors: str | None = None
+    start_speed: float | None = None
+    end_speed: float | None = None
+    from_s: float | None = None
+    segments: list | None = None
+    stop_between: bool | None = None
 
     #: keys left out of the JSON when they do not apply (None)
     OPTIONAL = ("max_velocity_ratio", "velocity_limits", "max_orientation_error_rad",
@@ -641,7 +640,7 @@ def measure(parts: Parts, sample: TrajectorySample):
     return err, sample.max_ratio("torque"), sample.min_active_ratio()
 
 
-def orientation_error(parts: Parts, sample: TrajectorySample) -> Optional[float]:
+def orientation_error(parts: Parts, sample: TrajectorySample) -> float | None:
     """Largest |log3(R_d(s(t)) R(q(t))^T)| (rad) of a pose task over the samples; None for a
     position task or a joint path."""
     if parts.task_path is None or not parts.task_path.has_orientation:
@@ -661,7 +660,7 @@ def _stops(parts: Parts, problem: Problem) -> tuple[float, ...]:
     return tuple(j - offset for j in chain.joints if j > offset + 1e-12)
 
 
-def segment_table(parts: Parts, profile) -> Optional[list]:
+def segment_table(parts: Parts, profile) -> list | None:
     """Per segment of a chained task path: its kind, where it starts and ends (s, m), when the
     motion passes there (s) and its duration; None for a single path."""
     chain = parts.task_path
@@ -723,11 +722,11 @@ def holding_torque_ratio(parts: Parts, sample: TrajectorySample) -> float:
 
 def solve(
     problem: Problem,
-    solver: Optional[str] = None,
-    grid_points: Optional[int] = None,
-    parts: Optional[Parts] = None,
+    solver: str | None = None,
+    grid_points: int | None = None,
+    parts: Parts | None = None,
     options: BobrowOptions = BobrowOptions(),
-    from_state: Optional[tuple[float, float]] = None,
+    from_state: tuple[float, float] | None = None,
 ) -> Solution:
     """Solve a problem end to end and measure the result.
 

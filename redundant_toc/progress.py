@@ -7,7 +7,6 @@ scripts, tests and pipes nothing is drawn. tqdm is imported on first use only.
 from __future__ import annotations
 
 import sys
-from typing import Optional
 
 _quiet = False
 
@@ -18,7 +17,7 @@ def set_quiet(quiet: bool) -> None:
     _quiet = bool(quiet)
 
 
-def enabled(requested: Optional[bool] = None) -> bool:
+def enabled(requested: bool | None = None) -> bool:
     """Whether a bar is drawn: ``requested`` if given, else when stderr is a terminal."""
     if _quiet:
         return False
@@ -27,8 +26,8 @@ def enabled(requested: Optional[bool] = None) -> bool:
     return bool(getattr(sys.stderr, "isatty", lambda: False)())
 
 
-def progress_bar(total: Optional[int], desc: str, unit: str = "it",
-                 requested: Optional[bool] = None):
+def progress_bar(total: int | None, desc: str, unit: str = "it",
+                 requested: bool | None = None):
     """A tqdm bar on stderr (disabled, and so silent, unless :func:`enabled`).
 
     Args:
@@ -58,7 +57,7 @@ class _Silent:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "_Silent":
+    def __enter__(self) -> _Silent:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import time
 from bisect import bisect_right
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence, Union
 
 import numpy as np
 
@@ -60,8 +60,8 @@ class State:
 
     s_m: float
     sd_m_per_s: float
-    sdd_m_per_s2: Optional[float] = None
-    t_s: Optional[float] = None
+    sdd_m_per_s2: float | None = None
+    t_s: float | None = None
 
 
 def state_at(result: TimeOptimalResult, t: float) -> State:
@@ -182,15 +182,15 @@ def _state_error(exc: BoundarySpeedError, state: State, what: str) -> BoundarySp
 
 
 def retime(
-    source: Union[TimeOptimalResult, RobotModel],
-    path: Optional[JointPath] = None,
-    constraints: Union[Constraint, Sequence[Constraint], None] = None,
+    source: TimeOptimalResult | RobotModel,
+    path: JointPath | None = None,
+    constraints: Constraint | Sequence[Constraint] | None = None,
     *,
-    t: Optional[float] = None,
-    s: Optional[float] = None,
-    sd: Optional[float] = None,
-    sdd: Optional[float] = None,
-    sd_end: Optional[float] = None,
+    t: float | None = None,
+    s: float | None = None,
+    sd: float | None = None,
+    sdd: float | None = None,
+    sd_end: float | None = None,
     grid_points: int = 1000,
     options: BobrowOptions = BobrowOptions(),
     check: bool = True,
@@ -271,7 +271,7 @@ def retime(
                              solve_time, time.perf_counter() - t1, controller=controller)
 
 
-def _reusable_plane(result: Optional[TimeOptimalResult], state: State) -> Optional[PhasePlane]:
+def _reusable_plane(result: TimeOptimalResult | None, state: State) -> PhasePlane | None:
     """The phase plane of ``result`` (our solver's) when it covers ``state``, or None.
 
     A plane's ``offset`` is where its s = 0 lies on the whole path (a re-timed result's plane
@@ -308,7 +308,7 @@ class StopResult:
     s_stop_m: float
     check: object = None
     controller: object = None
-    planned: Optional[TimeOptimalResult] = None
+    planned: TimeOptimalResult | None = None
     solve_time_s: float = 0.0
 
     @property
@@ -321,13 +321,13 @@ class StopResult:
 
 
 def stop_along_path(
-    source: Union[TimeOptimalResult, RobotModel],
-    path: Optional[JointPath] = None,
-    constraints: Union[Constraint, Sequence[Constraint], None] = None,
+    source: TimeOptimalResult | RobotModel,
+    path: JointPath | None = None,
+    constraints: Constraint | Sequence[Constraint] | None = None,
     *,
-    t: Optional[float] = None,
-    s: Optional[float] = None,
-    sd: Optional[float] = None,
+    t: float | None = None,
+    s: float | None = None,
+    sd: float | None = None,
     grid_points: int = 1000,
     options: BobrowOptions = BobrowOptions(),
     check: bool = True,

@@ -53,7 +53,6 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -201,8 +200,8 @@ class SimulationResult:
     tau: np.ndarray
     tau_commanded: np.ndarray
     tau_plan: np.ndarray
-    tau_min: Optional[np.ndarray]
-    tau_max: Optional[np.ndarray]
+    tau_min: np.ndarray | None
+    tau_max: np.ndarray | None
     q_plan: np.ndarray
     task_point_m: np.ndarray
     planned_point_m: np.ndarray
@@ -212,8 +211,8 @@ class SimulationResult:
     final_speed_rad_s: float
     max_feedback_torque_nm: float
     evaluations: int
-    saturation: Optional[TorqueSaturation] = None
-    gains: Optional[FeedbackGains] = None
+    saturation: TorqueSaturation | None = None
+    gains: FeedbackGains | None = None
 
     @property
     def path_deviation_m(self) -> np.ndarray:
@@ -300,7 +299,7 @@ class TorqueLaw:
         self.saturate = saturate and self.limits is not None
 
     def command(
-        self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: Optional[float] = None
+        self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: float | None = None
     ) -> np.ndarray:
         """Commanded torque (n,) in N*m, before saturation, at time t (s) and state q, qd.
 
@@ -314,7 +313,7 @@ class TorqueLaw:
         return self._law(plan.tau, plan.q, plan.qd, q[None, :], qd[None, :])[0]
 
     def torque(
-        self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: Optional[float] = None
+        self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: float | None = None
     ) -> np.ndarray:
         """Applied torque (n,) in N*m: :meth:`command` clipped at the bounds at (q, qd)."""
         tau = self.command(t, q, qd, t_cap)

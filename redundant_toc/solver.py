@@ -11,8 +11,9 @@ is reported.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Optional, Sequence, Union
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -86,8 +87,8 @@ class TimeOptimalResult:
             differenced (:class:`~redundant_toc.stream.ControllerCheck`).
     """
 
-    profile: Union[PhasePlaneSolution, "ToppraResult"]
-    dynamics: Optional[PathDynamics]
+    profile: PhasePlaneSolution | ToppraResult
+    dynamics: PathDynamics | None
     trajectory: Trajectory
     check: TrajectorySample
     constraints: tuple[Constraint, ...]
@@ -96,8 +97,8 @@ class TimeOptimalResult:
     grid_points: int
     solve_time_s: float
     check_time_s: float
-    lower_bound_s: Optional[float] = None
-    controller: Optional["ControllerCheck"] = None
+    lower_bound_s: float | None = None
+    controller: ControllerCheck | None = None
 
     @property
     def duration_s(self) -> float:
@@ -131,14 +132,14 @@ def _constraint_list(constraints) -> tuple[Constraint, ...]:
 def time_optimal(
     robot: RobotModel,
     path: JointPath,
-    constraints: Union[Constraint, Sequence[Constraint]],
+    constraints: Constraint | Sequence[Constraint],
     grid_points: int = 1000,
     solver: str = "bobrow",
     options: BobrowOptions = BobrowOptions(),
     check_rate_hz: float = 1000.0,
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
-    third_order_options: Optional["ThirdOrderOptions"] = None,
+    third_order_options: ThirdOrderOptions | None = None,
     sd_start: float = 0.0,
     sd_end: float = 0.0,
     stops: Sequence[float] = (),
@@ -256,7 +257,7 @@ def _with_stops(robot, path, constraints, stops, sd_start, sd_end, settings) -> 
 def solve_time_optimal(
     robot: RobotModel,
     path: JointPath,
-    constraints: Union[Constraint, Sequence[Constraint]],
+    constraints: Constraint | Sequence[Constraint],
     grid_points: int,
     options: BobrowOptions = BobrowOptions(),
     check_rate_hz: float = 1000.0,

@@ -11,9 +11,9 @@ the end of the path, at rest, at t = ceil(t_f / h) h.
 :func:`controller_check` then measures the stream the way a controller does (libfranka checks
 every command it is sent): velocities, accelerations and jerks by backward differences of the
 commanded positions, with the arm held at rest at the first row before the stream and at the
-last after it (so a jump at either end is seen; an end that moves continues at its velocity); torques by RNEA at each row with the central
-differences as velocity and acceleration; torque rates by differences of those torques. Each
-is held against the limits of the problem.
+last after it (so a jump at either end is seen; an end that moves continues at its velocity);
+torques by RNEA at each row with the central differences as velocity and acceleration; torque
+rates by differences of those torques. Each is held against the limits of the problem.
 
 Shapes: t (K,) in s; q and the differences (K, n) in rad, rad/s, rad/s^2, rad/s^3.
 """
@@ -21,8 +21,8 @@ Shapes: t (K,) in s; q and the differences (K, n) in rad, rad/s, rad/s^2, rad/s^
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class TimeScaledProfile:
         duration_s: the scaled duration when it must be exact (K periods: K / rate), s.
     """
 
-    def __init__(self, profile, scale: float, duration_s: Optional[float] = None) -> None:
+    def __init__(self, profile, scale: float, duration_s: float | None = None) -> None:
         self.base = profile
         self.scale = float(scale)
         self.duration_s = (float(profile.duration_s) * self.scale if duration_s is None
@@ -145,7 +145,7 @@ def boundary_velocities(stream) -> tuple:
 
 
 def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
-                     constraints: Optional[Sequence[Constraint]] = None) -> ControllerCheck:
+                     constraints: Sequence[Constraint] | None = None) -> ControllerCheck:
     """Stream ``trajectory`` at ``rate_hz`` (on the period) and measure it as the controller does.
 
     Args:

@@ -8,8 +8,9 @@ Shapes: t (K,) in s; joint quantities (K, n) in rad, rad/s, rad/s^2, N*m.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Protocol, Sequence, Union
+from typing import Protocol
 
 import numpy as np
 
@@ -57,11 +58,11 @@ class TrajectorySample:
     qdd: np.ndarray
     tau: np.ndarray
     ratios: dict[str, np.ndarray]
-    tau_min: Optional[np.ndarray] = None
-    tau_max: Optional[np.ndarray] = None
-    sddd: Optional[np.ndarray] = None
-    qddd: Optional[np.ndarray] = None
-    tau_rate: Optional[np.ndarray] = None
+    tau_min: np.ndarray | None = None
+    tau_max: np.ndarray | None = None
+    sddd: np.ndarray | None = None
+    qddd: np.ndarray | None = None
+    tau_rate: np.ndarray | None = None
 
     @property
     def torque_ratio(self) -> np.ndarray:
@@ -72,7 +73,7 @@ class TrajectorySample:
         """
         return self.ratios["torque"]
 
-    def max_ratio(self, kind: Optional[str] = None) -> float:
+    def max_ratio(self, kind: str | None = None) -> float:
         """Largest ratio of the constraint ``kind`` (all constraints when None); 0 without any."""
         arrays = [self.ratios[kind]] if kind is not None else list(self.ratios.values())
         return max((float(a.max()) for a in arrays if a.size), default=0.0)
@@ -103,7 +104,7 @@ class Trajectory:
         self,
         robot: RobotModel,
         path: JointPath,
-        constraints: Union[Constraint, Sequence[Constraint]],
+        constraints: Constraint | Sequence[Constraint],
         profile: Profile,
     ) -> None:
         self.robot = robot
@@ -114,7 +115,7 @@ class Trajectory:
         self.profile = profile
 
     @property
-    def torque_limits(self) -> Optional[TorqueLimits]:
+    def torque_limits(self) -> TorqueLimits | None:
         """The first torque constraint, or None."""
         return next((c for c in self.constraints if isinstance(c, TorqueLimits)), None)
 

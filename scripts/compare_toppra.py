@@ -69,9 +69,11 @@ def main(argv=None) -> None:
         rows.append((name, floor, ours, theirs, fit))
         ref = run_bobrow(parts, args.reference_grid, 1).duration_s
         for target in args.targets:
-            n_ours = first_within(lambda k: run_bobrow(parts, k, 1), OURS_LADDER, ref, target)
-            n_top = first_within(lambda k: run_toppra(parts, k, 1, tp_path),
-                                 args.toppra_ladder, ref, target)
+            n_ours = first_within(lambda k, parts=parts: run_bobrow(parts, k, 1), OURS_LADDER,
+                                  ref, target)
+            n_top = first_within(
+                lambda k, parts=parts, tp_path=tp_path: run_toppra(parts, k, 1, tp_path),
+                args.toppra_ladder, ref, target)
             a = run_bobrow(parts, n_ours, args.repeats) if n_ours else None
             b = run_toppra(parts, n_top, args.repeats, tp_path) if n_top else None
             ladders.append((name, target, n_ours, a, n_top, b))

@@ -46,7 +46,8 @@ def main(argv=None) -> None:
         parts = constant_parts(build(problem))
         ref, _ = ours(parts, args.reference_grid, "dop853")
         print(f"\n{problem.name} ({name}): reference {ref:.10f} s (ours, {args.reference_grid} points)")
-        head = "| grid points | " + " | ".join(f"ours {i} error | ours {i} time (ms)" for i in args.integrators)
+        head = "| grid points | " + " | ".join(f"ours {i} error | ours {i} time (ms)"
+                                             for i in args.integrators)
         print(head + " | toppra error | toppra time (ms) |")
         print("|---:|" + "---:|---:|" * len(args.integrators) + "---:|---:|")
         for n in args.grids:

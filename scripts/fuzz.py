@@ -96,7 +96,8 @@ KEY_PATHS = [
 NAMES_IN_USE = sorted({str(k) for path in KEY_PATHS for k in path if isinstance(k, str)})
 CHOICES = ["line", "arc", "waypoints", "position", "pose", "fixed", "slerp", "joint_range",
            "clearance", "collision", "constant", "velocity_dependent", "bobrow", "toppra",
-           "pseudoinverse", "inverse_function", "null_space", "consistent", "minimum_norm", "xy", "xyz", "tip",
+           "pseudoinverse", "inverse_function", "null_space", "consistent", "minimum_norm", "xy",
+           "xyz", "tip",
            "three_link_planar"]
 
 # ----------------------------------------------------------------------------- value strategies

@@ -13,7 +13,6 @@ import enum
 import math
 import time
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -48,8 +47,8 @@ class CaseResult:
     ours_s: float
     toppra_s: float
     rel_diff: float
-    ours_error: Optional[str]
-    toppra_error: Optional[str]
+    ours_error: str | None
+    toppra_error: str | None
     outcome: Outcome
     switches: int
     wall_time_s: float

@@ -37,7 +37,8 @@ def main(argv=None) -> None:
             cells = []
             for n in args.toppra_grids:
                 if kind == "constant":
-                    cells.append(f"{solve_toppra(kparts.robot, kparts.joint_path, kparts.limits, n).duration_s:.6f}")
+                    run = solve_toppra(kparts.robot, kparts.joint_path, kparts.limits, n)
+                    cells.append(f"{run.duration_s:.6f}")
                 else:
                     cells.append("n/a")
             print(f"| {problem.name} | {kind} | {sol.report.duration_s:.6f} | {sw['s_m']:.6f} | "

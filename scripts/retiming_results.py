@@ -17,11 +17,11 @@ import statistics
 import sys
 import time
 
+from third_order_results import machine_speed  # scripts/: the same calibration
 
 import redundant_toc as rt
 from redundant_toc.constraints.torque import ConstantTorqueLimits
 from redundant_toc.pipeline import build
-from third_order_results import machine_speed  # scripts/: the same calibration
 
 #: (example, [(sd_start, sd_end), ...]) for the toppra table
 SPEED_CASES = {
@@ -77,9 +77,11 @@ def speed_table(examples, grid: int, repeats: int) -> None:
         result = rt.time_optimal(parts.robot, parts.joint_path, parts.constraints, grid)
         t = 0.5 * result.duration_s
         rest = rt.retime(result, t=t, check=False)
-        fast = median_ms(lambda: rt.retime(result, t=t, check=False), repeats)
-        checked = median_ms(lambda: rt.retime(result, t=t), max(3, repeats // 10))
-        stop_ms = median_ms(lambda: rt.stop_along_path(result, t=t, check=False), repeats)
+        fast = median_ms(lambda result=result, t=t: rt.retime(result, t=t, check=False), repeats)
+        checked = median_ms(lambda result=result, t=t: rt.retime(result, t=t),
+                            max(3, repeats // 10))
+        stop_ms = median_ms(lambda result=result, t=t: rt.stop_along_path(result, t=t, check=False),
+                            repeats)
         stop = rt.stop_along_path(result, t=t)
         unit = "m" if parts.task_path is not None else "rad"
         print(f"| {name} | {grid} | {result.duration_s:.6f} | {rest.duration_s:.6f} | "

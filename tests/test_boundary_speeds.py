@@ -13,8 +13,10 @@ import sys
 
 import numpy as np
 import pytest
+from marks import robot_data
 
 import redundant_toc as rt
+from redundant_toc.cli import main
 from redundant_toc.constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from redundant_toc.constraints.torque import ConstantTorqueLimits
 from redundant_toc.errors import (
@@ -25,13 +27,10 @@ from redundant_toc.errors import (
     OptionError,
     ProblemFileError,
 )
-from redundant_toc.cli import main
 from redundant_toc.paths.joint import TailJointPath, WaypointJointPath
 from redundant_toc.pipeline import build
 from redundant_toc.retiming import retime, state_at, stop_along_path
 from redundant_toc.stream import on_period, stream_times
-
-from marks import robot_data
 
 GRID = 1000
 
@@ -363,7 +362,7 @@ def test_the_stop_mirrors_the_start_where_the_base_joint_binds(robot, reference_
 
 # ------------------------------------------------------------------ chained segments
 
-def _chain_problem(tmp_path, extra: str = "", segments: str | None = None) -> "rt.Problem":
+def _chain_problem(tmp_path, extra: str = "", segments: str | None = None) -> rt.Problem:
     text = (REPO_EXAMPLES / "example1_chain.toml").read_text()
     if segments is not None:
         head = text[:text.index("[[path.segments]]")]

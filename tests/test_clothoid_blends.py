@@ -314,7 +314,7 @@ def test_the_path_runs_from_start_to_the_last_waypoint(case):
     expected = segments - sum(2 * k.l - 2 * k.Lc for k in corners)
     assert path.length == pytest.approx(
         expected, rel=1e-13, abs=sum(4 * (k.l + k.Lc) * rel_geometry(k) for k in corners))
-    for lo, mid, hi, corner in blends(path, corners):
+    for lo, _mid, hi, corner in blends(path, corners):
         assert hi - lo == pytest.approx(2 * corner.Lc, rel=1e-13 + rel_geometry(corner),
                                         abs=4 * EPS * hi)
 

@@ -128,7 +128,8 @@ def test_problem_file_error_unknown_solver_suggests(capsys, tmp_path):
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
-    assert "solver.method must be one of 'bobrow', 'slp', 'toppra'; got 'toppa'; did you mean 'toppra'?" in err
+    assert ("solver.method must be one of 'bobrow', 'slp', 'toppra'; got 'toppa'; "
+            "did you mean 'toppra'?") in err
 
 
 def test_problem_file_error_unknown_path_kind(capsys, tmp_path):
@@ -187,7 +188,8 @@ def test_urdf_error_not_a_valid_model(capsys, tmp_path):
 
 def test_urdf_error_no_tip_frame(capsys, tmp_path):
     problem = write_problem(tmp_path)
-    problem.write_text(problem.read_text().replace('task_axes = "xy"', 'task_axes = "xy"\ntip_frame = "hand"'))
+    problem.write_text(problem.read_text().replace('task_axes = "xy"',
+                                                   'task_axes = "xy"\ntip_frame = "hand"'))
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
     assert_one_line(err)
@@ -204,7 +206,8 @@ def test_path_geometry_error_stated_start_off(capsys, tmp_path):
 def test_path_geometry_error_arc_radius(capsys, tmp_path):
     problem = write_problem(tmp_path)
     text = problem.read_text().replace('kind = "line"', 'kind = "arc"')
-    text = text.replace("direction = [0.0, -1.0]", "center = [1.0, 0.6]").replace("length = 0.5", "angle = 1.0")
+    text = text.replace("direction = [0.0, -1.0]", "center = [1.0, 0.6]")
+    text = text.replace("length = 0.5", "angle = 1.0")
     problem.write_text(text)
     code, err = run_cli(capsys, ["solve", str(problem)])
     assert code == EXIT_BAD_INPUT
@@ -315,8 +318,8 @@ def test_torque_infeasible_error_gravity(capsys, tmp_path):
             r"cannot hold the arm at rest at the path start \(s = 0\.0000 m, q = \(0\.1200, 0\.4060, "
             r"0\.6590\) rad\): joint1 needs -423\.7 N\*m to hold the arm there \(gravity\), outside "
             r"its limits \[-50, 50\] N\*m, so no motion along the path can start there; raise "
-            r"the torque limits or move the path \(torque_limits\.limits\)", urdf="vertical_arm.urdf", axes="xz", direction="[1.0, 0.0]",
-            length="0.05")
+            r"the torque limits or move the path \(torque_limits\.limits\)", urdf="vertical_arm.urdf",
+            axes="xz", direction="[1.0, 0.0]", length="0.05")
 
 
 def test_torque_infeasible_error_gravity_at_the_end(capsys, tmp_path):

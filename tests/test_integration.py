@@ -16,10 +16,10 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq as scipy_brentq
 from scipy.optimize import minimize_scalar
 
+from redundant_toc import _core
 from redundant_toc import dop853_coefficients as ours_tableau
 from redundant_toc.brent import brentq, fminbound
 from redundant_toc.integration import BudgetExceeded, integrate_budgeted, solve_dop853
-from redundant_toc import _core
 
 #: agreement asked, relative to the largest value compared (the brief's 1e-12; the algorithm is
 #: scipy's operation for operation and agrees to the last bit here)

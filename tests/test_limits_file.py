@@ -15,13 +15,11 @@ from marks import robot_data
 
 import redundant_toc as rt
 from redundant_toc.constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
-from redundant_toc.constraints.limit_set import (describe_scaling, load_joint_limits,
-                                                 position_limits)
+from redundant_toc.constraints.limit_set import describe_scaling, load_joint_limits, position_limits
 from redundant_toc.constraints.third_order import JointJerkLimits, TorqueRateLimits
 from redundant_toc.constraints.torque import ConstantTorqueLimits
 from redundant_toc.errors import LimitsFileError
-from redundant_toc.model.limits_file import (MAX_BYTES, JointLimitsTable, JointLimitValues,
-                                             read_joint_limits)
+from redundant_toc.model.limits_file import MAX_BYTES, JointLimitsTable, JointLimitValues, read_joint_limits
 
 REPO = Path(__file__).resolve().parent.parent
 LIMITS = REPO / "models" / "limits"

@@ -43,11 +43,11 @@ def test_unpacked_wheel_resolves_its_own_data(wheel, tmp_path):
     code = (
         "import redundant_toc.io.resources as r, redundant_toc.io.problem as p;"
         "from redundant_toc.model.robot import RobotModel;"
-        "assert r.__file__.startswith(%r), r.__file__;"
+        f"assert r.__file__.startswith({str(site)!r}), r.__file__;"
         "assert '_data' in str(r.models_dir()), r.models_dir();"
         "RobotModel('three_link_planar');"
-        "import redundant_toc._core as c; assert c.__file__.startswith(%r), c.__file__;"
-        "print(p.load_problem('example1').name)" % (str(site), str(site))
+        f"import redundant_toc._core as c; assert c.__file__.startswith({str(site)!r}), c.__file__;"
+        "print(p.load_problem('example1').name)"
     )
     run = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120,

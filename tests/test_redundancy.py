@@ -121,7 +121,8 @@ def test_refuses_a_stretched_out_singularity(robot):
 
 def test_refuses_a_joint_past_its_range(robot):
     line = LinePath(robot.fk(Q2), [0.0, -1.0], 0.9)
-    with pytest.raises(JointLimitError, match=r"joint3 leaves its range \[-120\.0, 120\.0\] deg at s = 0\.15"):
+    with pytest.raises(JointLimitError,
+                       match=r"joint3 leaves its range \[-120\.0, 120\.0\] deg at s = 0\.15"):
         resolve_pseudoinverse(robot, line, Q2)
 
 

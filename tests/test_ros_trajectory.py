@@ -14,9 +14,14 @@ import yaml
 
 from redundant_toc.errors import OutputError
 from redundant_toc.io import ros_trajectory
-from redundant_toc.io.ros_trajectory import (MSGTYPE, POINT_FIELDS, duration_parts,
-                                             joint_trajectory_message, read_joint_trajectory_yaml,
-                                             write_joint_trajectory_yaml)
+from redundant_toc.io.ros_trajectory import (
+    MSGTYPE,
+    POINT_FIELDS,
+    duration_parts,
+    joint_trajectory_message,
+    read_joint_trajectory_yaml,
+    write_joint_trajectory_yaml,
+)
 
 PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 ODD_NAMES = ["shoulder: pitch", "it's \"quoted\"", "Gelenk ä→ü 关节 😀", "- dash", "yes",

@@ -20,8 +20,10 @@ def test_derivatives_equal_finite_differences(name):
     path = PATHS[name]()
     s = np.linspace(0.01, path.length - 0.01, 25)
     h = 1e-6
-    np.testing.assert_allclose(path.tangent(s), (path.position(s + h) - path.position(s - h)) / (2 * h), atol=1e-9)
-    np.testing.assert_allclose(path.curvature(s), (path.tangent(s + h) - path.tangent(s - h)) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(path.tangent(s),
+                               (path.position(s + h) - path.position(s - h)) / (2 * h), atol=1e-9)
+    np.testing.assert_allclose(path.curvature(s),
+                               (path.tangent(s + h) - path.tangent(s - h)) / (2 * h), atol=1e-7)
 
 
 @pytest.mark.parametrize("name", PATHS)

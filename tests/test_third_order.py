@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 import pytest
+from marks import robot_data as needs_robot_data
 
 import redundant_toc as rt
 from redundant_toc.dynamics import compute_path_dynamics
@@ -22,8 +23,6 @@ from redundant_toc.io.trajectory_file import read_trajectory, write_trajectory
 from redundant_toc.paths.joint import JointPath
 from redundant_toc.pipeline import build, solve
 from redundant_toc.timing.third_order import graded_grid
-
-from marks import robot_data as needs_robot_data
 
 FRANKA_ACC = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 FRANKA_JERK = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
@@ -332,8 +331,7 @@ def test_problem_file_tables_override_and_solve():
 def test_cli_writes_a_joint_trajectory_rosbags_reads_back(tmp_path):
     from rosbags.typesys import Stores, get_typestore
 
-    from redundant_toc.io.ros_trajectory import joint_trajectory_message, \
-        read_joint_trajectory_yaml
+    from redundant_toc.io.ros_trajectory import joint_trajectory_message, read_joint_trajectory_yaml
 
     out, js = tmp_path / "panda.yaml", tmp_path / "panda.json"
     run = subprocess.run([sys.executable, "-m", "redundant_toc.cli", "solve", "panda_line_franka",

@@ -28,8 +28,9 @@ s; rows in the constraint's own unit (N*m for torque, rad/s for joint velocity).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Optional, Protocol, Sequence, Union
+from typing import Protocol
 
 import numpy as np
 
@@ -67,10 +68,10 @@ class PathDynamics:
     b: np.ndarray
     c: np.ndarray
     breaks: tuple[int, ...] = ()
-    dddq: Optional[np.ndarray] = None
-    da: Optional[np.ndarray] = None
-    db: Optional[np.ndarray] = None
-    dc: Optional[np.ndarray] = None
+    dddq: np.ndarray | None = None
+    da: np.ndarray | None = None
+    db: np.ndarray | None = None
+    dc: np.ndarray | None = None
 
     @property
     def grid_points(self) -> int:
@@ -96,9 +97,9 @@ class Sampled(Protocol):
     qd: np.ndarray
     qdd: np.ndarray
     tau: np.ndarray
-    sddd: Optional[np.ndarray]
-    qddd: Optional[np.ndarray]
-    tau_rate: Optional[np.ndarray]
+    sddd: np.ndarray | None
+    qddd: np.ndarray | None
+    tau_rate: np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -120,7 +121,7 @@ class ConstraintRows:
     c: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
-    bounds_fn: Optional[BoundsFn] = None
+    bounds_fn: BoundsFn | None = None
 
     @property
     def m(self) -> int:
@@ -176,7 +177,7 @@ class ThirdOrderRows:
         return self.A.shape[1]
 
 
-Rows = Union[ConstraintRows, VelocityRows, ThirdOrderRows]
+Rows = ConstraintRows | VelocityRows | ThirdOrderRows
 
 
 class Constraint(ABC):
@@ -202,7 +203,7 @@ class Constraint(ABC):
     def describe(self) -> str:
         """One line with units, for reports."""
 
-    def ratio(self, sample: Sampled, dyn: Optional[PathDynamics]) -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: PathDynamics | None) -> np.ndarray:
         r"""How close a sampled trajectory comes to the bounds, (K, m): 1 at a bound, > 1 beyond.
 
         The default is the rows' value v against [lo, hi] as |v - mid| / half-width, with the rows
@@ -306,7 +307,7 @@ def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
     return ConstraintRows(s=s, a=a, b=b, e=e, c=c, lo=lo, hi=hi, bounds_fn=bounds_fn)
 
 
-def stack_velocity_rows(rows: Sequence[VelocityRows]) -> Optional[VelocityRows]:
+def stack_velocity_rows(rows: Sequence[VelocityRows]) -> VelocityRows | None:
     """First-order rows of several constraints as one set, or None when there are none."""
     if not rows:
         return None

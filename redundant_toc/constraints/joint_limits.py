@@ -56,7 +56,7 @@ class JointVelocityLimits(Constraint):
         self.limits = positive_limits(limits, "joint-velocity limits", "rad/s")
 
     @classmethod
-    def from_robot(cls, robot) -> "JointVelocityLimits":
+    def from_robot(cls, robot) -> JointVelocityLimits:
         """The URDF's velocity limits of ``robot`` (a :class:`~redundant_toc.RobotModel`)."""
         return cls(robot.joints.velocity_rad_s)
 

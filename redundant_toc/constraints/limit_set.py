@@ -26,8 +26,8 @@ limits: they are applied (velocity and acceleration limits multiplied by them) o
 from __future__ import annotations
 
 import difflib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence, Union
 
 import numpy as np
 
@@ -38,7 +38,7 @@ from .joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .third_order import JointJerkLimits, TorqueRateLimits
 from .torque import ConstantTorqueLimits
 
-TableOrPath = Union[JointLimitsTable, str, Path]
+TableOrPath = JointLimitsTable | str | Path
 
 
 def _table(path_or_table: TableOrPath) -> JointLimitsTable:

@@ -17,7 +17,7 @@ Shapes: q, qd (N, n) or (n,); returned bounds have the same leading shape. Torqu
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

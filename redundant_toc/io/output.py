@@ -30,10 +30,9 @@ import signal
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -70,7 +69,7 @@ def _why(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
-def file_kind(st: os.stat_result) -> Optional[str]:
+def file_kind(st: os.stat_result) -> str | None:
     """What a file system entry is when it is not a regular file (None for a regular file)."""
     mode = st.st_mode
     for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
@@ -81,7 +80,7 @@ def file_kind(st: os.stat_result) -> Optional[str]:
     return None if stat.S_ISREG(mode) else "not a regular file"
 
 
-def _stat(path: Path, given) -> Optional[os.stat_result]:
+def _stat(path: Path, given) -> os.stat_result | None:
     """``os.stat`` (symlinks followed), None if nothing is there.
 
     Raises:
@@ -109,7 +108,7 @@ def _stat(path: Path, given) -> Optional[os.stat_result]:
         ) from None
 
 
-def _existing_folder(folder: Path, given) -> tuple[Path, Optional[Path]]:
+def _existing_folder(folder: Path, given) -> tuple[Path, Path | None]:
     """The nearest existing folder at or above ``folder``, and the topmost one to create.
 
     Raises:
@@ -160,8 +159,8 @@ class OutputTarget:
 
     option: str
     given: str
-    path: Optional[Path]
-    creates: Optional[Path] = None
+    path: Path | None
+    creates: Path | None = None
 
     @property
     def is_stdout(self) -> bool:
@@ -194,7 +193,7 @@ def _check_not_inputs(path: Path, given, option: str, inputs) -> None:
 def check_output_file(
     given: str | Path,
     option: str,
-    inputs: Sequence[tuple[str, Optional[Path]]] = (),
+    inputs: Sequence[tuple[str, Path | None]] = (),
     stdout: bool = False,
 ) -> OutputTarget:
     """Check an output file before any work is done.
@@ -257,7 +256,7 @@ def check_output_file(
 def check_output_folder(
     given: str | Path,
     option: str,
-    inputs: Sequence[tuple[str, Optional[Path]]] = (),
+    inputs: Sequence[tuple[str, Path | None]] = (),
     files: Sequence[str] = (),
 ) -> OutputTarget:
     """Check an output folder (``--out DIR``) and the files to be written into it.
@@ -306,7 +305,7 @@ def check_output_folder(
     return OutputTarget(option, text, real, creates)
 
 
-def check_distinct(targets: Sequence[Optional[OutputTarget]]) -> None:
+def check_distinct(targets: Sequence[OutputTarget | None]) -> None:
     """Refuse two output options that name the same file.
 
     Raises:
@@ -324,7 +323,7 @@ def check_distinct(targets: Sequence[Optional[OutputTarget]]) -> None:
         seen[target.path] = target
 
 
-def _write_target(path: Path) -> tuple[Path, Optional[os.stat_result]]:
+def _write_target(path: Path) -> tuple[Path, os.stat_result | None]:
     """The file to replace for ``path`` (symlinks followed), and its stat if it exists.
 
     Raises:
@@ -337,7 +336,7 @@ def _write_target(path: Path) -> tuple[Path, Optional[os.stat_result]]:
     return Path(os.path.realpath(path)), st
 
 
-def _take_mode(tmp: Path, st: Optional[os.stat_result]) -> None:
+def _take_mode(tmp: Path, st: os.stat_result | None) -> None:
     """Give ``tmp`` the mode (and owner, where allowed) of the file it replaces, or the usual
     mode of a new file (mkstemp makes 0600)."""
     if st is None:
@@ -447,7 +446,7 @@ def _move_into(src: Path, target: Path) -> None:
         src.unlink()
 
 
-def _remove_created(top: Optional[Path], bottom: Path) -> None:
+def _remove_created(top: Path | None, bottom: Path) -> None:
     """Remove the empty folders from ``bottom`` up to ``top`` (those created for a set)."""
     if top is None:
         return

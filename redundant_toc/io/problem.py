@@ -23,7 +23,7 @@ import stat
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -182,22 +182,22 @@ class PathSpec:
     """
 
     kind: str
-    start: Optional[tuple[float, ...]] = None
-    direction: Optional[tuple[float, ...]] = None
-    length: Optional[float] = None
-    center: Optional[tuple[float, ...]] = None
-    angle: Optional[float] = None
-    waypoints: Optional[tuple[tuple[float, ...], ...]] = None
-    parameter: Optional[tuple[float, ...]] = None
-    axis: Optional[tuple[float, ...]] = None
-    points: Optional[tuple[tuple[float, ...], ...]] = None
-    blend_radius: Optional[float] = None
+    start: tuple[float, ...] | None = None
+    direction: tuple[float, ...] | None = None
+    length: float | None = None
+    center: tuple[float, ...] | None = None
+    angle: float | None = None
+    waypoints: tuple[tuple[float, ...], ...] | None = None
+    parameter: tuple[float, ...] | None = None
+    axis: tuple[float, ...] | None = None
+    points: tuple[tuple[float, ...], ...] | None = None
+    blend_radius: float | None = None
     blend: str = "circular"
-    orientation: Optional[str] = None
-    rotation: Optional[tuple[float, ...]] = None
+    orientation: str | None = None
+    rotation: tuple[float, ...] | None = None
     start_speed: float = 0.0
     end_speed: float = 0.0
-    segments: Optional[tuple["PathSpec", ...]] = None
+    segments: tuple[PathSpec, ...] | None = None
     stop_between: bool = False
 
 
@@ -247,21 +247,21 @@ class Problem:
     name: str
     path: PathSpec
     joint_angles: tuple[float, ...]
-    source: Optional[Path] = None
+    source: Path | None = None
     urdf: str = "three_link_planar"
     tip_frame: str = "tip"
     task_axes: tuple[int, ...] = (0, 1)
     task: str = "position"
     locked_joints: tuple[str, ...] = ()
-    link_radii: Union[str, tuple[float, ...], None] = None
+    link_radii: str | tuple[float, ...] | None = None
     limits_kind: str = "velocity_dependent"
-    limits: Optional[tuple[float, ...]] = None
+    limits: tuple[float, ...] | None = None
     coefficient: tuple[float, ...] | float = 1.0
-    velocity_limits: Union[tuple[float, ...], str, None] = None
-    acceleration_limits: Optional[tuple[float, ...]] = None
-    jerk_limits: Optional[tuple[float, ...]] = None
-    torque_rate_limits: Optional[tuple[float, ...]] = None
-    joint_limits: Optional[Path] = None
+    velocity_limits: tuple[float, ...] | str | None = None
+    acceleration_limits: tuple[float, ...] | None = None
+    jerk_limits: tuple[float, ...] | None = None
+    torque_rate_limits: tuple[float, ...] | None = None
+    joint_limits: Path | None = None
     apply_scaling_factors: bool = False
     solver: str = "bobrow"
     grid_points: int = 1000
@@ -269,14 +269,14 @@ class Problem:
     resolution_method: str = "pseudoinverse"
     avoidance: dict = field(default_factory=dict)
     obstacles: tuple[Obstacle, ...] = ()
-    search: Optional[SearchSettings] = None
+    search: SearchSettings | None = None
 
     @property
-    def folder(self) -> Optional[Path]:
+    def folder(self) -> Path | None:
         return None if self.source is None else self.source.parent
 
 
-def _where(source: Optional[Path]) -> str:
+def _where(source: Path | None) -> str:
     return f"{source}" if source is not None else "problem"
 
 
@@ -332,7 +332,7 @@ def _check_keys(table: dict, schema: dict, where: str, prefix: str) -> None:
 
 
 def _number(
-    value, where: str, key: str, positive: bool = False, maximum: Optional[float] = None
+    value, where: str, key: str, positive: bool = False, maximum: float | None = None
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ProblemFileError(f"{where}: {key} must be a number; got {_show(value)}")
@@ -354,7 +354,7 @@ def _number(
     return x
 
 
-def _vector(value, where: str, key: str, length: Optional[int] = None) -> tuple[float, ...]:
+def _vector(value, where: str, key: str, length: int | None = None) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
         raise ProblemFileError(f"{where}: {key} must be a list of numbers; got {_show(value)}")
     if length is not None and len(value) != length:
@@ -389,7 +389,7 @@ def _table(data: dict, key: str, where: str, required: bool) -> dict:
     return table
 
 
-def problem_from_dict(data: dict, source: Optional[Path] = None) -> Problem:
+def problem_from_dict(data: dict, source: Path | None = None) -> Problem:
     """Check a parsed problem dictionary and build a :class:`Problem`.
 
     Raises:
@@ -1062,7 +1062,7 @@ def _waypoint_start(data: dict, where: str, first: tuple[float, ...]) -> tuple[f
 
 
 def joint_path_from_spec(
-    spec: PathSpec, source: Optional[Path | str] = None
+    spec: PathSpec, source: Path | str | None = None
 ) -> WaypointJointPath:
     """The joint path of a kind = "joint_waypoints" [path] table.
 
@@ -1138,7 +1138,7 @@ def _obstacles(raw, where: str, dim: int, max_count: int = 20) -> tuple[Obstacle
     return tuple(out)
 
 
-def _stat_input(path: Path, text: str) -> Optional[os.stat_result]:
+def _stat_input(path: Path, text: str) -> os.stat_result | None:
     """``os.stat`` of a problem file (symlinks followed), None if nothing is there.
 
     Raises:

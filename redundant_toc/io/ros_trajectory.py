@@ -39,7 +39,7 @@ import re
 import stat
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TextIO, Union
+from typing import TextIO
 
 import numpy as np
 import yaml
@@ -225,7 +225,7 @@ def _numbers(values, n: int, where: str, k: int, field: str) -> list:
     return values
 
 
-def read_joint_trajectory_yaml(path: Union[str, Path]) -> dict:
+def read_joint_trajectory_yaml(path: str | Path) -> dict:
     """Read a ``trajectory_msgs/msg/JointTrajectory`` YAML file (as written by
     :func:`write_joint_trajectory_yaml`, or by ``ros2 topic echo`` for one message).
 

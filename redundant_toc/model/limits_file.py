@@ -55,7 +55,6 @@ import re
 import stat
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Union
 
 import yaml
 
@@ -103,13 +102,13 @@ class JointLimitValues:
         max_effort_rate: |d tau/dt| bound, N*m/s.
     """
 
-    min_position: Optional[float] = None
-    max_position: Optional[float] = None
-    max_velocity: Optional[float] = None
-    max_acceleration: Optional[float] = None
-    max_jerk: Optional[float] = None
-    max_effort: Optional[float] = None
-    max_effort_rate: Optional[float] = None
+    min_position: float | None = None
+    max_position: float | None = None
+    max_velocity: float | None = None
+    max_acceleration: float | None = None
+    max_jerk: float | None = None
+    max_effort: float | None = None
+    max_effort_rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -125,8 +124,8 @@ class JointLimitsTable:
 
     source: Path
     joints: dict[str, JointLimitValues]
-    velocity_scaling: Optional[float] = None
-    acceleration_scaling: Optional[float] = None
+    velocity_scaling: float | None = None
+    acceleration_scaling: float | None = None
 
 
 class _Loader(yaml.SafeLoader):
@@ -248,7 +247,7 @@ def _yaml_error(where: str, exc: yaml.YAMLError) -> LimitsFileError:
     return LimitsFileError(f"{where}: not valid YAML{at}: {why}; fix the file's syntax")
 
 
-def _number(value, where: str, key: str, joint: Optional[str], unit: str,
+def _number(value, where: str, key: str, joint: str | None, unit: str,
             positive: bool) -> float:
     """``value`` as a finite float (positive if asked), or the error naming ``key``."""
     want = "a positive number" if positive else "a finite number"
@@ -265,7 +264,7 @@ def _number(value, where: str, key: str, joint: Optional[str], unit: str,
     return x
 
 
-def _flag(entry: dict, flag: str, where: str, joint: str) -> Optional[bool]:
+def _flag(entry: dict, flag: str, where: str, joint: str) -> bool | None:
     value = entry.get(flag)
     if value is not None and not isinstance(value, bool):
         raise LimitsFileError(
@@ -325,7 +324,7 @@ def _joint(entry, where: str, joint: str) -> JointLimitValues:
     return JointLimitValues(**values)
 
 
-def _scaling(document: dict, key: str, where: str) -> Optional[float]:
+def _scaling(document: dict, key: str, where: str) -> float | None:
     if document.get(key) is None:
         if key in document:
             raise LimitsFileError(f"{where}: {key} has no value; give a number in (0, 1] or "
@@ -338,7 +337,7 @@ def _scaling(document: dict, key: str, where: str) -> Optional[float]:
     return x
 
 
-def parse_joint_limits(text: str, source: Union[str, Path]) -> JointLimitsTable:
+def parse_joint_limits(text: str, source: str | Path) -> JointLimitsTable:
     """A joint-limits file's text, checked (see the module docstring).
 
     Args:
@@ -390,7 +389,7 @@ def parse_joint_limits(text: str, source: Union[str, Path]) -> JointLimitsTable:
     )
 
 
-def read_joint_limits(path: Union[str, Path]) -> JointLimitsTable:
+def read_joint_limits(path: str | Path) -> JointLimitsTable:
     """Read and check a joint-limits file (MoveIt's ``joint_limits.yaml``).
 
     The file is read once, whole, after ``os.stat`` says it is a regular file of at most

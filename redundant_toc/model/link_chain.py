@@ -4,9 +4,9 @@ Link i (i = 1..n) runs from the origin of joint i to the origin of joint i + 1; 
 from the last joint to the end-effector frame. Each link is a capsule about its segment: of radius
 0 by default (the segment itself), or of the radius that encloses the link's collision geometry
 (:func:`redundant_toc.model.collision.collision_capsule_radii`, the robot's ``link_radii``).
-The *end point* of link i is p_i (the next joint's origin, or the tip), the point s_i = |p_i - c| of the inverse-kinematic function [5.2, 5.3] is
-measured from. Points are in task coordinates (the robot's ``task_axes``), so for the planar
-reference arm they are (x, y) in m.
+The *end point* of link i is p_i (the next joint's origin, or the tip), the point s_i = |p_i - c|
+of the inverse-kinematic function [5.2, 5.3] is measured from. Points are in task coordinates
+(the robot's ``task_axes``), so for the planar reference arm they are (x, y) in m.
 
 Everything comes from Pinocchio on a ``pin.Data`` of this object's own (the robot's data is left
 alone): joint placements ``oMi``, joint Jacobians and their time variations in the
@@ -17,8 +17,6 @@ Jp (n + 1, m, n) their Jacobians in m/rad; dJp (n + 1, m, n) = sum_k dJp/dq_k dq
 """
 
 from __future__ import annotations
-
-from typing import Optional
 
 import numpy as np
 import pinocchio as pin
@@ -90,8 +88,8 @@ class LinkChain:
         return np.array(pts)[:, self.rows]
 
     def jacobians(
-        self, q: np.ndarray, dq: Optional[np.ndarray] = None
-    ) -> tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+        self, q: np.ndarray, dq: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         r"""Points, their Jacobians and (with ``dq``) the Jacobians' derivative along dq.
 
         Args:

@@ -532,7 +532,7 @@ class RobotModel:
     #: the joint-limits file's table when one overrode the URDF's limits (see with_joint_limits)
     joint_limits_table = None
 
-    def with_joint_limits(self, joints: JointInfo, source: str, table=None) -> "RobotModel":
+    def with_joint_limits(self, joints: JointInfo, source: str, table=None) -> RobotModel:
         """This arm with other joint ranges, effort and velocity limits (a limits file's, where
         it gives them; the URDF's elsewhere): a shallow copy sharing the Pinocchio model.
 

@@ -19,8 +19,8 @@ Shapes: n links, K obstacles, m task axes, N samples.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -39,7 +39,7 @@ def obstacle_arrays(obstacles: Sequence[Obstacle]) -> tuple[np.ndarray, np.ndarr
 
 
 def segment_clearances(P: np.ndarray, centers: np.ndarray, radii: np.ndarray,
-                       link_radii: Optional[np.ndarray] = None) -> np.ndarray:
+                       link_radii: np.ndarray | None = None) -> np.ndarray:
     r"""Clearance of every link capsule from every obstacle circle (sphere), in m.
 
     Args:
@@ -65,12 +65,12 @@ def segment_clearances(P: np.ndarray, centers: np.ndarray, radii: np.ndarray,
 def segment_distance_terms(
     P: np.ndarray,
     Jp: np.ndarray,
-    dJp: Optional[np.ndarray],
-    dq: Optional[np.ndarray],
+    dJp: np.ndarray | None,
+    dq: np.ndarray | None,
     center: np.ndarray,
     radius: float,
-    link_radii: Optional[np.ndarray] = None,
-) -> tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+    link_radii: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     r"""Clearances of the n links from one obstacle, their gradients and path derivatives.
 
     Args:
@@ -135,7 +135,7 @@ class LinkClearance:
     obstacle: int
     s_m: float
     q_rad: tuple[float, ...]
-    t_s: Optional[float] = None
+    t_s: float | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -176,7 +176,7 @@ class ClearanceProfile:
         """The link whose clearance is smallest."""
         return min(self.links, key=lambda lc: lc.clearance_m)
 
-    def timed(self, time_at) -> "ClearanceProfile":
+    def timed(self, time_at) -> ClearanceProfile:
         """The same profile with t_s filled by ``time_at(s) -> t``."""
         links = tuple(replace(lc, t_s=float(time_at(lc.s_m))) for lc in self.links)
         return replace(self, links=links)

@@ -14,8 +14,8 @@ redundancy resolution can avoid for geometric reasons: one on or next to the end
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -30,7 +30,7 @@ PATH_MARGIN_M = 0.01
 JOINT_MARGIN_M = 0.01
 
 
-def _finite_tuple(values, what: str, length: Optional[int] = None) -> tuple[float, ...]:
+def _finite_tuple(values, what: str, length: int | None = None) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in values)
     except (TypeError, ValueError):
@@ -62,9 +62,9 @@ class Obstacle:
 
     center: tuple[float, ...]
     radius: float = 0.0
-    weights: Optional[tuple[float, ...]] = None
-    powers: Optional[tuple[float, ...]] = None
-    beta: Optional[tuple[float, float]] = None
+    weights: tuple[float, ...] | None = None
+    powers: tuple[float, ...] | None = None
+    beta: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

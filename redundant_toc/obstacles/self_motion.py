@@ -18,8 +18,8 @@ automatic search of the obstacle constants, not a proof.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -71,7 +71,7 @@ def scan_self_motion(
     step: float = DEFAULT_STEP_RAD,
     singularity_threshold: float = 0.01,
     max_steps: int = 250,
-) -> Optional[SelfMotionBound]:
+) -> SelfMotionBound | None:
     """Largest clearance on the self-motion curve at ``samples`` values of s.
 
     Args:
@@ -138,7 +138,7 @@ def scan_self_motion(
                     if n_step > 2 and np.linalg.norm(wrap(q - q0)) < step:
                         break  # the curve closed on itself
 
-            def neg(t, q_c=top_q, d=top_dir):  # refine between the neighbouring samples
+            def neg(t, q_c=top_q, d=top_dir, r=r):  # refine between the neighbouring samples
                 qt, sigma, _ = correct(q_c + t * d, r)
                 if sigma < singularity_threshold or not in_range(qt):
                     return _OUTSIDE
@@ -157,7 +157,7 @@ def scan_self_motion(
     return SelfMotionBound(s_grid, best_c, best_q, link, obstacle)
 
 
-def refuse_unclearable(bound: Optional[SelfMotionBound], chain, task_path,
+def refuse_unclearable(bound: SelfMotionBound | None, chain, task_path,
                        obstacles: Sequence[Obstacle]) -> None:
     """Refuse obstacles that no resolution can clear (a negative self-motion bound).
 

@@ -14,7 +14,7 @@ Units: s in m on a task chain (rad on a chain of joint-waypoint paths).
 from __future__ import annotations
 
 from bisect import bisect_right
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -59,7 +59,7 @@ Shapes as in :mod:`.task`: s a float or (N,), results (m,) or (N, m).
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -170,7 +170,7 @@ class BlendedWaypointPath(TaskPath):
 
     kind = "waypoints"
 
-    def __init__(self, start, points, blend_radius: Optional[float] = None,
+    def __init__(self, start, points, blend_radius: float | None = None,
                  blend: str = "circular") -> None:
         if blend not in ("circular", "clothoid"):
             raise PathGeometryError(f'blend must be "circular" or "clothoid"; got {blend!r}')
@@ -362,7 +362,7 @@ class PosePath(TaskPath):
 
     has_orientation = True
 
-    def __init__(self, path: TaskPath, start_rotation, rotation: Optional[Sequence[float]] = None):
+    def __init__(self, path: TaskPath, start_rotation, rotation: Sequence[float] | None = None):
         if path.has_orientation or path.dim != 3:
             raise PathGeometryError(
                 f"a pose path needs a 3-D position path; got one of {path.dim} coordinates"

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import functools
 from abc import abstractmethod
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -262,7 +263,7 @@ def integrate_rates(
     rate: Callable[[float, np.ndarray], np.ndarray],
     guards: Sequence[Guard],
     options: ResolutionOptions,
-    explain_failure: Optional[Callable[[float, np.ndarray], None]] = None,
+    explain_failure: Callable[[float, np.ndarray], None] | None = None,
     breakpoints: Sequence[float] = (),
 ):
     """Integrate q' = rate(s, q) from q0 over [0, length] with DOP853 and dense output.

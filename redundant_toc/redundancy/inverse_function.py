@@ -39,8 +39,8 @@ the self-motion, 0 when A is singular) must stay above ``conditioning_threshold`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class FunctionTerms:
 
     F: float
     grad: np.ndarray
-    dgrad: Optional[np.ndarray]
+    dgrad: np.ndarray | None
 
 
 class ObstacleFunction:
@@ -103,8 +103,8 @@ class ObstacleFunction:
         self,
         P: np.ndarray,
         Jp: np.ndarray,
-        dJp: Optional[np.ndarray] = None,
-        dq: Optional[np.ndarray] = None,
+        dJp: np.ndarray | None = None,
+        dq: np.ndarray | None = None,
     ) -> FunctionTerms:
         """F, grad F and (with dJp, dq) (grad F)' from the chain's points and Jacobians."""
         nq = Jp.shape[2]
@@ -222,9 +222,9 @@ def resolve_inverse_function(
     obstacles: Sequence[Obstacle],
     options: ResolutionOptions = ResolutionOptions(),
     conditioning_threshold: float = DEFAULT_CONDITIONING_THRESHOLD,
-    function_gain: Optional[float] = None,
+    function_gain: float | None = None,
     check_points: int = 2001,
-    chain: Optional[LinkChain] = None,
+    chain: LinkChain | None = None,
 ) -> InverseFunctionJointPath:
     r"""Integrate [J; grad F] q' = [v + K e; F_t' + K_F (F_t - F)] from q0 along ``task_path``.
 

@@ -35,7 +35,7 @@ self-motion prescribed along the path by a B-spline (:mod:`.null_space_spline`) 
 
 from __future__ import annotations
 
-from typing import Callable, Optional, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -259,8 +259,8 @@ def resolve_null_space(
     options: ResolutionOptions = ResolutionOptions(),
     gain: float = DEFAULT_NULL_SPACE_GAIN,
     check_points: int = 2001,
-    chain: Optional[LinkChain] = None,
-    objectives: Optional[Sequence[str]] = None,
+    chain: LinkChain | None = None,
+    objectives: Sequence[str] | None = None,
 ) -> NullSpaceJointPath:
     r"""Integrate q' = J^+ u + (I - J^+ J) k grad H from q0 along ``task_path``.
 

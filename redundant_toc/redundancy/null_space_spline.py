@@ -21,7 +21,8 @@ z depends on s alone, so its derivative along the path is the spline's, z' = dz/
 the consistent derivative of q' of :func:`.null_space.null_space_rates`. z is C2 in s, so q'' is
 as smooth as for the pseudoinverse: it jumps only where the task path's curvature jumps.
 
-The integration restarts at the interior knots, where z''' jumps (a cubic B-spline is C² there) (:func:`.base.integrate_rates`).
+The integration restarts at the interior knots, where z''' jumps (a cubic B-spline is C² there)
+(:func:`.base.integrate_rates`).
 The basis is evaluated by the Cox-de Boor recursion (:func:`bspline_basis`); at construction each
 span is turned into a cubic in power form, so that evaluating z(s) in the integration costs a dot
 product.

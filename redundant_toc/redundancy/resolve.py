@@ -19,8 +19,8 @@ has obstacles (or asks for an obstacle-avoiding method):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -77,9 +77,9 @@ class AvoidanceResult:
     method: str
     joint_path: JointPath
     obstacles: tuple[Obstacle, ...]
-    clearance: Optional[ClearanceProfile]
-    tuning: Optional[TuningResult]
-    chain: Optional[LinkChain]
+    clearance: ClearanceProfile | None
+    tuning: TuningResult | None
+    chain: LinkChain | None
 
     def report_fields(self, profile=None) -> dict:
         """The Report's clearance fields; with a timing ``profile`` the t of each minimum."""
@@ -133,8 +133,8 @@ def resolve_with_obstacles(
     null_space_gain: float = DEFAULT_NULL_SPACE_GAIN,
     conditioning_threshold: float = DEFAULT_CONDITIONING_THRESHOLD,
     search_budget: int = DEFAULT_BUDGET,
-    progress: Optional[bool] = None,
-    objectives: Optional[Sequence[str]] = None,
+    progress: bool | None = None,
+    objectives: Sequence[str] | None = None,
     coefficients=None,
 ) -> AvoidanceResult:
     """The joint path of ``method`` among ``obstacles``, checked for clearance.
@@ -223,7 +223,7 @@ def resolve_with_obstacles(
     return AvoidanceResult(method, joint_path, obstacles, clearance, tuning, chain)
 
 
-def _scan(robot, chain, task_path, q0, obstacles, options) -> Optional[SelfMotionBound]:
+def _scan(robot, chain, task_path, q0, obstacles, options) -> SelfMotionBound | None:
     reference = resolve_pseudoinverse(robot, task_path, q0, options)
     return scan_self_motion(
         robot, chain, task_path, reference, obstacles,

@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import itertools
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -199,7 +199,7 @@ def tune_obstacle_constants(
     budget: int = DEFAULT_BUDGET,
     seed: int = 0,
     grid_points: int = 201,
-    progress: Optional[bool] = None,
+    progress: bool | None = None,
 ) -> TuningResult:
     """Search the omitted weights, powers and beta for the largest minimum clearance.
 

@@ -12,8 +12,8 @@ import multiprocessing
 import re
 import signal
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import Callable, Optional, Sequence
 
 from ..errors import OptionError
 
@@ -39,10 +39,10 @@ class Executor(ABC):
     def map(self, fn: Callable, items: Sequence) -> list:
         """[fn(item) for item in items], possibly in parallel; the results in order."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (a no-op where there are no workers to release)
         """Release the workers."""
 
-    def __enter__(self) -> "Executor":
+    def __enter__(self) -> Executor:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -130,7 +130,7 @@ class DaskExecutor(Executor):
         return f"dask at {self.address}, {self.workers} worker thread(s)"
 
 
-def make_executor(workers: Optional[int] = None, scheduler: Optional[str] = None) -> Executor:
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
     """The executor of ``--workers K`` (default 1: in this process) or ``--scheduler ADDRESS``.
 
     Raises:

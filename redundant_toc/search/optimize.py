@@ -25,7 +25,6 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from functools import partial
-from typing import Optional
 
 import numpy as np
 
@@ -66,7 +65,7 @@ class SearchResult:
         return self.evaluations[0]
 
     @property
-    def best_index(self) -> Optional[int]:
+    def best_index(self) -> int | None:
         """Index of the shortest feasible candidate (the first of equals), or None."""
         best = None
         for k, e in enumerate(self.evaluations):
@@ -75,7 +74,7 @@ class SearchResult:
         return best
 
     @property
-    def best(self) -> Optional[Evaluation]:
+    def best(self) -> Evaluation | None:
         k = self.best_index
         return None if k is None else self.evaluations[k]
 
@@ -158,8 +157,8 @@ def minimum_budget(optimizer: str, dim: int) -> int:
     return 1 + DE_POPSIZE * dim  # x0 is in differential evolution's first population
 
 
-def search(space: SearchSpace, settings: SearchSettings, executor: Optional[Executor] = None,
-           progress: Optional[bool] = None) -> SearchResult:
+def search(space: SearchSpace, settings: SearchSettings, executor: Executor | None = None,
+           progress: bool | None = None) -> SearchResult:
     """Search ``space`` for the shortest feasible time-optimal duration.
 
     Args:
@@ -233,8 +232,8 @@ def _run_de(objective: _Objective, y0: np.ndarray, settings: SearchSettings, dim
     )
 
 
-def optimize(problem, settings: Optional[SearchSettings] = None,
-             executor: Optional[Executor] = None, progress: Optional[bool] = None
+def optimize(problem, settings: SearchSettings | None = None,
+             executor: Executor | None = None, progress: bool | None = None
              ) -> SearchResult:
     """Search a problem's redundancy for the shortest time-optimal motion: what
     ``redundant-toc optimize`` does before it verifies the winner

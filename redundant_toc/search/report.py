@@ -19,7 +19,6 @@ import math
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Optional
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -59,13 +58,13 @@ class Verification:
 
     problem: Problem
     winner: Solution
-    baseline: Optional[Solution]
+    baseline: Solution | None
     baseline_refusal: str
-    pseudoinverse: Optional[Solution]
+    pseudoinverse: Solution | None
     pseudoinverse_refusal: str
     constant_ours_s: float
     constant_toppra_s: float
-    simulation: Optional[SimulationResult]
+    simulation: SimulationResult | None
 
     @property
     def toppra_difference(self) -> float:
@@ -127,7 +126,7 @@ def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
                         ours.report.duration_s, theirs.report.duration_s, sim)
 
 
-def _solved(problem: Problem, robot) -> tuple[Optional[Solution], str]:
+def _solved(problem: Problem, robot) -> tuple[Solution | None, str]:
     """The problem solved, or None and its refusal ("Class: message")."""
     from ..pipeline import build, solve
 
@@ -220,7 +219,7 @@ def write_text(path: Path | str, text: str) -> Path:
     return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def summary(result: SearchResult, check: Optional[Verification]) -> dict:
+def summary(result: SearchResult, check: Verification | None) -> dict:
     """The JSON of ``optimize``."""
     best = result.best
     base = result.baseline

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 from ..errors import ProblemFileError
 
@@ -56,7 +55,7 @@ class SearchSettings:
     space: str = "null_space"
     budget: int = DEFAULT_BUDGET
     seed: int = 0
-    optimizer: Optional[str] = None
+    optimizer: str | None = None
     grid_points: int = DEFAULT_SEARCH_GRID
     control_points: int = DEFAULT_CONTROL_POINTS
     coefficient_bound: float = DEFAULT_COEFFICIENT_BOUND
@@ -66,7 +65,7 @@ class SearchSettings:
         return dict(self.__dict__)
 
 
-def _integer(table: dict, key: str, where: str, lo: int, hi: int, what: str) -> Optional[int]:
+def _integer(table: dict, key: str, where: str, lo: int, hi: int, what: str) -> int | None:
     if key not in table:
         return None
     value = table[key]
@@ -77,7 +76,7 @@ def _integer(table: dict, key: str, where: str, lo: int, hi: int, what: str) -> 
     return value
 
 
-def _real(table: dict, key: str, where: str, lo: float, hi: float, what: str) -> Optional[float]:
+def _real(table: dict, key: str, where: str, lo: float, hi: float, what: str) -> float | None:
     if key not in table:
         return None
     value = table[key]

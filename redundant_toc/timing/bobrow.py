@@ -23,7 +23,6 @@ Units: s in m, sd in m/s, sdd in m/s^2, t in s.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional
 
 import numpy as np
 
@@ -63,7 +62,7 @@ class _Piece:
     curve: Curve
     s_lo: float
     s_hi: float
-    kind: Optional[SwitchKind] = None  # switch kind at the piece's start (None: not a switch)
+    kind: SwitchKind | None = None  # switch kind at the piece's start (None: not a switch)
 
 class _Profile:
     """Pieces of curves covering [0, reach] contiguously, in increasing s."""
@@ -318,7 +317,8 @@ def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label
             if stop != "leave":
                 return stop == "end"
             s, sd = s_end, float(plane.vlc(s_end)[0]) * (1.0 - 1e-9)
-            kind, label = SwitchKind.VELOCITY_LIMIT_EXIT, f"acceleration from the velocity limit at s = {s_end:.4f} m"
+            kind = SwitchKind.VELOCITY_LIMIT_EXIT
+            label = f"acceleration from the velocity limit at s = {s_end:.4f} m"
         curve, stop = _accelerate(plane, s, sd, options)
         tried.append((label, curve))
         profile.pieces.append(_Piece(curve, s, curve.s_range[1], kind))

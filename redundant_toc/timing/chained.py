@@ -9,11 +9,10 @@ Units: s in m (the path parameter), sd in m/s, sdd in m/s^2, t in s.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Sequence
 
 import numpy as np
-
 
 
 class ChainedProfile:

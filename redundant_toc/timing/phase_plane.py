@@ -42,13 +42,10 @@ from ..constraints.base import (
 )
 from ..errors import ConstraintError
 from ..splines import PiecewisePolynomial, cubic_spline, not_a_knot_coefficients
+from . import compiled as _core
 
 #: a row with |a_j| below this fraction of max |a| over the grid counts as zero-inertia.
 ZERO_INERTIA_RTOL = 1e-9
-
-
-from . import compiled as _core
-
 
 #: the VLC is reported as at most this speed where no first-order row binds (finite, for events)
 VLC_CAP = 1e12
@@ -109,7 +106,7 @@ class PhasePlane:
             self._vcoef = np.ascontiguousarray(self._vspline.c.transpose(1, 0, 2))
 
     @classmethod
-    def from_constraints(cls, constraints, dyn) -> "PhasePlane":
+    def from_constraints(cls, constraints, dyn) -> PhasePlane:
         """The phase plane of a list of :class:`~redundant_toc.constraints.base.Constraint`.
 
         Args:
@@ -138,7 +135,7 @@ class PhasePlane:
         vrows = [_checked_rows(c, dyn, VelocityRows) for c in first]
         return cls(stack_rows(rows), stack_velocity_rows(vrows), getattr(dyn, "breaks", ()))
 
-    def restricted(self, s0: float) -> "PhasePlane":
+    def restricted(self, s0: float) -> PhasePlane:
         """The plane of the rest of the path, [s0, s_f], with s measured from s0: the same rows,
         exactly (the grid interval holding s0 is re-expanded about it), so that a profile from
         a state at s0 needs no new path dynamics.

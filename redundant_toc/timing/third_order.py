@@ -46,9 +46,7 @@ This module knows nothing of robots: it takes rows on the grid. Units: s in the 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
-from typing import Optional
 
 import numpy as np
 
@@ -87,7 +85,7 @@ class ThirdOrderOptions:
 
     max_iterations: int = 60
     rtol: float = 1e-10
-    end_levels: Optional[int] = None
+    end_levels: int | None = None
     near_active: float = 0.1
     coarse_points: int = 150
     midpoints: bool = False
@@ -107,11 +105,11 @@ class ThirdOrderRowsOnGrid:
 
     s: np.ndarray
     ds: np.ndarray
-    second: Optional[ConstraintRows]
-    velocity: Optional[VelocityRows]
+    second: ConstraintRows | None
+    velocity: VelocityRows | None
     third: ThirdOrderRows
 
-    def subset(self, nodes: np.ndarray) -> "ThirdOrderRowsOnGrid":
+    def subset(self, nodes: np.ndarray) -> ThirdOrderRowsOnGrid:
         """The rows at the given nodes (increasing, the first and the last included)."""
         ds = np.add.reduceat(self.ds, nodes[:-1])
 
@@ -589,7 +587,7 @@ class _ThirdOrderLP:
         # Dantzig pricing: the rows added between warm solves would make HiGHS recompute its
         # dual steepest-edge weights from scratch every time (100 ms on 5000 rows)
         self.highs.setOptionValue("simplex_dual_edge_weight_strategy", 0)
-        self._status: Optional[tuple[np.ndarray, np.ndarray]] = None  # col status, row status
+        self._status: tuple[np.ndarray, np.ndarray] | None = None  # col status, row status
         self.lp_solves = 0
         self.simplex_iterations = 0
         self.log: list[tuple[int, int, int]] = []   # per solve: rows used, rows in all, rounds
@@ -602,7 +600,7 @@ class _ThirdOrderLP:
         return self.N + 1 + k
 
     def _column_bounds(self, x_cap):
-        N, ds, third = self.N, self.rows.ds, self.rows.third
+        N, _ds, third = self.N, self.rows.ds, self.rows.third
         xl, xu = np.zeros(N + 1), np.asarray(x_cap, dtype=float).copy()
         xu[0] = xu[N] = 0.0
         ul, uu = np.full(N + 1, -np.inf), np.full(N + 1, np.inf)
@@ -624,7 +622,7 @@ class _ThirdOrderLP:
                 uu[k] = 0.0
         return np.concatenate((xl, ul)), np.concatenate((xu, uu))
 
-    def catalogue(self, xbar: np.ndarray, ubar: Optional[np.ndarray] = None):
+    def catalogue(self, xbar: np.ndarray, ubar: np.ndarray | None = None):
         """Every row of the LP linearized at ``xbar`` (and ``ubar``, for the midpoints' sd^2):
         (A (R, 2N+2), lo, hi, equalities)."""
         rows, N, ds, sh = self.rows, self.N, self.rows.ds, self.shapes
@@ -793,10 +791,10 @@ class _Midpoints:
     c: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
-    cap: Optional[np.ndarray]
+    cap: np.ndarray | None
 
 
-def _midpoints(rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes) -> Optional[_Midpoints]:
+def _midpoints(rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes) -> _Midpoints | None:
     from .phase_plane import piecewise_cubic
 
     sec = rows.second
@@ -900,7 +898,7 @@ class ThirdOrderSolution:
         return self.profile.sample3(t)
 
 
-def _max_violation(lp: "_ThirdOrderLP", x: np.ndarray, u: np.ndarray) -> float:
+def _max_violation(lp: _ThirdOrderLP, x: np.ndarray, u: np.ndarray) -> float:
     """The largest violation of the true second-order rows at the nodes and the midpoints (in
     half-widths): the only rows the linearization does not keep exactly (their e sqrt(x)
     term)."""
@@ -931,7 +929,7 @@ def _feasible_along(lp, z0, z1, N, alphas):
             yield alpha, z
 
 
-def _third_violation(lp: "_ThirdOrderLP", x: np.ndarray, u: np.ndarray) -> float:
+def _third_violation(lp: _ThirdOrderLP, x: np.ndarray, u: np.ndarray) -> float:
     """The largest violation of the true third-order rows at the nodes, on either side (in
     units of their bounds): kept by every LP solution (conservative rows), but not by a time
     scaling, under which a row with D != 0 is not monotone."""
@@ -970,7 +968,7 @@ def _scaled_to_feasible(lp, z, N) -> np.ndarray:
 
 def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bound_s: float,
                       sdd_scale: float, options: ThirdOrderOptions = ThirdOrderOptions(),
-                      end_sdd: Optional[tuple[float, float]] = None) -> ThirdOrderSolution:
+                      end_sdd: tuple[float, float] | None = None) -> ThirdOrderSolution:
     r"""Minimize t_f on the grid under every row (the module docstring's method).
 
     Args:
@@ -1062,7 +1060,8 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         )
     history = [t_f]
     iterations = 1
-    for iterations in range(2, options.max_iterations + 1):
+    for _ in range(2, options.max_iterations + 1):
+        iterations += 1
         _, gx, gu = _durations(shapes, z[:N + 1], z[N + 1:], grad=True)
         z_lp = lp.solve(z[:N + 1], z, np.concatenate((gx, gu)))
         best = (t_f, None)

@@ -12,8 +12,8 @@ sd and so cannot be given to it exactly: :func:`solve_toppra` refuses them.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence, Union
 
 import numpy as np
 
@@ -95,7 +95,7 @@ class ToppraResult:
 def solve_toppra(
     robot: RobotModel,
     path: JointPath,
-    constraints: Union[Constraint, Sequence[Constraint]],
+    constraints: Constraint | Sequence[Constraint],
     grid_points: int,
     sd_start: float = 0.0,
     sd_end: float = 0.0,

@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -125,11 +126,11 @@ class Motion:
     task_path: Any = None
     obstacles: tuple = ()
     profile: Any = None
-    solver: Optional[str] = None
-    grid_points: Optional[int] = None
+    solver: str | None = None
+    grid_points: int | None = None
     s_unit: str = "m"
     path_text: str = ""
-    min_clearance_m: Optional[float] = None
+    min_clearance_m: float | None = None
 
 
 def _first(*values):
@@ -145,7 +146,7 @@ def _joint_path_text(path) -> str:
     return f"joint path of {path.dof} joints, length {path.length:.4f}"
 
 
-def motion_of(subject, task_path=None, name: Optional[str] = None) -> Motion:
+def motion_of(subject, task_path=None, name: str | None = None) -> Motion:
     """The :class:`Motion` of a solved problem, a time-optimal result or a trajectory.
 
     Args:
@@ -937,7 +938,7 @@ def _figure_makers(plt, solution, simulation) -> list:
 
 
 def figure_files(problem, simulation: bool, formats: Sequence[str] = FORMATS,
-                 prefix: Optional[str] = None) -> list[str]:
+                 prefix: str | None = None) -> list[str]:
     """Names of the files :func:`plot_solution` writes for ``problem`` (checked before a run).
 
     Args:
@@ -956,7 +957,7 @@ def plot_solution(
     out_dir: str | Path,
     simulation=None,
     formats: Sequence[str] = FORMATS,
-    prefix: Optional[str] = None,
+    prefix: str | None = None,
 ) -> list[Path]:
     """Write every figure of a solved problem into ``out_dir``, all or nothing.
 

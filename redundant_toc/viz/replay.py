@@ -45,7 +45,6 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 from xml.etree import ElementTree
 
 import numpy as np
@@ -1082,7 +1081,7 @@ class ReplayServer:
         RedundantTocError: meshcat is missing or the server does not start.
     """
 
-    def __init__(self, port: Optional[int] = None, zmq_port: Optional[int] = None) -> None:
+    def __init__(self, port: int | None = None, zmq_port: int | None = None) -> None:
         meshcat = _meshcat()
         import zmq
 
@@ -1170,14 +1169,14 @@ class ReplayServer:
             with contextlib.suppress(OSError):
                 self.process.send_signal(signum)
 
-    def __enter__(self) -> "ReplayServer":
+    def __enter__(self) -> ReplayServer:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
 
-def _run_bridge(port: Optional[int], zmq_port: Optional[int]) -> None:
+def _run_bridge(port: int | None, zmq_port: int | None) -> None:
     """Run meshcat's ZMQ/WebSocket bridge with both sockets on 127.0.0.1 (subprocess side)."""
     import functools
 
