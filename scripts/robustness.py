@@ -14,10 +14,10 @@ import sys
 import time
 
 import numpy as np
-from random_cases import Outcome, run_case
 
 from redundant_toc.constraints.torque import ConstantTorqueLimits
 from redundant_toc.model.robot import RobotModel
+from redundant_toc.testing.random_cases import Outcome, run_case
 
 BINS = [0.0, 1e-5, 1e-4, 3e-4, 1e-3, 3e-3, np.inf]
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +14,6 @@ from redundant_toc.paths.task import LinePath
 from redundant_toc.redundancy.pseudoinverse import resolve_pseudoinverse
 
 REPO = Path(__file__).resolve().parent.parent
-# the seeded random-case generator is a script-side helper, not part of the library
-sys.path.insert(0, str(REPO / "scripts"))
 EXAMPLES = REPO / "examples"
 
 #: the Panda of example-robot-data (tests marked ``marks.robot_data``): its URDF, hand frame and

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -206,15 +204,3 @@ def test_multiple_switching_matches_the_default_integrator(robot):
         assert a.t_s == pytest.approx(b.t_s, abs=1e-8)
     t = np.linspace(0.0, default.duration_s, 1000)
     np.testing.assert_allclose(ours.sample(t)[1], default.sample(t)[1], atol=1e-7)
-
-
-def test_comparison_script_prints_both_integrators(capsys):
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
-    try:
-        from integrator_comparison import main
-    finally:
-        sys.path.pop(0)
-    main(["--examples", "example1", "--grid-points", "100", "--repeats", "1"])
-    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| example 1")]
-    assert len(rows) == 4
-    assert sum("bulirsch_stoer" in r for r in rows) == 2

@@ -1,6 +1,7 @@
 """Fuzzing: 580 hypothesis cases end in a result or in the package's own error, fast.
 
-The strategies live in scripts/fuzz.py (which runs them longer and reports the counts):
+The strategies live in redundant_toc.testing.fuzz (scripts/fuzz.py runs them longer and reports
+the counts):
 perturbed shipped examples (keys dropped, NaN/inf/negative/huge/tiny numbers, booleans, strings,
 dates, wrong lengths, tables for scalars, typos of keys, scaled values), valid-but-odd problems
 drawn from scratch (most reach the solver), and garbled TOML text read from a file. Every case
@@ -12,17 +13,9 @@ error below 1e-6 m) or refused by a ``RedundantTocError`` with a one-line messag
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 from hypothesis import HealthCheck, given, settings
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "fuzz.py"
-_spec = importlib.util.spec_from_file_location("redundant_toc_fuzz_script", SCRIPT)
-fuzz = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = fuzz  # dataclasses look their module up by name
-_spec.loader.exec_module(fuzz)
+from redundant_toc.testing import fuzz
 
 FUZZ = settings(deadline=None, derandomize=True, database=None, print_blob=True,
                 suppress_health_check=list(HealthCheck))

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import pytest
-from random_cases import Outcome, run_case
 
 from redundant_toc.constraints.torque import ConstantTorqueLimits
+from redundant_toc.testing.random_cases import Outcome, run_case
 
 LIMITS = ConstantTorqueLimits([50.0, 30.0, 10.0])
 SEEDS = range(1000, 1100)  # scripts/robustness.py runs seeds 0-999

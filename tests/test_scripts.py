@@ -42,12 +42,18 @@ RUNS = {
 NEEDS_ROBOT_DATA = {"panda_results.py", "third_order_results.py", "retiming_results.py"}
 
 
-#: modules in scripts/ that scripts and tests import, not scripts themselves
-HELPERS = {"random_cases.py"}
-
-
 def test_every_script_has_a_smoke_run():
-    assert sorted(p.name for p in SCRIPTS.glob("*.py") if p.name not in HELPERS) == sorted(RUNS)
+    assert sorted(p.name for p in SCRIPTS.glob("*.py")) == sorted(RUNS)
+
+
+def _both_integrators(out: str) -> None:
+    rows = [line for line in out.splitlines() if line.startswith("| example 1")]
+    assert len(rows) == 4
+    assert sum("bulirsch_stoer" in r for r in rows) == 2
+
+
+#: what a script's output must show beyond being there
+CHECKS = {"integrator_comparison.py": _both_integrators}
 
 
 @pytest.mark.parametrize("script", [
@@ -59,3 +65,4 @@ def test_script_runs(script, tmp_path):
                          text=True, timeout=600, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip()
+    CHECKS.get(script, lambda out: None)(run.stdout)
