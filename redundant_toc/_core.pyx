@@ -19,7 +19,7 @@ Event codes: :mod:`.events`. Units: s in m, sd in m/s, tau in s.
 
 import numpy as np
 
-from libc.math cimport INFINITY, NAN, fabs, nextafter, pow, sqrt
+from libc.math cimport INFINITY, NAN, fabs, nextafter, pow, signbit, sqrt
 from libc.stdint cimport int64_t
 from libc.stdlib cimport free, malloc, realloc
 
@@ -370,75 +370,119 @@ cdef inline void _dense_state(const double* F, const double* y_old, double x, do
     out[1] = _dense_eval(F, y_old, x, 1)
 
 
-cdef double _brent(const Curve* cv, int code, double t0, double t1, double h, const double* F,
-                   const double* y_old) noexcept nogil:
-    """Root in [t0, t1] of the event ``code`` along the step's dense output (Brent's method,
-    xtol = rtol = 4 eps as scipy's solve_event_equation)."""
-    cdef double y[2]
-    cdef double xtol = 4.0 * EPS, rtol = 4.0 * EPS
-    cdef double a = t0, b = t1, c, fa, fb, fc, d, e, tol, mid, s, p, q, r, tmp
+# ------------------------------------------------------------------ Brent's method for a root
+ctypedef double (*ScalarFn)(double x, void* ctx) noexcept nogil
+
+cdef enum:
+    ROOT_FOUND = 0
+    ROOT_NO_BRACKET = 1
+    ROOT_NAN = 2
+    ROOT_MAXITER = 3
+
+
+cdef int _brentq(ScalarFn f, void* ctx, double xa, double xb, double xtol, double rtol,
+                 int maxiter, double* root) noexcept nogil:
+    """A root of f in [xa, xb] to within xtol + rtol |x|: Charles Harris's Brent (scipy's
+    ``optimize/Zeros/brentq.c``, the method of ``scipy.optimize.brentq``), step for step.
+
+    ``root`` gets the root, or the last point tried (where f was NaN, or after ``maxiter``).
+    Returns ROOT_FOUND, ROOT_NO_BRACKET (f(xa) and f(xb) of one sign), ROOT_NAN or ROOT_MAXITER.
+    """
+    cdef double xpre = xa, xcur = xb, xblk = 0.0, fpre, fcur, fblk = 0.0, spre = 0.0, scur = 0.0
+    cdef double delta, sbis, stry, dpre, dblk
     cdef int it
-    _dense_state(F, y_old, (a - t0) / h, y)
-    fa = _event_value(cv, code, a, y)
-    _dense_state(F, y_old, (b - t0) / h, y)
-    fb = _event_value(cv, code, b, y)
-    if fa == 0.0:
-        return a
-    if fb == 0.0:
-        return b
-    c = a
-    fc = fa
-    d = b - a
-    e = d
-    for it in range(200):
-        if (fb > 0.0) == (fc > 0.0):
-            c = a
-            fc = fa
-            d = b - a
-            e = d
-        if fabs(fc) < fabs(fb):
-            a = b
-            b = c
-            c = a
-            fa = fb
-            fb = fc
-            fc = fa
-        tol = 2.0 * rtol * fabs(b) + 0.5 * xtol
-        mid = 0.5 * (c - b)
-        if fabs(mid) <= tol or fb == 0.0:
-            return b
-        if fabs(e) >= tol and fabs(fa) > fabs(fb):
-            s = fb / fa
-            if a == c:
-                p = 2.0 * mid * s
-                q = 1.0 - s
-            else:
-                q = fa / fc
-                r = fb / fc
-                p = s * (2.0 * mid * q * (q - r) - (b - a) * (r - 1.0))
-                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
-            if p > 0.0:
-                q = -q
-            else:
-                p = -p
-            if 2.0 * p < min(3.0 * mid * q - fabs(tol * q), fabs(e * q)):
-                e = d
-                d = p / q
-            else:
-                d = mid
-                e = d
+    root[0] = xpre
+    fpre = f(xpre, ctx)
+    if fpre != fpre:
+        return ROOT_NAN
+    root[0] = xcur
+    fcur = f(xcur, ctx)
+    if fcur != fcur:
+        return ROOT_NAN
+    if fpre == 0.0:
+        root[0] = xpre
+        return ROOT_FOUND
+    if fcur == 0.0:
+        return ROOT_FOUND
+    if signbit(fpre) == signbit(fcur):
+        return ROOT_NO_BRACKET
+    for it in range(maxiter):
+        if fpre != 0.0 and fcur != 0.0 and signbit(fpre) != signbit(fcur):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if fabs(fblk) < fabs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * fabs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or fabs(sbis) < delta:
+            root[0] = xcur
+            return ROOT_FOUND
+        if fabs(spre) > delta and fabs(fcur) < fabs(fpre):
+            if xpre == xblk:  # interpolate
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # extrapolate
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * fabs(stry) < min(fabs(spre), 3.0 * fabs(sbis) - delta):  # good short step
+                spre = scur
+                scur = stry
+            else:  # bisect
+                spre = sbis
+                scur = sbis
+        else:  # bisect
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if fabs(scur) > delta:
+            xcur += scur
         else:
-            d = mid
-            e = d
-        a = b
-        fa = fb
-        if fabs(d) > tol:
-            b += d
-        else:
-            b += tol if mid > 0.0 else -tol
-        _dense_state(F, y_old, (b - t0) / h, y)
-        fb = _event_value(cv, code, b, y)
-    return b
+            xcur += delta if sbis > 0.0 else -delta
+        root[0] = xcur
+        fcur = f(xcur, ctx)
+        if fcur != fcur:
+            return ROOT_NAN
+    return ROOT_MAXITER
+
+
+cdef struct EventAlong:
+    const Curve* cv
+    int code
+    double t0, h
+    const double* F
+    const double* y_old
+
+
+cdef double _event_along(double t, void* ctx) noexcept nogil:
+    """The value of an event at time t on a step's dense output."""
+    cdef EventAlong* ev = <EventAlong*>ctx
+    cdef double y[2]
+    _dense_state(ev.F, ev.y_old, (t - ev.t0) / ev.h, y)
+    return _event_value(ev.cv, ev.code, t, y)
+
+
+cdef double _event_root(const Curve* cv, int code, double t0, double t1, double h,
+                        const double* F, const double* y_old) noexcept nogil:
+    """Root in [t0, t1] of the event ``code`` along the step's dense output (:func:`_brentq`,
+    xtol = rtol = 4 eps, as scipy's ``solve_event_equation``)."""
+    cdef EventAlong ev
+    cdef double root = t1
+    ev.cv = cv
+    ev.code = code
+    ev.t0 = t0
+    ev.h = h
+    ev.F = F
+    ev.y_old = y_old
+    _brentq(_event_along, &ev, t0, t1, 4.0 * EPS, 4.0 * EPS, 100, &root)
+    return root
 
 
 cdef struct Steps:
@@ -630,7 +674,7 @@ cdef int _integrate(const Curve* cv, const double* y0, double t_bound, double rt
             down = g_old[i] >= 0.0 and g_new[i] <= 0.0
             dirn = DIRECTION[events[i]]
             if (up and dirn > 0) or (down and dirn < 0):
-                root = _brent(cv, <int>events[i], t, t_new, h, &F[0][0], y)
+                root = _event_root(cv, <int>events[i], t, t_new, h, &F[0][0], y)
                 if root < t_root:
                     t_root = root
                     fired = <int>i
@@ -998,6 +1042,59 @@ def gtsv(const double[:] lower, const double[:] diag, const double[:] upper,
                     x[i, j] -= du2[i] * x[i + 2, j]
                 x[i, j] /= d[i]
     return x_a
+
+
+cdef class _Scalar:
+    """A Python function of one float, called from :func:`_brentq`; the first exception it
+    raises is kept (and the search stopped by a NaN) to be raised again."""
+    cdef object fn
+    cdef object error
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.error = None
+
+
+cdef double _call_scalar(double x, void* ctx) noexcept with gil:
+    cdef _Scalar scalar = <_Scalar>ctx
+    try:
+        return float(scalar.fn(x))
+    except BaseException as exc:  # kept, and raised again by brentq
+        scalar.error = exc
+        return NAN
+
+
+#: the smallest (and default) relative tolerance of :func:`brentq`, 4 eps (scipy's)
+BRENTQ_RTOL = 4.0 * 2.220446049250313e-16
+
+
+def brentq(f, double xa, double xb, double xtol=2e-12, double rtol=BRENTQ_RTOL, int maxiter=100):
+    """A root of ``f`` (a Python function of one float) in [xa, xb] to within xtol + rtol |x|, by
+    the compiled Brent's method that also locates the integration events: the algorithm and the
+    defaults of ``scipy.optimize.brentq``, step for step.
+
+    Raises:
+        ValueError: f(xa) and f(xb) have the same sign, f is NaN somewhere, or a tolerance is
+            too small (xtol <= 0, rtol < 4 eps).
+        RuntimeError: no convergence in ``maxiter`` iterations.
+        Whatever ``f`` raises.
+    """
+    if xtol <= 0.0:
+        raise ValueError(f"xtol too small ({xtol:g} <= 0)")
+    if rtol < BRENTQ_RTOL:
+        raise ValueError(f"rtol too small ({rtol:g} < {BRENTQ_RTOL:g})")
+    cdef _Scalar scalar = _Scalar(f)
+    cdef double root = xb
+    cdef int status = _brentq(_call_scalar, <void*>scalar, xa, xb, xtol, rtol, maxiter, &root)
+    if scalar.error is not None:
+        raise scalar.error
+    if status == ROOT_NAN:
+        raise ValueError(f"The function value at x={root} is NaN; solver cannot continue.")
+    if status == ROOT_NO_BRACKET:
+        raise ValueError("f(a) and f(b) must have different signs")
+    if status == ROOT_MAXITER:
+        raise RuntimeError(f"Failed to converge after {maxiter} iterations, value is {root}.")
+    return root
 
 
 def tableau():

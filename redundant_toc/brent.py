@@ -1,14 +1,13 @@
-"""Brent's methods for one variable, as scipy's, without importing ``scipy.optimize``.
+"""Brent's method for a minimum of one variable, as scipy's, without importing ``scipy.optimize``.
 
-:func:`brentq` (a root in a bracket) locates the integration events of
-:mod:`redundant_toc.integration` and the switch points of :mod:`redundant_toc.timing.switch_points`;
-:func:`fminbound` (a minimum in an interval) the closest approach of a task path to a point
+:func:`fminbound` (a minimum in an interval) finds the closest approach of a task path to a point
 (:func:`redundant_toc.obstacles.obstacle.path_distance`). scipy's would bring ``scipy.optimize``
-into every solve (0.3 s a process); these are the same algorithms step for step -- ``brentq`` in
-Charles Harris's version (``scipy/optimize/Zeros/brentq.c``, with the checks of
-``scipy.optimize.brentq``) and ``minimize_scalar(method="bounded")`` (``_minimize_scalar_bounded``
-in ``scipy/optimize/_optimize.py``, after Forsythe, Malcolm and Moler's FMIN), scipy 1.17,
-BSD-3-Clause -- so their results are scipy's (tests compare them).
+into every solve (0.3 s a process); this is the same algorithm step for step --
+``minimize_scalar(method="bounded")`` (``_minimize_scalar_bounded`` in
+``scipy/optimize/_optimize.py``, after Forsythe, Malcolm and Moler's FMIN), scipy 1.17,
+BSD-3-Clause -- so its results are scipy's (tests compare them). Brent's method for a root is
+compiled (:func:`redundant_toc.timing.compiled.brentq`): the one that also locates the events of
+the phase-plane curves.
 """
 
 from __future__ import annotations
@@ -18,75 +17,6 @@ from collections.abc import Callable
 
 #: scipy's smallest (and default) relative tolerance of brentq, 4 eps
 RTOL = 4 * 2.220446049250313e-16
-
-
-def brentq(f: Callable[[float], float], xa: float, xb: float, xtol: float = 2e-12,
-           rtol: float = RTOL, maxiter: int = 100) -> float:
-    """A root of f in [xa, xb] to within xtol + rtol |x|, as ``scipy.optimize.brentq`` (the
-    defaults are scipy's).
-
-    Raises:
-        ValueError: f(xa) and f(xb) have the same sign, f is NaN somewhere, or a tolerance is
-            too small (xtol <= 0, rtol < 4 eps).
-        RuntimeError: no convergence in ``maxiter`` iterations.
-    """
-    if xtol <= 0:
-        raise ValueError(f"xtol too small ({xtol:g} <= 0)")
-    if rtol < RTOL:
-        raise ValueError(f"rtol too small ({rtol:g} < {RTOL:g})")
-
-    def value(x):
-        fx = float(f(x))
-        if math.isnan(fx):
-            raise ValueError(f"The function value at x={x} is NaN; solver cannot continue.")
-        return fx
-
-    xpre, xcur = float(xa), float(xb)
-    xblk = fblk = spre = scur = 0.0
-    fpre = value(xpre)
-    fcur = value(xcur)
-    if fpre == 0:
-        return xpre
-    if fcur == 0:
-        return xcur
-    if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):
-        raise ValueError("f(a) and f(b) must have different signs")
-    for _ in range(maxiter):
-        if fpre != 0 and fcur != 0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
-            xblk = xpre
-            fblk = fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
-            return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:  # interpolate
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:  # extrapolate
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):  # good short step
-                spre = scur
-                scur = stry
-            else:  # bisect
-                spre = sbis
-                scur = sbis
-        else:  # bisect
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
-        fcur = value(xcur)
-    raise RuntimeError(f"Failed to converge after {maxiter} iterations, value is {xcur}.")
 
 
 def fminbound(func: Callable[[float], float], x1: float, x2: float, xatol: float = 1e-5,

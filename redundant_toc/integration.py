@@ -11,7 +11,7 @@ here operation for operation (scipy 1.17, ``scipy/integrate/_ivp/{ivp,rk,common,
 BSD-3-Clause): the same tableau
 (:mod:`redundant_toc.dop853_coefficients`), initial step, error norm, step-size control, 7th-order
 dense output and event location by Brent's method on the step's interpolant
-(:func:`redundant_toc.brent.brentq`, scipy's), with the same numpy
+(:func:`redundant_toc.timing.compiled.brentq`, scipy's method, compiled), with the same numpy
 calls in the same order, so its results equal solve_ivp's (tests compare them) -- without
 importing ``scipy.integrate``, about 0.3 s of every process. Only what the package uses is kept:
 real y, no ``t_eval``, no ``max_step`` or ``first_step``, no ``args``.
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import dop853_coefficients as _dc
-from .brent import brentq
+from .timing.compiled import brentq
 
 EPS = float(np.finfo(float).eps)
 

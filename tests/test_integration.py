@@ -18,8 +18,9 @@ from scipy.optimize import minimize_scalar
 
 from redundant_toc import _core
 from redundant_toc import dop853_coefficients as ours_tableau
-from redundant_toc.brent import brentq, fminbound
+from redundant_toc.brent import fminbound
 from redundant_toc.integration import BudgetExceeded, integrate_budgeted, solve_dop853
+from redundant_toc.timing.compiled import brentq
 
 #: agreement asked, relative to the largest value compared (the brief's 1e-12; the algorithm is
 #: scipy's operation for operation and agrees to the last bit here)
@@ -140,7 +141,9 @@ def test_brentq_equals_scipy(seed):
             with pytest.raises(ValueError, match="different signs"):
                 brentq(f, a, b, xtol=xtol)
             continue
-        assert brentq(f, a, b, xtol=xtol) == pytest.approx(expected, rel=RTOL, abs=1e-300)
+        # the same algorithm step for step: the same float, and the same for a reversed bracket
+        assert brentq(f, a, b, xtol=xtol) == expected
+        assert brentq(f, b, a, xtol=xtol) == scipy_brentq(f, b, a, xtol=xtol)
 
 
 def test_brentq_refuses_nan_and_tiny_tolerances():
@@ -148,6 +151,26 @@ def test_brentq_refuses_nan_and_tiny_tolerances():
         brentq(lambda x: np.nan, 0.0, 1.0)
     with pytest.raises(ValueError, match="rtol too small"):
         brentq(lambda x: x - 0.5, 0.0, 1.0, rtol=1e-17)
+    with pytest.raises(ValueError, match="xtol too small"):
+        brentq(lambda x: x - 0.5, 0.0, 1.0, xtol=0.0)
+
+
+def test_brentq_raises_what_the_function_raises_and_stops_where_scipy_stops():
+    def f(x):
+        if x > 0.3:
+            raise KeyError("outside")
+        return x - 0.1
+
+    with pytest.raises(KeyError, match="outside"):
+        brentq(f, 0.0, 1.0)
+
+    def g(x):
+        return np.sin(5.0 * x) + 0.2 * x
+
+    last, info = scipy_brentq(g, 0.1, 1.0, maxiter=3, full_output=True, disp=False)
+    assert not info.converged
+    with pytest.raises(RuntimeError, match=f"after 3 iterations, value is {last!r}"):
+        brentq(g, 0.1, 1.0, maxiter=3)
 
 
 @pytest.mark.parametrize("seed", range(5))

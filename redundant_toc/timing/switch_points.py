@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..brent import brentq
 from . import compiled as _core
+from .compiled import brentq
 from .phase_plane import PhasePlane
 
 
