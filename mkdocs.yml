@@ -1,0 +1,85 @@
+# The documentation site: python -m mkdocs build --strict (or serve), from the repository root
+# with the package importable (pip install -e ".[docs]"). strict: every warning is an error
+# (a broken link, a missing snippet, an unresolved cross-reference, a docstring griffe cannot read).
+site_name: redundant_toc
+site_description: Time-optimal motion of kinematically redundant arms along Cartesian paths
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - toc.follow
+    - content.code.copy
+    - search.highlight
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - md_in_html
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      # README.md and CHANGELOG.md are included, not copied (docs/index.md, docs/changelog.md)
+      base_path:
+        - !relative $config_dir
+      check_paths: true
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            docstring_options:
+              # the package annotates its signatures, not its Args: entries; and a few entries
+              # document several parameters at once ("q, qd: ..."): see docs/development.md
+              warn_missing_types: false
+              warn_unknown_params: false
+            show_source: false
+            members_order: source
+            heading_level: 2
+            show_root_heading: true
+            show_root_full_path: true
+            show_symbol_type_heading: true
+            show_symbol_type_toc: true
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            merge_init_into_class: true
+            show_if_no_docstring: true
+            filters: ["!^_"]
+
+nav:
+  - Theory: theory.md
+  - Obstacles: obstacles.md
+  - Error catalogue: errors.md
+  - API reference:
+      - reference/index.md
+      - Robot model: reference/model.md
+      - Paths: reference/paths.md
+      - Redundancy and obstacles: reference/redundancy.md
+      - Constraints: reference/constraints.md
+      - Solver: reference/solver.md
+      - Timing: reference/timing.md
+      - Trajectory and stream: reference/trajectory.md
+      - Re-timing: reference/retiming.md
+      - Pipeline and problem files: reference/pipeline.md
+      - Redundancy search: reference/search.md
+      - Simulation: reference/simulation.md
+      - Errors: reference/errors.md
