@@ -66,6 +66,20 @@ plugins:
             filters: ["!^_"]
 
 nav:
+  - Getting started: index.md
+  - Python API: python-api.md
+  - Command line: cli.md
+  - Problem files: problem-files.md
+  - JSON outputs: json-outputs.md
+  - Results & benchmarks:
+      - Third-order limits on the Panda: results/third-order.md
+      - Moving ends, re-timing, stops: results/moving-ends.md
+      - Reference examples, Panda, multiple switching: results/reference.md
+      - Robustness and convergence: results/accuracy.md
+      - Speed against toppra: results/speed.md
+      - Searching the redundancy: results/search.md
+      - Obstacles and simulation: results/obstacles-simulation.md
+  - How it works: how-it-works.md
   - Theory: theory.md
   - Obstacles: obstacles.md
   - Error catalogue: errors.md
@@ -83,3 +97,5 @@ nav:
       - Redundancy search: reference/search.md
       - Simulation: reference/simulation.md
       - Errors: reference/errors.md
+  - Development: development.md
+  - Changelog: changelog.md

@@ -340,9 +340,9 @@ def test_a_tail_path_is_the_path_shifted(reference_paths):
 
 
 def test_the_readme_block_runs(tmp_path):
-    from readme_blocks import run_block
+    from readme_blocks import run_doc_block
 
-    out = run_block(4, tmp_path, timeout=300)
+    out = run_doc_block("python-api.md", 4, tmp_path, timeout=300)
     assert "moving ends" in out and "stop from t = 0.4 s" in out
 
 

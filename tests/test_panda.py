@@ -182,12 +182,12 @@ def test_joint_range_gradient_equals_finite_differences(panda, seed):
 
 
 def test_the_readme_panda_block_runs_as_written(tmp_path):
-    """The README's second Python block (a spatial arm) runs and prints what it says."""
+    """The Python API page's second block (a spatial arm) runs and prints what it says."""
     import re
 
-    from readme_blocks import run_block
+    from readme_blocks import run_doc_block
 
-    out = run_block(1, tmp_path, timeout=300)
+    out = run_doc_block("python-api.md", 1, tmp_path, timeout=300)
     assert re.search(r"^panda pose: 0\.39\d\d s, torque ratio 1\.0000$", out, re.M)
     assert re.search(r"^blended: \d\.\d{4} s$", out, re.M), out
 

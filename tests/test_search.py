@@ -249,12 +249,12 @@ def test_command_line_pool_and_dask_scheduler_give_the_same_winner(tmp_path):
 
 
 def test_the_readme_search_block_runs_as_written(tmp_path):
-    """The README's third Python block (rt.optimize) runs and prints what it says."""
+    """The Python API page's third block (rt.optimize) runs and prints what it says."""
     import re
 
-    from readme_blocks import run_block
+    from readme_blocks import run_doc_block
 
-    out = run_block(2, tmp_path)
+    out = run_doc_block("python-api.md", 2, tmp_path)
     assert re.search(r"^start: 1\.212 s -> 0\.8\d\d s, toppra agrees to 0\.\d\d %$", out, re.M), out
     found = re.search(r"^null space: (\d\.\d{3}) s after (\d+) candidates$", out, re.M)
     assert found and float(found.group(1)) < 1.212 and int(found.group(2)) <= 100

@@ -380,9 +380,9 @@ def test_cli_refuses_a_bad_limits_file_in_one_line(tmp_path):
 
 @needs_robot_data
 def test_the_readme_third_order_block_runs(tmp_path):
-    from readme_blocks import run_block
+    from readme_blocks import run_doc_block
 
-    out = run_block(3, tmp_path, timeout=300)
+    out = run_doc_block("python-api.md", 3, tmp_path, timeout=300)
     assert out.startswith("slp: ") and "second-order bound" in out
     rows = [line for line in out.splitlines() if "rows at 1 kHz" in line][0]
     ratios = [float(x.split()[-1]) for x in rows.split(": ", 1)[1].split(", ")]
