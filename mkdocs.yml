@@ -1,9 +1,13 @@
 # The documentation site: python -m mkdocs build --strict (or serve), from the repository root
-# with the package importable (pip install -e ".[docs]"). strict: every warning is an error
-# (a broken link, a missing snippet, an unresolved cross-reference, a docstring griffe cannot read).
+# (pip install -e ".[docs]"; the API reference reads the sources, it does not import them).
+# strict: every warning is an error (a broken link or anchor, a missing snippet, an unresolved
+# cross-reference, a docstring griffe cannot read).
 site_name: redundant_toc
 site_description: Time-optimal motion of kinematically redundant arms along Cartesian paths
 docs_dir: docs
+# the griffe extension of the API reference is code, not a page
+exclude_docs: |
+  hooks/
 strict: true
 
 theme:
@@ -45,6 +49,9 @@ plugins:
         python:
           paths: [.]
           options:
+            extensions:
+              # the docstrings' Sphinx roles (:func:`x`) and .. math:: blocks as Markdown
+              - docs/hooks/sphinx_roles.py:SphinxRoles
             docstring_style: google
             docstring_options:
               # the package annotates its signatures, not its Args: entries; and a few entries

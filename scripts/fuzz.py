@@ -71,7 +71,7 @@ MAX_FUZZ_BUDGET = 16
 EXAMPLES = {p.stem: p.read_text(encoding="utf-8") for p in sorted(examples_dir().glob("*.toml"))}
 BASES = {name: tomllib.loads(text) for name, text in EXAMPLES.items()}
 
-#: every key of the problem-file schema (README "Problem files" and docs/obstacles.md)
+#: every key of the problem-file schema (docs/problem-files.md and docs/obstacles.md)
 KEY_PATHS = [
     ("name",), ("description",),
     ("robot",), ("robot", "urdf"), ("robot", "tip_frame"), ("robot", "task_axes"),

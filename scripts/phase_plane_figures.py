@@ -2,7 +2,8 @@
 
     python scripts/phase_plane_figures.py [--examples multi_arc multi_line multi_circle] [--out docs/figures]
 
-Writes ``<example>_phase_plane.png`` and ``.svg`` into ``--out``; the README shows the PNGs.
+Writes ``<example>_phase_plane.png`` and ``.svg`` into ``--out``; docs/results/reference.md shows
+the multi_circle PNG.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Boundary speeds against toppra, and the speed of re-timing and of the fastest stop.
 
-    python scripts/retiming_results.py            # the tables of the README's "Moving ends"
+    python scripts/retiming_results.py            # the tables of docs/results/moving-ends.md
 
 1. Boundary speeds: our solver and toppra (its own ``sd_start``, ``sd_end``, on the same joint
    path with a ``SplineInterpolator`` of the path where it has one) under constant limits.
