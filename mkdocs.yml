@@ -91,7 +91,7 @@ nav:
   - Obstacles: obstacles.md
   - Error catalogue: errors.md
   - API reference:
-      - reference/index.md
+      - Public names (rt.*): reference/index.md
       - Robot model: reference/model.md
       - Paths: reference/paths.md
       - Redundancy and obstacles: reference/redundancy.md
