@@ -19,6 +19,9 @@ theme:
     - content.code.copy
     - search.highlight
 
+extra_css:
+  - stylesheets/extra.css
+
 validation:
   omitted_files: warn
   absolute_links: warn
