@@ -82,6 +82,8 @@ class Parts:
         avoidance: clearance and chosen constants (None without obstacles).
         velocity_limits: the joint-velocity limits, or None.
         rate_limits: the acceleration, jerk and torque-rate limits (:func:`make_rate_limits`).
+        load_time_s: wall time of loading the robot, s.
+        build_time_s: wall time of the whole :func:`build` (robot, path, checks, resolution), s.
     """
 
     problem: Problem
@@ -97,6 +99,7 @@ class Parts:
     velocity_limits: JointVelocityLimits | None = None
     load_time_s: float = 0.0
     rate_limits: tuple[Constraint, ...] = ()
+    build_time_s: float = 0.0
 
     @property
     def constraints(self) -> tuple[Constraint, ...]:
@@ -370,7 +373,8 @@ def build(problem: Problem, robot: RobotModel | None = None,
     robot = make_robot(problem) if robot is None else robot
     load_time = time.perf_counter() - t_load
     if problem.path.kind == JOINT_WAYPOINTS:
-        return replace(_build_joint_path(problem, robot), load_time_s=load_time)
+        return replace(_build_joint_path(problem, robot), load_time_s=load_time,
+                       build_time_s=time.perf_counter() - t_load)
     q0, task_path, offset = task_path_of(problem, robot)
     limits = make_limits(problem, robot)
     velocity_limits, rate_limits = _velocity_and_rate_limits(problem, robot)
@@ -393,6 +397,7 @@ def build(problem: Problem, robot: RobotModel | None = None,
         velocity_limits=velocity_limits,
         load_time_s=load_time,
         rate_limits=rate_limits,
+        build_time_s=time.perf_counter() - t_load,
     )
 
 
@@ -758,6 +763,7 @@ def solve(
             f"[{lo}, {hi}]; got {grid_points!r}"
         )
     grid_points = int(grid_points)
+    built_before_s = 0.0 if parts is None else parts.build_time_s  # else timed from t_start
     parts = parts or build(problem)
     sd_start, sd_end = problem.path.start_speed, problem.path.end_speed
     if from_state is not None:
@@ -846,7 +852,7 @@ def solve(
         load_time_s=parts.load_time_s,
         compiled_load_time_s=compiled_load,
         check_time_s=result.check_time_s,
-        total_time_s=time.perf_counter() - t_start,
+        total_time_s=built_before_s + time.perf_counter() - t_start,
         path=describe_path(parts),
         resolution_method=parts.resolution_method,
         grid_points_requested=grid_points,

@@ -12,12 +12,16 @@ alike for all):
 - ``redundant-toc optimize example1_search --space null_space --out ...`` with 1 and 2 workers
   (medians of --search-runs).
 
-Times are wall clock (``time.perf_counter`` around ``subprocess.run``), in seconds.
+Times are wall clock (``time.perf_counter`` around ``subprocess.run``), in seconds. The child
+processes run with bytecode caching on (``PYTHONDONTWRITEBYTECODE`` removed from their
+environment, as on a user's machine; pip compiled the dependencies' bytecode when it installed
+them, and an editable install writes the package's on its first run).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import subprocess
@@ -30,11 +34,13 @@ import redundant_toc
 
 PACKAGE = Path(redundant_toc.__file__).resolve().parent
 CLI = [sys.executable, "-m", "redundant_toc.cli"]
+#: the children's environment: bytecode cached, as a user's shell has it
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
 def wall(cmd: list[str], cwd: str) -> float:
     start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False)
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False, env=ENV)
     elapsed = time.perf_counter() - start
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr[-500:]}")

@@ -255,3 +255,28 @@ def test_inner_reach_radius_is_a_true_lower_bound(tmp_path, first_link_m):
     assert closest - inner < 0.03  # and a useful one
     if first_link_m == 0.5:
         assert 0.09 < inner < 0.119
+
+
+@pytest.mark.parametrize("arm", ["robot", pytest.param("panda", marks=pytest.mark.robot_data)])
+def test_tip_distances_all_at_once_equal_forward_kinematics(arm, request):
+    """The inner radius's grid of tip distances, composed on all configurations at once, against
+    Pinocchio's forward kinematics one configuration at a time (the distance from the first
+    joint's origin; the first joint's angle left at random: it does not change the distance)."""
+    import pinocchio as pin
+
+    from redundant_toc.redundancy.base import _tip_distances
+
+    robot = request.getfixturevalue(arm)
+    model = robot.model
+    data = model.createData()
+    rng = np.random.default_rng(3)
+    q = rng.uniform(np.maximum(robot.joints.lower_rad, -np.pi),
+                    np.minimum(robot.joints.upper_rad, np.pi), size=(50, robot.nq))
+    free = list(range(2, model.njoints))
+    ours = _tip_distances(robot, free, q[:, [model.joints[j].idx_q for j in free]].T)
+    expected = []
+    for qk in q:
+        pin.framesForwardKinematics(model, data, qk)
+        expected.append(np.linalg.norm(data.oMf[robot.tip_id].translation
+                                       - data.oMi[1].translation))
+    np.testing.assert_allclose(ours, expected, rtol=0, atol=1e-12)

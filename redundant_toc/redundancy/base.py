@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import (
     JointLimitError,
@@ -107,7 +108,8 @@ def _inner_radius(robot: RobotModel) -> float:
     # lengths[i]: joint chain[i] -> joint chain[i + 1] (the last: -> tip)
     if not chain or chain[0] != 1:
         return 0.0
-    if any(not model.joints[j].shortname().startswith("JointModelR") for j in chain):
+    if any(not model.joints[j].shortname().startswith("JointModelR") or model.joints[j].nq != 1
+           for j in chain):
         return 0.0
     inner = max(0.0, 2.0 * max(lengths) - sum(lengths))
     free = chain[1:]
@@ -131,15 +133,42 @@ def _inner_radius(robot: RobotModel) -> float:
         axes.append(np.linspace(lo, hi, sizes))
         steps.append((hi - lo) / (sizes - 1))
         reach_from.append(sum(lengths[chain.index(j):]))
-    base = robot.base_position()
-    q = np.zeros(robot.nq)
-    best = np.inf
-    for values in np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(free), -1).T:
-        for j, v in zip(free, values):
-            q[model.joints[j].idx_q] = v
-        best = min(best, float(np.linalg.norm(robot.fk(q) - base)))
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(free), -1)
+    best = float(_tip_distances(robot, free, grid).min())
     loss = sum(0.5 * h * r for h, r in zip(steps, reach_from))
     return max(inner, best - loss)
+
+
+def _tip_distances(robot: RobotModel, free: list[int], values: np.ndarray) -> np.ndarray:
+    """Distances (K,) in m of the tip from the first joint's origin with the revolute joints
+    ``free`` (the chain after the first, in order) at ``values`` (len(free), K) rad, all at once:
+    the chain's homogeneous transforms composed on the K configurations (the first joint turns the
+    arm about its origin and leaves the distance alone)."""
+    model = robot.model
+    data = model.createData()
+    k = values.shape[1]
+    chain = np.broadcast_to(np.eye(4), (k, 4, 4))
+    for j, v in zip(free, values):
+        # the joint's axis in its own frame, from its transform at a quarter turn
+        q = pin.neutral(model)
+        q[model.joints[j].idx_q] = 0.5 * np.pi
+        pin.forwardKinematics(model, data, q)
+        placement = model.jointPlacements[j]
+        axis = pin.log3(placement.rotation.T @ data.liMi[j].rotation) / (0.5 * np.pi)
+        turn = np.zeros((k, 4, 4))
+        turn[:, :3, :3] = _rotations(axis, v)
+        turn[:, 3, 3] = 1.0
+        chain = chain @ placement.homogeneous @ turn
+    tip = model.frames[robot.tip_id].placement.translation
+    return np.linalg.norm(chain[:, :3, :3] @ tip + chain[:, :3, 3], axis=1)
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (K, 3, 3) about the unit ``axis`` (3,) by ``angles`` (K,) rad (Rodrigues)."""
+    x, y, z = axis
+    skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
+    return np.eye(3) + s * skew + (1.0 - c) * (skew @ skew)
 
 
 def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> None:
