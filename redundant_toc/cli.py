@@ -336,6 +336,7 @@ def _cmd_stop(args) -> int:
         args, inputs, [("json", "--json", True), ("plot", "--plot", False)]))
     solution = solve(problem, solver="bobrow", grid_points=args.grid_points)
     result = solution.result
+    assert result is not None  # solve always sets it
     if not 0.0 <= args.at <= result.duration_s:
         raise OptionError(f"--at {args.at:g} s is outside the planned motion, [0, "
                           f"{result.duration_s:.6f}] s: a stop is asked for while the arm moves")

@@ -21,11 +21,12 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
 
-from .constraints.torque import ConstantTorqueLimits
+from .constraints.torque import ConstantTorqueLimits, VelocityDependentTorqueLimits
 from .dynamics import dynamics_from_samples
 from .io.problem import Problem
 from .pipeline import Parts, build
@@ -73,7 +74,8 @@ def constant_parts(parts: Parts) -> Parts:
     limits = parts.limits
     if isinstance(limits, ConstantTorqueLimits):
         return parts
-    return replace(parts, limits=ConstantTorqueLimits(limits.T))
+    # build() makes constant or velocity-dependent limits (callable ones have no T)
+    return replace(parts, limits=ConstantTorqueLimits(cast(VelocityDependentTorqueLimits, limits).T))
 
 
 def _median_time(fn, repeats: int):

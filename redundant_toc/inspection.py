@@ -342,7 +342,7 @@ def _in_annulus(distance: float, inner: float, outer: float) -> bool:
 
 def inspect_robot(
     robot: RobotModel,
-    q: Sequence[float] | None = None,
+    q: Sequence[float] | np.ndarray | None = None,
     q_source: str | None = None,
     singularity_threshold: float | None = None,
 ) -> Inspection:
@@ -657,6 +657,7 @@ def _format_path(path: PathFigures, inner: float, outer: float) -> list[str]:
             f"from the base: {_reach_word(pt.in_reach)}{side}"
         )
     if path.stated_offset_m is not None:
+        assert path.start_tolerance_m is not None  # set with stated_offset_m (inspect_problem)
         ok = path.stated_offset_m <= path.start_tolerance_m
         lines.append(
             f"  start offset      {path.stated_offset_m:.2e} m from the stated start to the path "

@@ -22,6 +22,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
@@ -154,7 +155,8 @@ class DenseSolution:
         self.interpolants = interpolants
         self.t_min = ts[0]
         self.t_max = ts[-1]
-        self._tables = None
+        # t_old (K,), h (K,), y_old (K, n), F (K, 7, n) of the steps' interpolants
+        self._tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | Literal[False] | None = None
 
     def _segments(self, t: np.ndarray) -> np.ndarray:
         segments = np.searchsorted(self.ts, t, side="left") - 1
@@ -192,7 +194,7 @@ class DenseSolution:
         y += y_old[k]
         return y.T
 
-    def _stack(self):
+    def _stack(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | Literal[False]:
         """The step interpolants' data as arrays (False when one is a constant step)."""
         if not all(isinstance(p, StepInterpolant) for p in self.interpolants):
             return False
@@ -278,14 +280,14 @@ class _Dop853:
             return np.asarray(fun(t, y), dtype=float)
 
         self.fun = counted
-        self.t_old = None
+        self.t_old: float | None = None
         self.t = t0
         self.y = y0
         self.t_bound = t_bound
         self.direction = np.sign(t_bound - t0) if t_bound != t0 else 1
         self.n = self.y.size
         self.status = "running"
-        self.y_old = None
+        self.y_old: np.ndarray | None = None
         if np.any(rtol < 100 * EPS):
             warnings.warn("At least one element of `rtol` is too small. "
                           f"Setting `rtol = np.maximum(rtol, {100 * EPS})`.", stacklevel=4)
@@ -475,15 +477,15 @@ def solve_dop853(fun: Callable, t_span, y0, rtol: float, atol: float,
     if tf < t0:
         raise ValueError("integration backwards in t is not supported; give t_span with tf >= t0")
     solver = _Dop853(fun, t0, y0, tf, rtol, atol)
-    ts = [t0]
+    ts: Any = [t0]  # the step times (a list, then its array)
     ys = [y0]
     interpolants = []
     events = list(events)
     max_events, event_dir = _event_attributes(events)
     event_count = np.zeros(len(events))
     g = [event(t0, y0) for event in events]
-    t_events = [[] for _ in range(len(events))]
-    y_events = [[] for _ in range(len(events))]
+    t_events: list[list[float]] = [[] for _ in range(len(events))]
+    y_events: list[list[np.ndarray]] = [[] for _ in range(len(events))]
     status = None
     message = None
     while status is None:
@@ -524,7 +526,8 @@ def solve_dop853(fun: Callable, t_span, y0, rtol: float, atol: float,
         t=ts, y=np.vstack(ys).T, sol=DenseSolution(ts, interpolants),
         t_events=[np.asarray(te) for te in t_events],
         y_events=[np.asarray(ye) for ye in y_events],
-        nfev=solver.nfev, status=status, message=message,
+        # status is 0, 1 or -1 here: MESSAGES has each
+        nfev=solver.nfev, status=status, message=message,  # type: ignore[arg-type]
     )
 
 

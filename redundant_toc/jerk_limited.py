@@ -22,6 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import cast
 
 import numpy as np
 
@@ -101,6 +102,7 @@ def refuse_hidden_jumps(path: JointPath, dyn: PathDynamics, constraints) -> None
         PathGeometryError: naming where (found to 1e-9 of the path by bisection) and by how much.
     """
     ddq, dddq, ds = dyn.ddq, dyn.dddq, np.diff(dyn.s)
+    assert dddq is not None  # third_order_dynamics computes it
     change = ddq[1:] - ddq[:-1]
     expected = 0.5 * ds[:, None] * (dddq[1:] + dddq[:-1])
     scale = max(float(np.abs(ddq).max()), 1e-12)
@@ -155,9 +157,11 @@ def _rows_on_grid(constraints, dyn, ds) -> ThirdOrderRowsOnGrid:
     if not third:
         raise ConstraintError("the slp solver needs a third-order constraint (joint jerk or "
                               "torque-rate limits); without one, use the bobrow solver")
+    # each list's row type is checked above
     return ThirdOrderRowsOnGrid(
-        s=dyn.s, ds=ds, second=stack_rows(second) if second else None,
-        velocity=stack_velocity_rows(first), third=stack_third_rows(third),
+        s=dyn.s, ds=ds, second=stack_rows(cast("list[ConstraintRows]", second)) if second else None,
+        velocity=stack_velocity_rows(cast("list[VelocityRows]", first)),
+        third=stack_third_rows(cast("list[ThirdOrderRows]", third)),
     )
 
 

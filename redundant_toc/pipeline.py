@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 
@@ -53,6 +54,7 @@ from .redundancy.base import reach_annulus
 from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles
 from .solver import TimeOptimalResult, check_rate, time_optimal
+from .timing.chained import ChainedProfile
 from .timing.result import BobrowOptions, PhasePlaneSolution
 from .timing.toppra_adapter import ToppraResult
 from .trajectory import Trajectory, TrajectorySample
@@ -86,7 +88,7 @@ class Parts:
 
     problem: Problem
     robot: RobotModel
-    task_path: TaskPath
+    task_path: TaskPath | None
     limits: TorqueLimits
     joint_path: JointPath
     start_offset_m: float | None
@@ -237,7 +239,8 @@ def make_rate_limits(problem: Problem, robot: RobotModel
             out.append(cls(values))
         except ConstraintError as exc:
             raise ProblemFileError(f"{where}: {key}.limits: {exc}") from None
-    return from_file.get("joint_velocity"), tuple(out)
+    # the "joint_velocity" kind is a JointVelocityLimits
+    return cast("JointVelocityLimits | None", from_file.get("joint_velocity")), tuple(out)
 
 
 def make_task_path(problem: Problem, start: np.ndarray,
@@ -251,7 +254,8 @@ def make_task_path(problem: Problem, start: np.ndarray,
     spec = problem.path
     where = problem.source or "problem"
     if spec.kind == SEGMENTS:
-        paths = []
+        assert spec.segments is not None  # a segments path has them (the problem loader)
+        paths: list[TaskPath] = []
         for k, seg in enumerate(spec.segments, 1):
             at = start if not paths else paths[-1].end
             try:
@@ -459,7 +463,7 @@ class Solution:
     solver: str
     grid_points: int
     dynamics: PathDynamics | None
-    profile: PhasePlaneSolution | ToppraResult
+    profile: PhasePlaneSolution | ToppraResult | ChainedProfile
     trajectory: Trajectory
     solve_time_s: float
     report: Report
@@ -619,7 +623,9 @@ def describe_path(parts: Parts) -> str:
     if parts.task_path is not None:
         return parts.task_path.describe()
     path = parts.joint_path
-    return (f"joint-space spline through {path.waypoints.shape[0]} waypoints, s in rad "
+    # a WaypointJointPath; a TailJointPath of one (from_state) has no waypoints: AttributeError,
+    # a bug (reported; not changed here)
+    return (f"joint-space spline through {path.waypoints.shape[0]} waypoints, s in rad "  # type: ignore[attr-defined]
             f"(chord length or the given parameter), length {path.length:.4f}")
 
 
@@ -778,7 +784,8 @@ def solve(
         if from_state is not None and exc.end == "start":
             from .retiming import State, _state_error
 
-            err = _state_error(exc, State(path.offset_m, sd_start), "re-time")
+            # the rest of the path (_rest_of)
+            err = _state_error(exc, State(cast(TailJointPath, path).offset_m, sd_start), "re-time")
             raise BoundarySpeedError(f"{err} (--from-s, --from-sd)", s_m=err.s_m, end="state",
                                      sd_m_per_s=sd_start, limit_m_per_s=err.limit_m_per_s,
                                      reason=err.reason) from None
@@ -799,6 +806,7 @@ def solve(
     trajectory = result.trajectory
     rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
     sample = result.check  # already resampled at this rate by the solver's check
+    assert sample is not None  # time_optimal always checks
     path_err, ratio, bang = measure(parts, sample)
     orient_err = orientation_error(parts, sample)
     q_end = path.q_end
@@ -855,7 +863,7 @@ def solve(
         **rate_fields,
         start_speed=sd_start if sd_start or sd_end else None,
         end_speed=sd_end if sd_start or sd_end else None,
-        from_s=None if from_state is None else path.offset_m,
+        from_s=None if from_state is None else cast(TailJointPath, path).offset_m,  # _rest_of
         segments=segment_table(parts, trajectory.profile),
         stop_between=(problem.path.stop_between if problem.path.kind == SEGMENTS else None),
     )

@@ -23,6 +23,7 @@ import time
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -40,10 +41,13 @@ from .timing.bobrow import (
     stall_event,
     vlc_event,
 )
-from .timing.curves import integrate_curve
+from .timing.curves import BridgeCurve, integrate_curve
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions, PhasePlaneSolution, Segment
-from .trajectory import Trajectory
+from .trajectory import Trajectory, TrajectorySample
+
+if TYPE_CHECKING:
+    from .stream import ControllerCheck
 
 __all__ = ["State", "StopResult", "retime", "stop_along_path", "state_at"]
 
@@ -98,7 +102,7 @@ def _sample_one(profile: PhasePlaneSolution, t: float) -> tuple[float, float, fl
     s = min(max(float(y[0][0]), 0.0), plane.length)
     sd = max(float(y[1][0]), 0.0)
     if seg.curve.accel == "bridge":
-        return s, sd, float(seg.curve.sdd)
+        return s, sd, float(cast(BridgeCurve, seg.curve).sdd)
     if seg.curve.accel == "slide":
         return s, *plane.vlc_at(s)
     f, g, _ = plane.limits_at(s, sd)
@@ -306,8 +310,8 @@ class StopResult:
     stop_time_s: float
     stop_distance_m: float
     s_stop_m: float
-    check: object = None
-    controller: object = None
+    check: TrajectorySample | None = None
+    controller: ControllerCheck | None = None
     planned: TimeOptimalResult | None = None
     solve_time_s: float = 0.0
 

@@ -319,6 +319,7 @@ class TorqueLaw:
         tau = self.command(t, q, qd, t_cap)
         if not self.saturate:
             return tau
+        assert self.limits is not None  # saturate needs them (__init__)
         lo, hi = self.limits.bounds(q, qd)
         return np.clip(tau, lo, hi)
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from .trajectory import Trajectory, TrajectorySample
 
 if TYPE_CHECKING:
     from .stream import ControllerCheck
+    from .timing.chained import ChainedProfile
     from .timing.third_order import ThirdOrderOptions
     from .timing.toppra_adapter import ToppraResult
 
@@ -87,10 +88,10 @@ class TimeOptimalResult:
             differenced (:class:`~redundant_toc.stream.ControllerCheck`).
     """
 
-    profile: PhasePlaneSolution | ToppraResult
+    profile: PhasePlaneSolution | ToppraResult | ChainedProfile
     dynamics: PathDynamics | None
     trajectory: Trajectory
-    check: TrajectorySample
+    check: TrajectorySample | None
     constraints: tuple[Constraint, ...]
     solver: str
     grid_points_requested: int
@@ -113,7 +114,8 @@ class TimeOptimalResult:
     @property
     def max_ratio(self) -> float:
         """Largest ratio of any constraint at the check rate (1 = at a bound)."""
-        return self.check.max_ratio()
+        # None after retime(check=False): AttributeError (a gap, reported; not changed here)
+        return self.check.max_ratio()  # type: ignore[union-attr]
 
 
 def _constraint_list(constraints) -> tuple[Constraint, ...]:
@@ -251,7 +253,8 @@ def _with_stops(robot, path, constraints, stops, sd_start, sd_end, settings) -> 
         profile, None, trajectory, check, constraints, results[0].solver,
         int(settings["grid_points"]), max(r.grid_points for r in results),
         sum(r.solve_time_s for r in results), time.perf_counter() - t1,
-        lower_bound_s=None if None in bounds_s else float(sum(bounds_s)), controller=controller)
+        lower_bound_s=None if None in bounds_s else float(sum(cast("list[float]", bounds_s))),
+        controller=controller)
 
 
 def solve_time_optimal(
@@ -371,7 +374,7 @@ def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
             f"the trajectory's torques or bounds are not finite on {grid_points} grid points "
             f"(duration {duration:.6g} s); check the limits"
         )
-    worst = max(ratios, key=ratios.get) if ratios else ""
+    worst = max(ratios, key=ratios.__getitem__) if ratios else ""
     return check, controller, ratio, worst
 
 
@@ -421,6 +424,9 @@ def _name_joint(exc: TorqueInfeasibleError, robot: RobotModel, path: JointPath):
     row = exc.row
     if row is None or not 0 <= row < robot.nq:
         return exc
+    # the phase plane's rest errors give s_m, failure, holding and bounds with the row
+    assert (exc.s_m is not None and exc.failure is not None and exc.holding is not None
+            and exc.bounds is not None)
     s = exc.s_m
     what = "start" if s == 0.0 else "end"
     lo, hi = exc.bounds

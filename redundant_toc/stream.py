@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -134,14 +135,15 @@ def _held(q: np.ndarray, qd_start=None, qd_end=None, h: float = 1.0) -> np.ndarr
     return np.vstack((before, q, after))
 
 
-def boundary_velocities(stream) -> tuple:
+def boundary_velocities(stream) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The joint velocities (n,) at the stream's two ends, rad/s, None for an end at rest."""
     t = np.array([0.0, stream.duration_s])
     s, sd, _ = stream.profile.sample(t)
     if not np.any(sd > 0.0):
         return None, None
     dq = np.atleast_2d(stream.path.dq(s))
-    return tuple(None if sd[i] == 0.0 else dq[i] * sd[i] for i in range(2))
+    return cast("tuple[np.ndarray | None, np.ndarray | None]",  # the two ends
+                tuple(None if sd[i] == 0.0 else dq[i] * sd[i] for i in range(2)))
 
 
 def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
@@ -184,7 +186,8 @@ def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
     tau = stream.robot.rnea_many(qc, vc, ac)
     rate_tau = np.diff(tau, axis=0) / h
     cons = trajectory.constraints if constraints is None else tuple(constraints)
-    ratios, worst = {}, {}
+    ratios: dict[str, float] = {}
+    worst: dict[str, tuple[float, int]] = {}
     # the padded rows' times, the held rest before and after reported at the ends of the stream
     t_of = np.clip(np.arange(-REST_ROWS, q.shape[0] + REST_ROWS, dtype=float) * h, 0.0,
                    stream.duration_s)

@@ -25,8 +25,12 @@ from .timing.result import Switch
 class Profile(Protocol):
     """What a time-optimal solver returns: the timing s(t) of the path."""
 
-    duration_s: float
-    switches: Sequence[Switch]
+    # read-only: the frozen result dataclasses are profiles
+    @property
+    def duration_s(self) -> float: ...
+
+    @property
+    def switches(self) -> Sequence[Switch]: ...
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s (m), sd (m/s), sdd (m/s^2) at t (K,) in s."""

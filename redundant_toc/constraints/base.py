@@ -90,16 +90,36 @@ class Sampled(Protocol):
             rates (N*m/s); None for a profile without a bounded third derivative (bang-bang).
     """
 
-    s: np.ndarray
-    sd: np.ndarray
-    sdd: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    tau: np.ndarray
-    sddd: np.ndarray | None
-    qddd: np.ndarray | None
-    tau_rate: np.ndarray | None
+    # read-only: a frozen TrajectorySample is one
+    @property
+    def s(self) -> np.ndarray: ...
+
+    @property
+    def sd(self) -> np.ndarray: ...
+
+    @property
+    def sdd(self) -> np.ndarray: ...
+
+    @property
+    def q(self) -> np.ndarray: ...
+
+    @property
+    def qd(self) -> np.ndarray: ...
+
+    @property
+    def qdd(self) -> np.ndarray: ...
+
+    @property
+    def tau(self) -> np.ndarray: ...
+
+    @property
+    def sddd(self) -> np.ndarray | None: ...
+
+    @property
+    def qddd(self) -> np.ndarray | None: ...
+
+    @property
+    def tau_rate(self) -> np.ndarray | None: ...
 
 
 @dataclass(frozen=True)
@@ -214,6 +234,7 @@ class Constraint(ABC):
             sample: the trajectory at K instants.
             dyn: the path and its dynamics coefficients at ``sample.s``.
         """
+        assert dyn is not None  # Trajectory.sample computes it for a constraint that uses this
         rows = self.rows(dyn)
         sd, sdd = sample.sd[:, None], sample.sdd[:, None]
         if isinstance(rows, VelocityRows):

@@ -350,7 +350,7 @@ def _take_mode(tmp: Path, st: os.stat_result | None) -> None:
     os.chmod(tmp, stat.S_IMODE(st.st_mode))
 
 
-def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
+def write_atomic(path: str | Path, write: Callable[[Path], object]) -> Path:
     """Call ``write(tmp_path)`` and rename the temporary file onto ``path``.
 
     The temporary file is hidden (``.<name>.<random>.tmp``) in the folder of the file replaced

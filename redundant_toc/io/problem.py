@@ -23,7 +23,7 @@ import stat
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -440,6 +440,7 @@ def problem_from_dict(data: dict, source: Path | None = None) -> Problem:
     kind = _choice(ptab["kind"], where, "path.kind", PATH_KINDS)
     if kind == JOINT_WAYPOINTS:
         path = _joint_waypoints(ptab, data, where)
+        assert path.waypoints is not None  # a joint-waypoint path has them
         q0 = _waypoint_start(data, where, path.waypoints[0])
     elif kind == SEGMENTS:
         path = _segments(ptab, where, dim, task == "pose")
@@ -533,7 +534,7 @@ def problem_from_dict(data: dict, source: Path | None = None) -> Problem:
                 f"tried by the search for obstacle constants); got {_show(budget)}"
             )
         avoidance["search_budget"] = budget
-    velocity_limits = None
+    velocity_limits: str | tuple[float, ...] | None = None
     if "velocity_limits" in data:
         vtab = _table(data, "velocity_limits", where, required=False)
         velocity_limits = "urdf"
@@ -832,7 +833,7 @@ def _segments(ptab: dict, where: str, dim: int, pose: bool) -> PathSpec:
 
 def _boundary_speeds(path: PathSpec, ptab: dict, where: str) -> PathSpec:
     """path.start_speed and path.end_speed (>= 0) on ``path``."""
-    speeds = {}
+    speeds: dict[str, Any] = {}  # (Any: replace's ** would be matched to every field)
     for key in ("start_speed", "end_speed"):
         if key in ptab:
             value = _number(ptab[key], where, f"path.{key}")
@@ -1130,7 +1131,8 @@ def _obstacles(raw, where: str, dim: int, max_count: int = 20) -> tuple[Obstacle
             raise ProblemFileError(f"{at}: radius must be >= 0 m; got {_show(radius)}")
         weights = _vector(table["weights"], at, "weights") if "weights" in table else None
         powers = _vector(table["powers"], at, "powers") if "powers" in table else None
-        beta = _vector(table["beta"], at, "beta", 2) if "beta" in table else None
+        # two numbers (checked)
+        beta = cast("tuple[float, float]", _vector(table["beta"], at, "beta", 2)) if "beta" in table else None
         try:
             out.append(Obstacle(center, radius, weights, powers, beta))
         except ObstacleSpecError as exc:

@@ -107,7 +107,8 @@ def robot_data_dir() -> Path:
         dist = None
     folder = None
     if dist is not None:  # a cmeel wheel: the data sit under <site-packages>/cmeel.prefix/share
-        folder = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+        # typeshed: locate_file gives a SimplePath; an installed distribution's is a pathlib.Path
+        folder = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))  # type: ignore[arg-type]
     if folder is None or not folder.is_dir():
         raise UrdfError(
             "the robots of example-robot-data need the package example-robot-data, which is not "

@@ -39,7 +39,7 @@ import re
 import stat
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 import yaml
@@ -286,7 +286,7 @@ def read_joint_trajectory_yaml(path: str | Path) -> dict:
     points = document.get("points")
     if not isinstance(points, list):
         raise _refuse(where, f"points must be a list; got {points!r:.80}")
-    columns = {field: [] for field in POINT_FIELDS}
+    columns: dict[str, list[list[float]]] = {field: [] for field in POINT_FIELDS}
     sec, nanosec = [], []
     allowed = set(POINT_FIELDS) | {"time_from_start"}
     for k, point in enumerate(points):
@@ -305,7 +305,7 @@ def read_joint_trajectory_yaml(path: str | Path) -> dict:
                                  f"0 .. 999999999}}; got {stamp!r:.80}")
         sec.append(stamp["sec"])
         nanosec.append(stamp["nanosec"])
-    out = {"joint_names": list(names)}
+    out: dict[str, Any] = {"joint_names": list(names)}
     out["sec"] = np.array(sec, dtype=np.int64)
     out["nanosec"] = np.array(nanosec, dtype=np.int64)
     # the integer count of ns is exact in a double up to 2^53 ns (104 days); one division

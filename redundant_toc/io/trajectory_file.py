@@ -38,11 +38,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import OptionError, OutputError
 from .output import write_atomic
+
+if TYPE_CHECKING:
+    from ..trajectory import TrajectorySample
 
 #: file formats by (lower-case) extension
 FORMATS = (".csv", ".npz", ".yaml", ".yml")
@@ -128,7 +132,7 @@ def sample_count(duration_s: float, rate_hz: float) -> int:
     return rows
 
 
-def _chunks(trajectory, rows: int, rate_hz: float) -> Iterator[tuple[int, object]]:
+def _chunks(trajectory, rows: int, rate_hz: float) -> Iterator[tuple[int, TrajectorySample]]:
     """``(first_row, TrajectorySample)`` of the stream (the trajectory slowed to end on a control
     period, :func:`redundant_toc.stream.on_period`) at t_k = k / rate, :data:`CHUNK_ROWS` rows at
     a time."""
@@ -164,7 +168,8 @@ def _write_csv(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> None
 def _write_npz(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> None:
     # NPZ members are whole arrays: they are filled chunk by chunk and held once (8 bytes per
     # value, the file's size), never as the several temporaries of one big sample() call
-    arrays = {c: np.empty(rows) for c in SCALAR_COLUMNS}
+    # Any: np.savez's stubs would take a ** member for its allow_pickle flag
+    arrays: dict[str, Any] = {c: np.empty(rows) for c in SCALAR_COLUMNS}
     arrays.update({c: np.empty((rows, n)) for c in JOINT_COLUMNS})
     for start, sample in _chunks(trajectory, rows, rate_hz):
         for c in SCALAR_COLUMNS + JOINT_COLUMNS:

@@ -64,8 +64,8 @@ def _geometry_points(geometry, placement) -> tuple[np.ndarray, float]:
     if hasattr(geometry, "vertices"):  # a mesh (BVHModel*) or a convex hull
         local, grow = np.asarray(geometry.vertices(), dtype=float), 0.0
     elif kind == "Box":
-        h = np.asarray(geometry.halfSide, dtype=float)
-        local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+        half = np.asarray(geometry.halfSide, dtype=float)
+        local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
         grow = 0.0
     elif kind == "Sphere":
         local, grow = np.zeros((1, 3)), float(geometry.radius)

@@ -18,6 +18,8 @@ Jp (n + 1, m, n) their Jacobians in m/rad; dJp (n + 1, m, n) = sum_k dJp/dq_k dq
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pinocchio as pin
 
@@ -73,7 +75,7 @@ class LinkChain:
         """Number of links n (one per joint)."""
         return len(self.chain)
 
-    def points(self, q: np.ndarray) -> np.ndarray:
+    def points(self, q: np.ndarray | Sequence[float]) -> np.ndarray:
         """P (n + 1, m): joint origins and the tip, in task coordinates, m."""
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
         return self._points()
@@ -110,14 +112,14 @@ class LinkChain:
         rows = self.rows
         Jp = [pin.getJointJacobian(model, data, j, _FRAME)[rows, :] for j in self.chain]
         Jp.append(pin.getFrameJacobian(model, data, self.robot.tip_id, _FRAME)[rows, :])
-        dJp = None
+        dJp: np.ndarray | None = None
         if dq is not None:
-            dJp = [
+            rates = [
                 pin.getJointJacobianTimeVariation(model, data, j, _FRAME)[rows, :]
                 for j in self.chain
             ]
-            dJp.append(
+            rates.append(
                 pin.getFrameJacobianTimeVariation(model, data, self.robot.tip_id, _FRAME)[rows, :]
             )
-            dJp = np.array(dJp)
+            dJp = np.array(rates)
         return P, np.array(Jp), dJp

@@ -76,6 +76,7 @@ def task_from_spec(task: str | None, task_axes: Sequence[int] | None) -> tuple[s
         raise UrdfError(f"task_axes must be distinct values among 0, 1, 2; got {task_axes}")
     if task is None:
         return "position", axes if axes is not None else (0, 1)
+    from_task: tuple[int, ...]
     if task in TASKS:
         kind, from_task = task, (0, 1, 2)
     elif (isinstance(task, str) and task and all(ch in _AXIS_LETTERS for ch in task)
@@ -531,6 +532,8 @@ class RobotModel:
 
     #: the joint-limits file's table when one overrode the URDF's limits (see with_joint_limits)
     joint_limits_table = None
+    #: the limits file and its values, set by with_joint_limits only (part of cache_key)
+    limits_key: tuple[str, tuple[float, ...]]
 
     def with_joint_limits(self, joints: JointInfo, source: str, table=None) -> RobotModel:
         """This arm with other joint ranges, effort and velocity limits (a limits file's, where

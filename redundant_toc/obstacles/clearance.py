@@ -103,6 +103,7 @@ def segment_distance_terms(
         grad[j] = nrm @ J_lam
         if dgrad is None:
             continue
+        assert dJp is not None  # dgrad is computed with dJp only
         da, db = Jp[j] @ dq, Jp[j + 1] @ dq
         de = db - da
         dlam = 0.0

@@ -146,13 +146,16 @@ class TailJointPath(JointPath):
                 f"[0, {parent.length:.6g})", s_m=offset if np.isfinite(offset) else None)
         if isinstance(parent, TailJointPath):   # a piece of a piece: offsets on the whole path
             end_m = parent.end_m if end_m is None else parent.offset_m + float(end_m)
-            parent, offset = parent.parent, parent.offset_m + offset
+            offset = parent.offset_m + offset  # (two statements: mypy narrows parent so)
+            parent = parent.parent
         end = float(parent.length) if end_m is None else float(end_m)
         if not (offset < end <= float(parent.length)):
             raise PathGeometryError(
                 f"a piece of the path must end after its start, inside the path: [{offset:.6g}, "
                 f"{end:.6g}] is not inside [0, {parent.length:.6g}]", s_m=offset)
-        self.parent, self.offset_m, self.end_m = parent, offset, end
+        self.parent: JointPath = parent
+        self.offset_m: float = offset
+        self.end_m: float = end
 
     @property
     def length(self) -> float:

@@ -202,6 +202,7 @@ class BlendedWaypointPath(TaskPath):
         r = None if blend_radius is None else float(blend_radius)
         corners = []
         for k in range(1, len(lengths)):
+            assert r is not None  # checked above: a corner needs a blend radius
             alpha = math.acos(float(np.clip(d[k - 1] @ d[k], -1.0, 1.0)))
             if alpha > math.pi - REVERSAL_RAD:
                 raise PathGeometryError(
@@ -227,7 +228,7 @@ class BlendedWaypointPath(TaskPath):
                     f"blend_radius <= {_round_down(min(fits)):.4g} m (the largest that fits "
                     f"every segment) or move the waypoints apart"
                 )
-        pieces = []
+        pieces: list[_Line | _Blend | _ClothoidBlend] = []
         cursor = P[0]
         for k in range(len(lengths)):
             l_out = corners[k][1] if k < len(corners) else 0.0
@@ -241,6 +242,7 @@ class BlendedWaypointPath(TaskPath):
                 if blend == "clothoid":
                     pieces.append(_clothoid_pair(end, cursor, d[k], d[k + 1], alpha, l))
                 else:
+                    assert r is not None  # checked above: a corner needs a blend radius
                     bisector = d[k + 1] - d[k]
                     bisector /= np.linalg.norm(bisector)
                     c = P[k + 1] + (r / math.cos(alpha / 2)) * bisector

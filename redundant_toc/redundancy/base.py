@@ -14,7 +14,7 @@ import functools
 from abc import abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -97,7 +97,8 @@ def reach_annulus(robot: RobotModel) -> tuple[float, float]:
 def _inner_radius(robot: RobotModel) -> float:
     model = robot.model
     frame = model.frames[robot.tip_id]
-    chain, lengths = [], [float(np.linalg.norm(frame.placement.translation))]
+    chain: list[int] = []
+    lengths = [float(np.linalg.norm(frame.placement.translation))]
     joint = frame.parentJoint
     while joint > 0:
         chain.insert(0, joint)
@@ -122,7 +123,9 @@ def _inner_radius(robot: RobotModel) -> float:
         if planar_axes and np.ptp(points, axis=0).max() > 1e-9:
             return inner
     sizes = {1: 200, 2: 101, 3: 22, 4: 10}[len(free)]  # about 10^4 configurations at most
-    axes, steps, reach_from = [], [], []
+    axes: list[np.ndarray] = []
+    steps: list[float] = []
+    reach_from: list[float] = []
     for j in free:
         i = model.joints[j].idx_q
         lo, hi = float(lower[i]), float(upper[i])
@@ -297,7 +300,7 @@ def integrate_rates(
         def event(s, q, guard=guard):
             return guard.margin(s, q)
 
-        event.terminal = True
+        cast(Any, event).terminal = True  # solve_ivp's convention, read by the integrator
         events.append(event)
     length = float(task_path.length)
     # the task path's own breakpoints (its curvature jumps) and kinks (its curvature's slope

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -91,8 +92,9 @@ class ObstacleFunction:
         self.centers = np.array([o.center for o in obstacles], dtype=float)
         self.alpha = np.array([o.weights for o in obstacles], dtype=float)  # (K, n)
         self.power = np.array([o.powers for o in obstacles], dtype=float)
-        self.beta1 = float(sum(o.beta[0] for o in obstacles))
-        self.beta2 = float(sum(o.beta[1] for o in obstacles))
+        betas = [cast("tuple[float, float]", o.beta) for o in obstacles]  # has_constants above
+        self.beta1 = float(sum(b[0] for b in betas))
+        self.beta2 = float(sum(b[1] for b in betas))
 
     def value(self, P: np.ndarray) -> float:
         """F at points P (n + 1, m) of the link chain."""
@@ -123,6 +125,7 @@ class ObstacleFunction:
                 grad += alpha[i] * a * s ** (a - 1.0) * g
                 if dgrad is None:
                     continue
+                assert dJp is not None  # dgrad is computed with dJp only
                 ds = float(g @ dq)
                 dg = ((J @ dq) @ J + d @ dJp[i + 1] - ds * g) / s
                 dgrad += alpha[i] * a * ((a - 1.0) * s ** (a - 2.0) * ds * g + s ** (a - 1.0) * dg)

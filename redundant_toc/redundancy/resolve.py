@@ -92,6 +92,8 @@ class AvoidanceResult:
         for k, obs in enumerate(self.obstacles):
             entry = {"center_m": list(obs.center), "radius_m": obs.radius}
             if self.method == "inverse_function":
+                # the inverse function ran with every constant (given or found)
+                assert obs.weights is not None and obs.powers is not None and obs.beta is not None
                 entry.update(weights=list(obs.weights), powers=list(obs.powers),
                              beta=list(obs.beta))
                 if self.tuning is not None:
@@ -117,7 +119,7 @@ def check_start_clearance(chain: LinkChain, q0, obstacles: Sequence[Obstacle]) -
     j, k = np.unravel_index(int(np.argmin(clear)), clear.shape)
     if clear[j, k] <= 0.0:
         raise ObstacleError(
-            f"the arm starts inside obstacle {k + 1} ({obstacles[k].describe()}): "
+            f"the arm starts inside obstacle {k + 1} ({obstacles[int(k)].describe()}): "
             f"{chain.link_names[j]} is {-clear[j, k]:.4f} m inside it at q0 = {fmt_q(q0)}; "
             f"move the obstacle or change the initial joint angles"
         )
@@ -186,10 +188,12 @@ def resolve_with_obstacles(
     # the link chain measures clearance and builds F; a joint-range objective needs neither
     chain = LinkChain(robot) if obstacles or method == "inverse_function" else None
     if obstacles:
+        assert chain is not None  # made above for obstacles
         check_obstacle_sizes(obstacles, chain.links, robot.position_dim)
         check_placement(chain, task_path, q0, obstacles)
         check_start_clearance(chain, q0, obstacles)
     tuning = None
+    joint_path: JointPath
     if method == "pseudoinverse":
         joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
     elif method == "null_space_spline":

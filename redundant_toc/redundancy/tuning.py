@@ -27,6 +27,7 @@ import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 
@@ -122,6 +123,7 @@ class ConstantSpace:
         """F_s = sum over obstacles and link end points of |alpha_i| d_i(q0)^a_i (> 0)."""
         total = 0.0
         for obs in obstacles:
+            assert obs.weights is not None and obs.powers is not None  # given or decoded
             dist = np.linalg.norm(self.P0[1:] - np.asarray(obs.center), axis=1)
             total += float(np.sum(np.abs(obs.weights) * dist ** np.asarray(obs.powers)))
         return max(total, 1e-9)
@@ -160,7 +162,8 @@ class ConstantSpace:
         [-1, 1], powers to [1/4, 3], beta to +/- F_s / L and F_s / L^2); the betas of all
         obstacles go, summed, into the one beta slot."""
         lo, hi = _LOG2_POWER
-        beta = np.sum([obs.beta for obs in obstacles], axis=0)
+        # all given (the docstring)
+        beta = np.sum([cast("tuple[float, float]", obs.beta) for obs in obstacles], axis=0)
         scale = self.F_scale(obstacles)
         x = []
         for k, what in self.slots:
@@ -168,6 +171,7 @@ class ConstantSpace:
             if what == "weights":
                 x += list((np.asarray(obs.weights) + 1.0) / 2.0)
             elif what == "powers":
+                assert obs.powers is not None  # all given (the docstring)
                 x += list((np.log2(np.abs(obs.powers)) - lo) / (hi - lo))
             else:
                 x += [(beta[0] * length / scale + 1.0) / 2.0,

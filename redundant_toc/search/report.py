@@ -110,6 +110,7 @@ def verify_winner(result: SearchResult, simulate: bool = True) -> Verification:
     parts = build(problem, robot=robot, progress=False)
     winner = solve(problem, parts=parts)
     base = result.space.base
+    assert result.best is not None  # winner_problem raised otherwise
     baseline, refusal = (winner, "") if result.best.given else _solved(base, robot)
     pinv, pinv_refusal = None, ""
     if base.resolution_method != "pseudoinverse":
@@ -165,6 +166,7 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
         arm["urdf"] = str(resolved.resolve())  # a file: the winner file may live elsewhere
     data["name"] = f"{base.name} (optimized)"
     best, given = result.best, result.baseline
+    assert best is not None  # the winner's problem is the best candidate's
     against = (f"{given.duration_s:.6f} s for the problem as given" if given.feasible else
                f"the problem as given refused ({given.refusal})")
     data["description"] = (
@@ -189,6 +191,8 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
         for key in ("weights", "powers", "beta"):
             table.pop(key, None)
         if method == "inverse_function":
+            # the winner's inverse function has every constant (given or found)
+            assert obs.weights is not None and obs.powers is not None and obs.beta is not None
             table.update(weights=list(obs.weights), powers=list(obs.powers), beta=list(obs.beta))
     import tomli_w
 
@@ -244,6 +248,7 @@ def summary(result: SearchResult, check: Verification | None) -> dict:
     }
     if check is not None:
         w = check.winner.report
+        assert result.best is not None  # a check is of the best candidate
         given = None if check.baseline is None else check.baseline.report.duration_s
         sim = check.simulation
         out.update({

@@ -23,7 +23,9 @@ file and ``solve`` reproduces it exactly. Each space contains the problem as giv
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import replace
+from typing import cast
 
 import numpy as np
 
@@ -59,7 +61,7 @@ class SearchSpace(ABC):
         return int(self.lower.shape[0])
 
     @abstractmethod
-    def problem(self, x: np.ndarray) -> Problem:
+    def problem(self, x: np.ndarray | Sequence[float]) -> Problem:
         """The problem that x stands for.
 
         Raises:
@@ -115,8 +117,10 @@ class NullSpaceSpace(SearchSpace):
         self.shape = (m, r)
         x0 = np.zeros((m, r))
         given = problem.avoidance.get("coefficients")
-        if problem.resolution_method == "null_space_spline" and len(given) == m:
-            x0 = np.asarray(given) @ self.basis  # the file's own z, projected
+        if problem.resolution_method == "null_space_spline":
+            assert given is not None  # the problem loader requires them for this method
+            if len(given) == m:
+                x0 = np.asarray(given) @ self.basis  # the file's own z, projected
         super().__init__(problem, np.full(m * r, -bound), np.full(m * r, bound),
                          x0.ravel(), labels)
 
@@ -174,8 +178,11 @@ class ObstacleConstantSpace(SearchSpace):
     def describe(self, p: Problem) -> dict:
         if self.method == "null_space":
             return {"redundancy.null_space_gain": p.avoidance["null_space_gain"]}
-        return {"obstacles": [{"weights": list(o.weights), "powers": list(o.powers),
-                               "beta": list(o.beta)} for o in p.obstacles]}
+        # decoded: every constant set
+        return {"obstacles": [{"weights": list(cast("tuple[float, ...]", o.weights)),
+                               "powers": list(cast("tuple[float, ...]", o.powers)),
+                               "beta": list(cast("tuple[float, float]", o.beta))}
+                              for o in p.obstacles]}
 
 
 def make_space(problem: Problem, robot, task_path, settings: SearchSettings,

@@ -23,6 +23,7 @@ Units: s in m, sd in m/s, sdd in m/s^2, t in s.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 
@@ -44,6 +45,9 @@ from .events import (
     EV_STUCK,
     EV_UNDER,
     EV_VLC,
+    Event,
+    ProfileEvent,
+    VlcEvent,
 )
 from .phase_plane import PhasePlane
 from .result import (
@@ -59,7 +63,7 @@ from .switch_points import SwitchPoint, find_switch_points
 
 @dataclass
 class _Piece:
-    curve: Curve
+    curve: Curve | BridgeCurve
     s_lo: float
     s_hi: float
     kind: SwitchKind | None = None  # switch kind at the piece's start (None: not a switch)
@@ -85,7 +89,7 @@ class _Profile:
         self.pieces = [p for p in self.pieces if p.s_lo < s]
         self.pieces[-1].s_hi = s
 
-    def crossing_event(self):
+    def crossing_event(self) -> ProfileEvent:
         reach, sd_reach = self.reach, self.sd_at(self.reach)
 
         def event(tau, y):
@@ -93,31 +97,34 @@ class _Profile:
                 return min(y[1] - sd_reach, 0.0) - (y[0] - reach)
             return y[1] - self.sd_at(max(y[0], 0.0))
 
-        event.terminal, event.direction, event.code = True, 1, EV_PROFILE
-        event.profile = self
-        return event
+        ev = cast(ProfileEvent, event)
+        ev.terminal, ev.direction, ev.code = True, 1, EV_PROFILE
+        ev.profile = self
+        return ev
 
-def reach_end_event(plane: PhasePlane):
+def reach_end_event(plane: PhasePlane) -> Event:
     """The curve reaches the path's end s_f (terminal)."""
     s_f = plane.length
 
     def event(tau, y):
         return y[0] - s_f
 
-    event.terminal, event.direction, event.code = True, 1, EV_END
-    return event
+    ev = cast(Event, event)
+    ev.terminal, ev.direction, ev.code = True, 1, EV_END
+    return ev
 
 
-def stall_event():
+def stall_event() -> Event:
     """The curve's speed falls back to zero (terminal)."""
     def event(tau, y):
         return y[1] if tau > 0.0 else 1.0
 
-    event.terminal, event.direction, event.code = True, -1, EV_STALL
-    return event
+    ev = cast(Event, event)
+    ev.terminal, ev.direction, ev.code = True, -1, EV_STALL
+    return ev
 
 
-def mvc_event(plane: PhasePlane, s_start: float):
+def mvc_event(plane: PhasePlane, s_start: float) -> Event:
     """The curve leaves the feasible set (reaches the MVC), ignoring its first 1e-9 of the path."""
     skip = 1e-9 * plane.length
 
@@ -126,8 +133,9 @@ def mvc_event(plane: PhasePlane, s_start: float):
             return 1.0
         return plane.margin_at(y[0], max(y[1], 0.0))
 
-    event.terminal, event.direction, event.code = True, -1, EV_MVC
-    return event
+    ev = cast(Event, event)
+    ev.terminal, ev.direction, ev.code = True, -1, EV_MVC
+    return ev
 
 
 #: what goes wrong at a path end, and what it means for the motion
@@ -147,6 +155,7 @@ def _rest_error(plane: PhasePlane, s: float, what: str, failure: str) -> TorqueI
     """
     _, _, _, c, lo, hi = plane.coefficients(s)
     if not plane.affine:
+        assert plane.rows.bounds_fn is not None  # not affine: the bounds are a function
         lo, hi = plane.rows.bounds_fn(np.array([s]), np.array([0.0]))
     c, lo, hi = c[0], np.asarray(lo)[0], np.asarray(hi)[0]
     excess = np.maximum(lo - c, c - hi)  # > 0: the holding term alone is outside the bounds
@@ -261,7 +270,8 @@ def _slide(plane, s0: float, options):
     def reach_end(tau, y):
         return y[0] - s_f
 
-    reach_end.terminal, reach_end.direction, reach_end.code = True, 1, EV_END
+    ev = cast(Event, reach_end)
+    ev.terminal, ev.direction, ev.code = True, 1, EV_END
 
     def leave(tau, y):  # > 0: the VLC climbs faster than full acceleration allows
         if y[0] - s0 < skip:
@@ -269,7 +279,8 @@ def _slide(plane, s0: float, options):
         v, p = plane.vlc_at(y[0])
         return p - plane.limits_at(y[0], v * (1.0 - 1e-9))[1]
 
-    leave.terminal, leave.direction, leave.code = True, 1, EV_LEAVE
+    ev = cast(Event, leave)
+    ev.terminal, ev.direction, ev.code = True, 1, EV_LEAVE
 
     def stuck(tau, y):  # > 0: the VLC falls faster than full deceleration allows
         if y[0] - s0 < skip:
@@ -277,7 +288,8 @@ def _slide(plane, s0: float, options):
         v, p = plane.vlc_at(y[0])
         return plane.limits_at(y[0], v * (1.0 - 1e-9))[0] - p
 
-    stuck.terminal, stuck.direction, stuck.code = True, 1, EV_STUCK
+    ev = cast(Event, stuck)
+    ev.terminal, ev.direction, ev.code = True, 1, EV_STUCK
 
     def under_mvc(tau, y):  # < 0: the torque MVC is below the VLC
         if y[0] - s0 < skip:
@@ -285,7 +297,8 @@ def _slide(plane, s0: float, options):
         v, _ = plane.vlc_at(y[0])
         return plane.margin_at(y[0], v)
 
-    under_mvc.terminal, under_mvc.direction, under_mvc.code = True, -1, EV_UNDER
+    ev = cast(Event, under_mvc)
+    ev.terminal, ev.direction, ev.code = True, -1, EV_UNDER
     run = integrate_slide(plane, s0, (reach_end, leave, stuck, under_mvc), options)
     if not run.finished:
         raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m did not "
@@ -330,7 +343,7 @@ def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label
                       f"more than 10000 times before s = {s:.4f} m; check the velocity limits")
 
 
-def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None):
+def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None) -> VlcEvent:
     """The curve reaches the velocity-limit curve, ignoring its first 1e-9 of the path and,
     with ``ahead_of``, everything at or behind that s (a profile there is crossed first)."""
     skip = 1e-9 * plane.length
@@ -340,9 +353,10 @@ def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None):
             return 1.0
         return plane.vlc_at(y[0])[0] - y[1]
 
-    event.terminal, event.direction, event.code = True, -1, EV_VLC
-    event.ahead_of = -np.inf if ahead_of is None else float(ahead_of)
-    return event
+    ev = cast(VlcEvent, event)
+    ev.terminal, ev.direction, ev.code = True, -1, EV_VLC
+    ev.ahead_of = -np.inf if ahead_of is None else float(ahead_of)
+    return ev
 
 
 def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
@@ -356,7 +370,8 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
     def reach_start(tau, y):
         return y[0]
 
-    reach_start.terminal, reach_start.direction, reach_start.code = True, -1, EV_START
+    ev = cast(Event, reach_start)
+    ev.terminal, ev.direction, ev.code = True, -1, EV_START
     events = [reach_start, mvc_event(plane, s0), profile.crossing_event()]
     if plane.has_velocity_limits:
         events.append(vlc_event(plane, s0, ahead_of=profile.reach))
@@ -476,7 +491,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
         tried.append((f"deceleration to {point.kind} switch s = {point.s_m:.4f} m", dec))
         profile.cut(s_dec)
         profile.pieces.append(_Piece(dec, s_dec, point.s_left_m, SwitchKind.CROSSING))
-        kind = SwitchKind(point.kind)
+        kind: SwitchKind | None = SwitchKind(point.kind)
         if point.s_right_m > point.s_left_m:
             bridge = BridgeCurve(point.s_left_m, point.sd_start_m_per_s,
                                  point.s_right_m, point.sd_start_m_per_s)

@@ -140,12 +140,15 @@ class BulirschStoerCurve:
         self.sd0 = sd0
         self.sign = sign
         self.accel = accel
-        self._start = None  # (sigma1, a0, k, T)
-        self._stop = None  # (sigma_a, sd_a, tau_a, dec) with dec = |acc| > 0
-        self._steps: list[tuple] = []  # (sigma_a, dsigma, cx (6,), tau_a, corr)
+        self._start: tuple[float, float, float, float] | None = None  # (sigma1, a0, k, T)
+        # (sigma_a, sd_a, tau_a, dec) with dec = |acc| > 0
+        self._stop: tuple[float, float, float, float] | None = None
+        # (sigma_a, dsigma, cx (6,), tau_a, corr)
+        self._steps: list[tuple[float, float, np.ndarray, float, float]] = []
         self.sigma_end = 0.0
         self.tau_end = 0.0
-        self._packed = None
+        # the steps as arrays: sigma_a, dsigma, cx (K, 6), tau_a, corr (set by finish)
+        self._packed: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ building
     def add_start(self, sigma1: float, a0: float, k: float, T: float) -> None:
@@ -203,6 +206,7 @@ class BulirschStoerCurve:
         if m_stop.any():
             sd[m_stop], tau[m_stop] = self._stop_at_sigma(sigma[m_stop])
         if m_steps.any():
+            assert self._packed is not None  # m_steps is empty without steps (_masks)
             sig, ds, cx, tau_a, corr = self._packed
             q = sigma[m_steps]
             i = np.clip(np.searchsorted(sig, q, side="right") - 1, 0, sig.size - 1)
@@ -212,6 +216,7 @@ class BulirschStoerCurve:
         return sd, tau
 
     def _start_at_sigma(self, q):
+        assert self._start is not None  # called on the start piece only
         sigma1, a0, k, T = self._start
         tau = np.sqrt(2.0 * q / a0)
         for _ in range(6):  # Newton on a0 tau^2/2 + k tau^3/6 = q (k tau << a0)
@@ -236,6 +241,7 @@ class BulirschStoerCurve:
         return float(sd[0]), float(tau[0])
 
     def _stop_at_sigma(self, q):
+        assert self._stop is not None  # called on the stop piece only
         sigma_a, sd_a, tau_a, dec = self._stop
         d = q - sigma_a
         sd = np.sqrt(np.maximum(sd_a * sd_a - 2.0 * dec * d, 0.0))
@@ -272,16 +278,19 @@ class BulirschStoerCurve:
         tau_hi = self._stop[2] if self._stop else self.tau_end
         m_start, m_stop, m_steps = self._masks(tau, tau_lo, tau_hi)
         if m_start.any():
+            assert self._start is not None  # m_start is empty without a start piece (_masks)
             _, a0, k, _ = self._start
             t = tau[m_start]
             sigma[m_start] = 0.5 * a0 * t * t + k * t**3 / 6.0
             sd[m_start] = a0 * t + 0.5 * k * t * t
         if m_stop.any():
-            sigma_a, sd_a, tau_a, dec = self._stop
-            t = tau[m_stop] - tau_a
+            assert self._stop is not None  # m_stop is empty without a stop piece (_masks)
+            sigma_a, sd_a, tau_stop, dec = self._stop
+            t = tau[m_stop] - tau_stop
             sigma[m_stop] = sigma_a + sd_a * t - 0.5 * dec * t * t
             sd[m_stop] = np.maximum(sd_a - dec * t, 0.0)
         if m_steps.any():
+            assert self._packed is not None  # m_steps is empty without steps (_masks)
             sig, ds, cx, tau_a, corr = self._packed
             q = tau[m_steps]
             i = np.clip(np.searchsorted(tau_a, q, side="right") - 1, 0, sig.size - 1)
@@ -302,7 +311,7 @@ class BulirschStoerCurve:
     def points(self, per_step: int = 4) -> np.ndarray:
         """(K, 2) samples (s, sd) along the curve, for plots."""
         lo, hi = self._bounds()
-        nodes = [np.linspace(0.0, lo, 5)] if self._start else []
+        nodes: list[np.ndarray | list[float]] = [np.linspace(0.0, lo, 5)] if self._start else []
         if self._packed is not None:
             sig, ds = self._packed[:2]
             fr = np.linspace(0.0, 1.0, per_step, endpoint=False)

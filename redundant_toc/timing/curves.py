@@ -18,6 +18,12 @@ from .bulirsch_stoer import integrate_curve_bs
 from .phase_plane import PhasePlane
 from .result import BobrowOptions, CurveRun
 
+#: (ts, ys, Fs, hs) of a compiled curve
+_Raw = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: kind, lo, hi, off, length, bridge, ts, ys, Fs, hs: a profile for the compiled crossing event
+_ProfileArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                       np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
 
 class PhaseCurve:
     r"""One integrated phase-plane curve in its own time tau >= 0.
@@ -26,7 +32,7 @@ class PhaseCurve:
     sdd = f, starting from the path end (tau = t_f - t). s is monotonic in tau.
     """
 
-    def __init__(self, sol, sign: int, accel: str, raw=None) -> None:
+    def __init__(self, sol, sign: int, accel: str, raw: _Raw | None = None) -> None:
         self.sol = sol.sol
         self.sign = sign
         self.accel = accel
@@ -289,7 +295,7 @@ class _Solved:
         self.t = dense.ts
 
 
-def _profile_arrays(profile):
+def _profile_arrays(profile) -> _ProfileArrays:
     """The profile's pieces as flat arrays for the compiled crossing event."""
     pieces = profile.pieces
     n = len(pieces)
@@ -322,7 +328,7 @@ def _profile_arrays(profile):
             np.concatenate(Fs), np.concatenate(hs))
 
 
-_EMPTY_PROFILE = None
+_EMPTY_PROFILE: _ProfileArrays | None = None
 
 
 def _run_compiled(plane: PhasePlane, y0, mode: int, sign: int, events, options: BobrowOptions,

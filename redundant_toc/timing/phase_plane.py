@@ -161,6 +161,7 @@ class PhasePlane:
             new._vcoef = np.ascontiguousarray(new._vspline.c.transpose(1, 0, 2))
         if not self.affine:
             fn = self.rows.bounds_fn
+            assert fn is not None  # not affine: the bounds are a function
             new.rows = replace(self.rows, s=x,
                                bounds_fn=lambda s, sd: fn(np.asarray(s) + s0, sd))
         new.offset = getattr(self, "offset", 0.0) + s0
@@ -287,6 +288,7 @@ class PhasePlane:
         if self.affine:
             lo, hi = v[4 * m : 5 * m], v[5 * m : 6 * m]
         else:
+            assert self.rows.bounds_fn is not None  # not affine: the bounds are a function
             lo_a, hi_a = self.rows.bounds_fn(np.array([s]), np.array([sd]))
             lo, hi = lo_a[0].tolist(), hi_a[0].tolist()
         eps = self._a_eps

@@ -10,11 +10,17 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol, TypeVar, cast
 
 import numpy as np
 
 from .phase_plane import PhasePlane
+
+if TYPE_CHECKING:
+    from .curves import BridgeCurve
+
+#: a time or times
+_T = TypeVar("_T", float, np.ndarray)
 
 
 class Curve(Protocol):
@@ -112,10 +118,10 @@ class Segment:
 
     t_start: float
     t_end: float
-    curve: Curve
+    curve: Curve | BridgeCurve
     tau0: float
 
-    def tau(self, t: np.ndarray) -> np.ndarray:
+    def tau(self, t: _T) -> _T:
         return self.tau0 + self.curve.sign * (t - self.t_start)
 
 
@@ -157,7 +163,7 @@ class PhasePlaneSolution:
             s[mask] = np.clip(y[0], 0.0, self.plane.length)
             sd[mask] = np.maximum(y[1], 0.0)
             if seg.curve.accel == "bridge":
-                sdd[mask] = seg.curve.sdd
+                sdd[mask] = cast("BridgeCurve", seg.curve).sdd
                 continue
             if seg.curve.accel == "slide":
                 sd[mask], sdd[mask] = self.plane.vlc_slope(s[mask])

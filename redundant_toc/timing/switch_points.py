@@ -177,7 +177,10 @@ def _mvc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchP
         flips = np.nonzero(np.sign(a_ends[0]) != np.sign(a_ends[1]))[0]
         if flips.size:
             j = int(flips[0])
-            s_star = brentq(lambda x, j=j: plane.coefficients(x)[0][0, j], s_lo, s_hi, xtol=1e-14)
+            def a_j(x: float, j: int = j) -> float:  # (a def: mypy types no lambda with defaults)
+                return plane.coefficients(x)[0][0, j]
+
+            s_star = brentq(a_j, s_lo, s_hi, xtol=1e-14)
             points.append(_singular_point(plane, s_star, length))
             continue
 

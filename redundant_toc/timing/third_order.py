@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 
@@ -999,8 +1000,11 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
     j_start, j_end = _rest_jerk(rows.third)
     h = float(np.median(ds))
     ends = end_sdd if end_sdd is not None else (sdd_scale, sdd_scale)
-    ramps = tuple(max(u, 1e-300) ** 3 / (6.0 * j * j) for u, j in zip(ends, (j_start, j_end)))
-    shapes = IntervalShapes(s, ds, tuple(max(3.0 * r, 1.0001 * h) for r in ramps), ramps)
+    # (start, end) pairs: zip over two
+    ramps = cast("tuple[float, float]",
+                 tuple(max(u, 1e-300) ** 3 / (6.0 * j * j) for u, j in zip(ends, (j_start, j_end))))
+    reach = cast("tuple[float, float]", tuple(max(3.0 * r, 1.0001 * h) for r in ramps))
+    shapes = IntervalShapes(s, ds, reach, ramps)
     d = np.minimum(s, shapes.to_end)
     j_near = np.where(s <= shapes.to_end, j_start, j_end)
     x_jerk = (j_near ** 2 / 4.0) * (6.0 * d / j_near) ** (4.0 / 3.0)

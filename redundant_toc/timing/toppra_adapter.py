@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -36,8 +37,10 @@ def _toppra():
 def make_toppra_path(path: JointPath):
     """Wrap a :class:`JointPath` as a toppra ``AbstractGeometricPath``."""
     toppra = _toppra()
+    # toppra's base class, looked up on the module imported at run time (no type information)
+    geometric_path: Any = toppra.interpolator.AbstractGeometricPath
 
-    class _ToppraJointPath(toppra.interpolator.AbstractGeometricPath):
+    class _ToppraJointPath(geometric_path):
         def __call__(self, path_positions, order=0):
             return path(path_positions, order)
 

@@ -198,7 +198,7 @@ def motion_of(subject, task_path=None, name: str | None = None) -> Motion:
             f"a figure or a replay draws a Solution, a TimeOptimalResult, a Trajectory or a "
             f"Motion; got {type(subject).__name__}"
         )
-    changes = {}
+    changes: dict[str, Any] = {}
     if task_path is not None:
         changes.update(task_path=task_path, s_unit="m", path_text=task_path.describe())
     if name is not None:
@@ -266,7 +266,7 @@ def _joint_axes(fig, n: int, top: bool = False, top_ratio: float = 1.6):
     grid = fig.add_gridspec(rows + int(top), cols,
                             height_ratios=(top_ratio,) * int(top) + (1.0,) * rows)
     head = fig.add_subplot(grid[0, :]) if top else None
-    axes = []
+    axes: list[Any] = []
     for j in range(n):
         ax = fig.add_subplot(grid[int(top) + j // cols, j % cols],
                              sharex=axes[0] if axes else head)
@@ -644,7 +644,7 @@ def _constraint_of(traj, cls):
 _SHARED_LIMIT_COLOR = "0.3"
 
 
-def _limit_lines(ax, limits: np.ndarray, label: str) -> None:
+def _limit_lines(ax, limits: np.ndarray, label: str | None) -> None:
     """Dashed lines at +/- each finite limit of ``limits`` (n,): in the joint's colour, or in
     grey once for a value that several joints share; ``label`` on the first line only (one
     legend entry for all)."""
@@ -906,7 +906,10 @@ def save_figure(fig, out_dir: Path, stem: str, formats: Sequence[str] = FORMATS)
     written = []
     for fmt in formats:
         target = Path(out_dir) / f"{stem}.{fmt}"
-        write_atomic(target, lambda tmp, fmt=fmt: fig.savefig(tmp, format=fmt, dpi=DPI))
+        def write(tmp: Path, fmt: str = fmt) -> None:  # (a def: mypy types no lambda with defaults)
+            fig.savefig(tmp, format=fmt, dpi=DPI)
+
+        write_atomic(target, write)
         written.append(target)
     return written
 

@@ -302,6 +302,7 @@ def _collada_textures(path: Path) -> list[str]:
             continue
         for element in library.iter():
             if element.tag.rpartition("}")[2] in ("init_from", "ref") and (element.text or "").strip():
+                assert element.text is not None  # non-empty, checked just above
                 refs.append(element.text)
     return refs
 
@@ -412,6 +413,7 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> Visu
                         f"({', '.join(MESH_SUFFIXES)}) and textures, under its folder or "
                         f"package: fix the filename or give the link a primitive geometry"
                     ) from None
+                assert geometry is not None  # the mesh was found in it
                 geometry.remove(mesh)
                 geometry.append(_primitive_for(link))
                 replaced.append(f"link {name!r}: mesh {ref!r} drawn as a primitive ({exc})")
@@ -670,8 +672,8 @@ def build_scene(vis, solution, options: ReplayOptions = ReplayOptions()) -> dict
     # the middle of everything drawn goes to the origin, where the camera looks; the grid
     # and the axes move with it, so that they stay on the robot's base
     lo, hi = every.min(axis=0), every.max(axis=0)
-    for ob, c in zip(motion.obstacles, centres):
-        lo, hi = np.minimum(lo, c[0] - ob.radius), np.maximum(hi, c[0] + ob.radius)
+    for ob, oc in zip(motion.obstacles, centres):  # (oc: c is a colour above)
+        lo, hi = np.minimum(lo, oc[0] - ob.radius), np.maximum(hi, oc[0] + ob.radius)
     centre = 0.5 * (lo + hi)
     if normal is not None:
         centre[np.argmax(np.abs(normal))] = 0.0  # a planar arm: keep the plane where it is
@@ -1114,6 +1116,8 @@ class ReplayServer:
         while len(urls) < 2:
             if time.monotonic() > deadline:
                 raise RedundantTocError("the meshcat server did not report its URLs in time")
+            # both piped (Popen in __init__)
+            assert self.process.stdout is not None and self.process.stderr is not None
             line = self.process.stdout.readline().decode("utf-8").strip()
             if not line and self.process.poll() is not None:
                 err = self.process.stderr.read().decode("utf-8", "replace").strip()
