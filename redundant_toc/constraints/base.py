@@ -30,12 +30,17 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ConstraintError
 from ..splines import PiecewisePolynomial, cubic_spline
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
+    from ..paths.joint import JointPath
 
 BoundsFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -75,7 +80,7 @@ class PathDynamics:
 
     @property
     def grid_points(self) -> int:
-        return self.s.shape[0]
+        return int(self.s.shape[0])
 
 
 class Sampled(Protocol):
@@ -146,7 +151,7 @@ class ConstraintRows:
     @property
     def m(self) -> int:
         """Number of rows."""
-        return self.a.shape[1]
+        return int(self.a.shape[1])
 
 
 @dataclass(frozen=True)
@@ -167,7 +172,7 @@ class VelocityRows:
     @property
     def m(self) -> int:
         """Number of rows."""
-        return self.e.shape[1]
+        return int(self.e.shape[1])
 
 
 @dataclass(frozen=True)
@@ -194,7 +199,7 @@ class ThirdOrderRows:
     @property
     def m(self) -> int:
         """Number of rows."""
-        return self.A.shape[1]
+        return int(self.A.shape[1])
 
 
 Rows = ConstraintRows | VelocityRows | ThirdOrderRows
@@ -256,7 +261,7 @@ class Constraint(ABC):
                 lo, hi = rows.bounds_fn(sample.s, sample.sd)
         return interval_ratio(value, lo, hi)
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> Any:
         """This constraint as a toppra constraint object, for the independent check.
 
         The default, None, asks the toppra boundary to hand toppra the rows on toppra's own
@@ -278,10 +283,11 @@ def not_for_toppra(constraint: Constraint, why: str) -> ConstraintError:
     )
 
 
-def interval_ratio(value, lo, hi) -> np.ndarray:
+def interval_ratio(value: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike) -> np.ndarray:
     r"""|value - mid| / half-width of [lo, hi], elementwise: 1 at a bound, > 1 outside."""
-    value, lo, hi = (np.asarray(x, dtype=float) for x in (value, lo, hi))
-    return np.abs(value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+    v, l_, h = (np.asarray(x, dtype=float) for x in (value, lo, hi))
+    out: np.ndarray = np.abs(v - 0.5 * (l_ + h)) / (0.5 * (h - l_))
+    return out
 
 
 def second_order(constraints: Sequence[Constraint]) -> list[Constraint]:
@@ -309,9 +315,9 @@ def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
         return rows[0]
     s = rows[0].s
     a, b, e, c, lo, hi = (np.hstack([getattr(r, k) for r in rows]) for k in "a b e c lo hi".split())
-    bounds_fn = None
+    bounds_fn: BoundsFn | None = None
     if any(r.bounds_fn is not None for r in rows):
-        parts = []
+        parts: list[BoundsFn] = []
         for r in rows:
             if r.bounds_fn is not None:
                 parts.append(r.bounds_fn)
@@ -319,7 +325,7 @@ def stack_rows(rows: Sequence[ConstraintRows]) -> ConstraintRows:
                 spline = cubic_spline(s, np.hstack((r.lo, r.hi)))
                 parts.append(_affine_bounds(spline, r.m))
 
-        def combined(s_q, sd_q):
+        def combined(s_q: np.ndarray, sd_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             got = [p(s_q, sd_q) for p in parts]
             return np.hstack([g[0] for g in got]), np.hstack([g[1] for g in got])
 
@@ -353,7 +359,7 @@ def stack_third_rows(rows: Sequence[ThirdOrderRows]) -> ThirdOrderRows:
 
 
 def _affine_bounds(spline: PiecewisePolynomial, m: int) -> BoundsFn:
-    def fn(s, sd):
+    def fn(s: np.ndarray, sd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vals = spline(np.atleast_1d(s))
         return vals[:, :m], vals[:, m:]
 

@@ -13,13 +13,20 @@ Units: v in rad/s (m/s for a prismatic joint), A in rad/s^2.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintRows, VelocityRows
+from .base import Constraint, ConstraintRows, PathDynamics, Sampled, VelocityRows
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
+    from ..paths.joint import JointPath
 
 
-def positive_limits(values, what: str, unit: str, n: int | None = None,
+def positive_limits(values: npt.ArrayLike, what: str, unit: str, n: int | None = None,
                     allow_inf: bool = False) -> np.ndarray:
     """``values`` as a float vector, checked positive and finite (``n`` entries if given).
 
@@ -52,15 +59,15 @@ class JointVelocityLimits(Constraint):
     kind = "joint_velocity"
     order = 1
 
-    def __init__(self, limits) -> None:
+    def __init__(self, limits: npt.ArrayLike) -> None:
         self.limits = positive_limits(limits, "joint-velocity limits", "rad/s")
 
     @classmethod
-    def from_robot(cls, robot) -> JointVelocityLimits:
+    def from_robot(cls, robot: RobotModel) -> JointVelocityLimits:
         """The URDF's velocity limits of ``robot`` (a :class:`~redundant_toc.RobotModel`)."""
         return cls(robot.joints.velocity_rad_s)
 
-    def rows(self, dyn) -> VelocityRows:
+    def rows(self, dyn: PathDynamics) -> VelocityRows:
         shape = dyn.dq.shape
         self._check_dof(shape[1])
         return VelocityRows(
@@ -70,14 +77,15 @@ class JointVelocityLimits(Constraint):
             hi=np.broadcast_to(self.limits, shape).copy(),
         )
 
-    def ratio(self, sample, dyn) -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: PathDynamics | None) -> np.ndarray:
         """|qd_i| / v_i on the sampled trajectory."""
-        return np.abs(sample.qd) / self.limits
+        out: np.ndarray = np.abs(sample.qd) / self.limits
+        return out
 
     def describe(self) -> str:
         return f"joint velocity, |qd| <= {_fmt(self.limits)} rad/s"
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> Any:
         """toppra's own ``JointVelocityConstraint`` (linear in x = sd^2)."""
         import toppra.constraint as tc
 
@@ -102,11 +110,11 @@ class JointAccelerationLimits(Constraint):
     kind = "joint_acceleration"
     order = 2
 
-    def __init__(self, limits) -> None:
+    def __init__(self, limits: npt.ArrayLike) -> None:
         self.limits = positive_limits(limits, "joint-acceleration limits", "rad/s^2",
                                       allow_inf=True)
 
-    def rows(self, dyn) -> ConstraintRows:
+    def rows(self, dyn: PathDynamics) -> ConstraintRows:
         shape = dyn.dq.shape
         if self.limits.shape[0] != shape[1]:
             raise ConstraintError(
@@ -122,14 +130,15 @@ class JointAccelerationLimits(Constraint):
             hi=np.broadcast_to(self.limits[j], shape).copy(),
         )
 
-    def ratio(self, sample, dyn) -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: PathDynamics | None) -> np.ndarray:
         """|qdd_i| / A_i on the sampled trajectory."""
-        return np.abs(sample.qdd) / self.limits
+        out: np.ndarray = np.abs(sample.qdd) / self.limits
+        return out
 
     def describe(self) -> str:
         return f"joint acceleration, |qdd| <= {_fmt(self.limits)} rad/s^2"
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> Any:
         """toppra's own ``JointAccelerationConstraint`` (interpolation scheme)."""
         import toppra.constraint as tc
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +38,9 @@ from .base import Constraint
 from .joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .third_order import JointJerkLimits, TorqueRateLimits
 from .torque import ConstantTorqueLimits
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
 
 TableOrPath = JointLimitsTable | str | Path
 
@@ -52,14 +56,14 @@ def _where(table: JointLimitsTable) -> str:
     return text if text.isprintable() else repr(text)[1:-1]
 
 
-def _robot_name(robot) -> str:
+def _robot_name(robot: RobotModel) -> str:
     """The URDF's robot name and file name, e.g. ``panda, panda.urdf``."""
     urdf = getattr(robot, "urdf_path", None)
     name = getattr(robot, "name", None)
     return ", ".join(str(x) for x in (name, urdf and Path(urdf).name) if x) or "the robot"
 
 
-def _check_joints(table: JointLimitsTable, robot) -> None:
+def _check_joints(table: JointLimitsTable, robot: RobotModel) -> None:
     """Refuse a joint of the file that the URDF does not have at all (locked ones are known).
 
     Raises:
@@ -90,7 +94,8 @@ def _file_values(table: JointLimitsTable, names: Sequence[str], field: str) -> n
 
 
 def _usable(x: np.ndarray) -> np.ndarray:
-    return np.isfinite(x) & (x > 0.0)
+    out: np.ndarray = np.isfinite(x) & (x > 0.0)
+    return out
 
 
 def _file_over_urdf(table: JointLimitsTable, names: Sequence[str], field: str,
@@ -99,7 +104,7 @@ def _file_over_urdf(table: JointLimitsTable, names: Sequence[str], field: str,
     return np.where(np.isnan(given), np.asarray(urdf, dtype=float), given)
 
 
-def _missing(table: JointLimitsTable, robot, field: str, unit: str, values: np.ndarray,
+def _missing(table: JointLimitsTable, robot: RobotModel, field: str, unit: str, values: np.ndarray,
              urdf_attr: str) -> LimitsFileError:
     j = int(np.flatnonzero(~_usable(values))[0])
     joint = robot.joints.names[j]
@@ -109,7 +114,7 @@ def _missing(table: JointLimitsTable, robot, field: str, unit: str, values: np.n
         f"the file", joint=joint, key=field)
 
 
-def load_joint_limits(path_or_table: TableOrPath, robot,
+def load_joint_limits(path_or_table: TableOrPath, robot: RobotModel,
                       apply_scaling: bool = False) -> list[Constraint]:
     """The constraints a joint-limits file and ``robot``'s URDF give the arm.
 
@@ -168,7 +173,7 @@ def load_joint_limits(path_or_table: TableOrPath, robot,
     return out
 
 
-def position_limits(path_or_table: TableOrPath, robot) -> tuple[np.ndarray, np.ndarray]:
+def position_limits(path_or_table: TableOrPath, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """The arm's joint ranges: the file's min/max_position where given, else the URDF's.
 
     The file may narrow or widen the URDF's range; each bound is taken as given.

@@ -20,11 +20,18 @@ limit is on the torque itself.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NoReturn
+
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ConstraintError
-from .base import Constraint, ThirdOrderRows
+from .base import Constraint, PathDynamics, Sampled, ThirdOrderRows
 from .joint_limits import positive_limits
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
+    from ..paths.joint import JointPath
 
 
 class _RateLimits(Constraint):
@@ -41,7 +48,7 @@ class _RateLimits(Constraint):
     symbol: str = ""
     jumps: str = ""
 
-    def __init__(self, limits) -> None:
+    def __init__(self, limits: npt.ArrayLike) -> None:
         self.limits = positive_limits(limits, self.what, self.unit, allow_inf=True)
 
     def _joints(self, n: int) -> np.ndarray:
@@ -52,11 +59,12 @@ class _RateLimits(Constraint):
             )
         return np.flatnonzero(np.isfinite(self.limits))
 
-    def _rows(self, dyn, j, A, B, C, D) -> ThirdOrderRows:
+    def _rows(self, dyn: PathDynamics, j: np.ndarray, A: np.ndarray, B: np.ndarray, C: np.ndarray,
+              D: np.ndarray) -> ThirdOrderRows:
         lim = self.limits[j]
         return ThirdOrderRows(s=dyn.s, A=A, B=B, C=C, D=D, lo=-lim, hi=lim.copy())
 
-    def ratio(self, sample, dyn) -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: PathDynamics | None) -> np.ndarray:
         """|value_i| / limit_i on the sampled trajectory (its ``field``).
 
         Raises:
@@ -68,12 +76,13 @@ class _RateLimits(Constraint):
                 f"{self.what} need a profile with a bounded jerk; a bang-bang profile jumps in "
                 f"{self.jumps} at its switches"
             )
-        return np.abs(value) / self.limits
+        out: np.ndarray = np.abs(value) / self.limits
+        return out
 
     def describe(self) -> str:
         return f"{self.label}, |{self.symbol}| <= {_fmt(self.limits)} {self.unit}"
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> NoReturn:
         """toppra takes no third-order constraint.
 
         Raises:
@@ -99,7 +108,7 @@ class JointJerkLimits(_RateLimits):
     unit = "rad/s^3"
     field, label, symbol, jumps = "qddd", "joint jerk", "qddd", "acceleration"
 
-    def rows(self, dyn) -> ThirdOrderRows:
+    def rows(self, dyn: PathDynamics) -> ThirdOrderRows:
         j = self._joints(dyn.dq.shape[1])
         if dyn.dddq is None:
             raise ConstraintError("joint-jerk limits need q'''(s) in the path dynamics")
@@ -122,7 +131,7 @@ class TorqueRateLimits(_RateLimits):
     #: the torque rate of a sample comes from Pinocchio's RNEA derivatives, not from the rows
     field, label, symbol, jumps = "tau_rate", "torque rate", "d tau/dt", "torque"
 
-    def rows(self, dyn) -> ThirdOrderRows:
+    def rows(self, dyn: PathDynamics) -> ThirdOrderRows:
         j = self._joints(dyn.a.shape[1])
         if dyn.da is None or dyn.db is None or dyn.dc is None:
             raise ConstraintError("torque-rate limits need a'(s), b'(s), c'(s) in the path dynamics")

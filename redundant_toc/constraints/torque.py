@@ -18,15 +18,28 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ConstraintError
 from ..splines import cubic_spline
-from .base import Constraint, ConstraintRows, interval_ratio, not_for_toppra
+from .base import (
+    Constraint,
+    ConstraintRows,
+    PathDynamics,
+    Sampled,
+    interval_ratio,
+    not_for_toppra,
+)
+
+if TYPE_CHECKING:
+    from ..model.robot import RobotModel
+    from ..paths.joint import JointPath
 
 
-def _positive_vector(values, n: int | None, what: str) -> np.ndarray:
+def _positive_vector(values: npt.ArrayLike, n: int | None, what: str) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
         raise ConstraintError(f"{what} must be a list of {n or 'some'} numbers; got {values!r}")
@@ -48,7 +61,7 @@ class TorqueLimits(Constraint):
         """tau_min, tau_max (N*m) at joint angles q (rad) and rates qd (rad/s)."""
 
     @abstractmethod
-    def rows(self, dyn) -> ConstraintRows:
+    def rows(self, dyn: PathDynamics) -> ConstraintRows:
         """Phase-plane rows of these limits along the path (a = M q', b, e, c as documented)."""
 
     def torque_ratio(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -56,11 +69,11 @@ class TorqueLimits(Constraint):
         lo, hi = self.bounds(q, qd)
         return interval_ratio(tau, lo, hi)
 
-    def ratio(self, sample, dyn) -> np.ndarray:
+    def ratio(self, sample: Sampled, dyn: PathDynamics | None) -> np.ndarray:
         """Torques from RNEA on the sampled trajectory against the bounds at its (q, qd)."""
         return self.torque_ratio(sample.q, sample.qd, sample.tau)
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> Any:
         """Only constant limits are linear in sd^2; the others are refused.
 
         Raises:
@@ -79,17 +92,17 @@ class ConstantTorqueLimits(TorqueLimits):
 
     form = "constant"
 
-    def __init__(self, tau_max, tau_min=None) -> None:
+    def __init__(self, tau_max: npt.ArrayLike, tau_min: npt.ArrayLike | None = None) -> None:
         self.tau_max = _positive_vector(tau_max, None, "torque limits")
         self.tau_min = -self.tau_max if tau_min is None else np.asarray(tau_min, dtype=float)
         if self.tau_min.shape != self.tau_max.shape or np.any(self.tau_min >= self.tau_max):
             raise ConstraintError("tau_min must be below tau_max for every joint")
 
-    def bounds(self, q, qd):
+    def bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         shape = np.shape(qd)
         return np.broadcast_to(self.tau_min, shape), np.broadcast_to(self.tau_max, shape)
 
-    def rows(self, dyn):
+    def rows(self, dyn: PathDynamics) -> ConstraintRows:
         shape = dyn.a.shape
         return ConstraintRows(
             s=dyn.s,
@@ -101,12 +114,12 @@ class ConstantTorqueLimits(TorqueLimits):
             hi=np.broadcast_to(self.tau_max, shape).copy(),
         )
 
-    def describe(self):
+    def describe(self) -> str:
         if np.array_equal(self.tau_min, -self.tau_max):
             return f"constant, |tau| <= {_fmt(self.tau_max)} N*m"
         return f"constant, tau in [{_fmt(self.tau_min)}, {_fmt(self.tau_max)}] N*m"
 
-    def toppra_constraint(self, robot, path):
+    def toppra_constraint(self, robot: RobotModel, path: JointPath) -> Any:
         """toppra's own ``JointTorqueConstraint`` with Pinocchio's RNEA (interpolation scheme)."""
         import toppra.constraint as tc
 
@@ -128,17 +141,17 @@ class VelocityDependentTorqueLimits(TorqueLimits):
 
     form = "velocity_dependent"
 
-    def __init__(self, T, k=1.0) -> None:
+    def __init__(self, T: npt.ArrayLike, k: npt.ArrayLike = 1.0) -> None:
         self.T = _positive_vector(T, None, "torque limits")
         self.k = np.broadcast_to(np.asarray(k, dtype=float), self.T.shape).copy()
         if not np.all(np.isfinite(self.k)):
             raise ConstraintError(f"velocity coefficient must be finite; got {k!r}")
 
-    def bounds(self, q, qd):
+    def bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         qd = np.asarray(qd, dtype=float)
         return self.k * qd - self.T, self.k * qd + self.T
 
-    def rows(self, dyn):
+    def rows(self, dyn: PathDynamics) -> ConstraintRows:
         shape = dyn.a.shape
         return ConstraintRows(
             s=dyn.s,
@@ -150,7 +163,7 @@ class VelocityDependentTorqueLimits(TorqueLimits):
             hi=np.broadcast_to(self.T, shape).copy(),
         )
 
-    def describe(self):
+    def describe(self) -> str:
         k = _fmt(self.k)
         return f"velocity-dependent, tau in k*qd -/+ T with T = {_fmt(self.T)} N*m, k = {k} N*m*s/rad"
 
@@ -164,11 +177,12 @@ class CallableTorqueLimits(TorqueLimits):
 
     form = "callable"
 
-    def __init__(self, fn: Callable[[np.ndarray, np.ndarray], tuple], name: str = "callable"):
+    def __init__(self, fn: Callable[[np.ndarray, np.ndarray], tuple[Any, Any]],
+                 name: str = "callable") -> None:
         self.fn = fn
         self.name = name
 
-    def bounds(self, q, qd):
+    def bounds(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         if q.ndim == 1:
@@ -180,12 +194,12 @@ class CallableTorqueLimits(TorqueLimits):
             np.array([p[1] for p in pairs], dtype=float),
         )
 
-    def rows(self, dyn):
+    def rows(self, dyn: PathDynamics) -> ConstraintRows:
         shape = dyn.a.shape
         spline = cubic_spline(dyn.s, np.hstack((dyn.q, dyn.dq)))
         n = dyn.q.shape[1]
 
-        def bounds_fn(s, sd):
+        def bounds_fn(s: np.ndarray, sd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             vals = spline(np.atleast_1d(s))
             q, dq = vals[:, :n], vals[:, n:]
             return self.bounds(q, dq * np.atleast_1d(sd)[:, None])
@@ -201,7 +215,7 @@ class CallableTorqueLimits(TorqueLimits):
             bounds_fn=bounds_fn,
         )
 
-    def describe(self):
+    def describe(self) -> str:
         return f"callable ({self.name})"
 
 

@@ -14,9 +14,11 @@ Units: s in m on a task chain (rad on a chain of joint-waypoint paths).
 from __future__ import annotations
 
 from bisect import bisect_right
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import PathGeometryError
 from .joint import JointPath
@@ -41,7 +43,7 @@ class _Pieces:
     def length(self) -> float:
         return float(self.offsets[-1])
 
-    def split(self, s: np.ndarray):
+    def split(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment index, local s) for each s (K,); a joint belongs to the segment after it."""
         k = np.searchsorted(self.offsets[1:-1], s, side="right")
         return k, s - self.offsets[k]
@@ -49,7 +51,7 @@ class _Pieces:
     def index(self, s: float) -> int:
         return bisect_right(self._inner, s)
 
-    def inside(self, per_segment) -> tuple[float, ...]:
+    def inside(self, per_segment: Iterable[Iterable[float]]) -> tuple[float, ...]:
         """The joints, and each segment's own points shifted onto the chain, sorted."""
         points = set(self._inner)
         for off, own in zip(self.offsets[:-1], per_segment):
@@ -57,8 +59,9 @@ class _Pieces:
         return tuple(sorted(points))
 
 
-def _check_joints(segments, pieces: _Pieces, check_c1: bool, kind: str, unit: str, *, end,
-                  start, tangent) -> None:
+def _check_joints(segments: Sequence[Any], pieces: _Pieces, check_c1: bool, kind: str, unit: str,
+                  *, end: Callable[[Any], np.ndarray], start: Callable[[Any], np.ndarray],
+                  tangent: Callable[[Any, float], np.ndarray]) -> None:
     """Refuse a chain whose segment k+1 does not start at k's end (1e-9), or (``check_c1``)
     whose tangent (task: unit r'; joint: q', relative to its size) jumps at a joint."""
     for k in range(len(segments) - 1):
@@ -76,7 +79,8 @@ def _check_joints(segments, pieces: _Pieces, check_c1: bool, kind: str, unit: st
             raise _joint_error(kind, k, s_joint, before, after, unit)
 
 
-def _joint_error(kind: str, k: int, s_joint: float, before, after, unit: str) -> PathGeometryError:
+def _joint_error(kind: str, k: int, s_joint: float, before: npt.ArrayLike, after: npt.ArrayLike,
+                 unit: str) -> PathGeometryError:
     before, after = np.asarray(before, float), np.asarray(after, float)
     if kind == "task":
         cos = float(np.clip(before @ after / (np.linalg.norm(before) * np.linalg.norm(after)),
@@ -96,7 +100,7 @@ class _Chain:
     """What both chains share: their joints, and the segments' breakpoints and kinks on the
     chain (the joints are breakpoints)."""
 
-    segments: tuple
+    segments: tuple[TaskPath, ...] | tuple[JointPath, ...]
     pieces: _Pieces
 
     @property
@@ -130,6 +134,7 @@ class ChainedTaskPath(_Chain, TaskPath):
     """
 
     kind = "segments"
+    segments: tuple[TaskPath, ...]
 
     def __init__(self, segments: Sequence[TaskPath], check_c1: bool = True) -> None:
         segments = tuple(segments)
@@ -147,7 +152,7 @@ class ChainedTaskPath(_Chain, TaskPath):
                       end=lambda seg: seg.end, start=lambda seg: seg.start,
                       tangent=lambda seg, s: seg.tangent(s))
 
-    def _eval(self, s, order: int) -> np.ndarray:
+    def _eval(self, s: npt.ArrayLike, order: int) -> np.ndarray:
         s, scalar = _shape(s)
         k, local = self.pieces.split(s)
         out = np.empty((s.shape[0], self.dim))
@@ -156,13 +161,13 @@ class ChainedTaskPath(_Chain, TaskPath):
             out[mask] = np.atleast_2d(self.segments[i](local[mask], order))
         return out[0] if scalar else out
 
-    def position(self, s) -> np.ndarray:
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 0)
 
-    def tangent(self, s) -> np.ndarray:
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 1)
 
-    def curvature(self, s) -> np.ndarray:
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 2)
 
     def describe(self) -> str:
@@ -181,6 +186,8 @@ class ChainedJointPath(_Chain, JointPath):
         PathGeometryError: no segment, different joint counts, a segment that starts away from
             the previous one's end (1e-9 rad), a q' that jumps at a joint (``check_c1``).
     """
+
+    segments: tuple[JointPath, ...]
 
     def __init__(self, segments: Sequence[JointPath], check_c1: bool = True) -> None:
         segments = tuple(segments)
@@ -202,7 +209,7 @@ class ChainedJointPath(_Chain, JointPath):
     def dof(self) -> int:
         return self.segments[0].dof
 
-    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
         k, local = self.pieces.split(s_arr)
         out = [np.empty((s_arr.shape[0], self.dof)) for _ in range(3)]
@@ -215,7 +222,7 @@ class ChainedJointPath(_Chain, JointPath):
             return out[0][0], out[1][0], out[2][0]
         return out[0], out[1], out[2]
 
-    def third_derivative(self, s) -> np.ndarray:
+    def third_derivative(self, s: npt.ArrayLike) -> np.ndarray:
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
         k, local = self.pieces.split(s_arr)
         out = np.empty((s_arr.shape[0], self.dof))

@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import PathGeometryError
 from ..splines import cubic_spline
@@ -42,24 +44,24 @@ class JointPath(ABC):
         """Number of joints n."""
 
     @abstractmethod
-    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, q', q'' at s, each (N, n) for s of shape (N,) or (n,) for a float."""
 
-    def __call__(self, s, order: int = 0) -> np.ndarray:
+    def __call__(self, s: npt.ArrayLike, order: int = 0) -> np.ndarray:
         """q (order 0), q' (order 1) or q'' (order 2) at s."""
         if order not in (0, 1, 2):
             raise ValueError(f"order must be 0, 1 or 2; got {order}")
         return self.derivatives(s)[order]
 
-    def q(self, s) -> np.ndarray:
+    def q(self, s: npt.ArrayLike) -> np.ndarray:
         """Joint angles in rad."""
         return self(s, 0)
 
-    def dq(self, s) -> np.ndarray:
+    def dq(self, s: npt.ArrayLike) -> np.ndarray:
         """q'(s) = dq/ds in rad/[s] (rad/m on a task path)."""
         return self(s, 1)
 
-    def ddq(self, s) -> np.ndarray:
+    def ddq(self, s: npt.ArrayLike) -> np.ndarray:
         """q''(s) = d^2q/ds^2 in rad/[s]^2 (rad/m^2 on a task path)."""
         return self(s, 2)
 
@@ -78,7 +80,7 @@ class JointPath(ABC):
         grid brackets them. None by default."""
         return ()
 
-    def third_derivative(self, s) -> np.ndarray:
+    def third_derivative(self, s: npt.ArrayLike) -> np.ndarray:
         r"""q'''(s) in rad/[s]^3, (N, n) for s (N,), (n,) for a float.
 
         By default differences of q'' with the step h = 1e-4 * length: central where
@@ -165,18 +167,19 @@ class TailJointPath(JointPath):
     def dof(self) -> int:
         return self.parent.dof
 
-    def _on_parent(self, s) -> np.ndarray:
+    def _on_parent(self, s: npt.ArrayLike) -> np.ndarray:
         """s on the whole path; at a piece's end inside the path, just before it (1e-12 of the
         path's length), so that the piece sees the side of a jump of q' or q'' it ends on."""
         s_abs = np.asarray(s, dtype=float) + self.offset_m
         if self.end_m < float(self.parent.length):
             s_abs = np.minimum(s_abs, self.end_m - 1e-12 * float(self.parent.length))
-        return s_abs
+        out: np.ndarray = s_abs
+        return out
 
-    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.parent.derivatives(self._on_parent(s))
 
-    def _inside(self, points) -> tuple[float, ...]:
+    def _inside(self, points: Iterable[float]) -> tuple[float, ...]:
         return tuple(p - self.offset_m for p in points if self.offset_m < p < self.end_m)
 
     @property
@@ -187,7 +190,7 @@ class TailJointPath(JointPath):
     def kinks(self) -> tuple[float, ...]:
         return self._inside(self.parent.kinks)
 
-    def third_derivative(self, s) -> np.ndarray:
+    def third_derivative(self, s: npt.ArrayLike) -> np.ndarray:
         return self.parent.third_derivative(self._on_parent(s))
 
 
@@ -197,7 +200,7 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _waypoint_array(waypoints) -> np.ndarray:
+def _waypoint_array(waypoints: npt.ArrayLike) -> np.ndarray:
     """``waypoints`` as a finite (K, n) float array, K >= 2, n >= 1.
 
     Raises:
@@ -227,7 +230,7 @@ def _waypoint_array(waypoints) -> np.ndarray:
     return w
 
 
-def _explain_waypoints(waypoints, exc: Exception) -> str:
+def _explain_waypoints(waypoints: Any, exc: Exception) -> str:
     """Why ``waypoints`` is not a (K, n) array of numbers: a ragged or non-numeric row."""
     try:
         rows = list(waypoints)
@@ -277,7 +280,7 @@ def _chord_parameter(w: np.ndarray) -> np.ndarray:
     return s
 
 
-def _given_parameter(parameter, count: int) -> np.ndarray:
+def _given_parameter(parameter: npt.ArrayLike, count: int) -> np.ndarray:
     """A user's parameter, checked and shifted to start at 0.
 
     Raises:
@@ -320,10 +323,12 @@ def _given_parameter(parameter, count: int) -> np.ndarray:
             f"coincide once the parameter is shifted to start at 0 (their difference is below "
             f"the float resolution at {float(p[k] - p[0]):.3g}); spread them apart"
         )
-    return shifted
+    out: np.ndarray = shifted
+    return out
 
 
-def _check_spline_finite(w: np.ndarray, s: np.ndarray, coefficients=None) -> None:
+def _check_spline_finite(w: np.ndarray, s: np.ndarray,
+                         coefficients: np.ndarray | None = None) -> None:
     """Refuse a spline whose slopes (or, given, coefficients (4, K - 1, n)) overflow.
 
     Raises:
@@ -374,7 +379,7 @@ class WaypointJointPath(JointPath):
             The message starts with the argument at fault ("waypoint..." or "parameter...").
     """
 
-    def __init__(self, waypoints, parameter=None) -> None:
+    def __init__(self, waypoints: npt.ArrayLike, parameter: npt.ArrayLike | None = None) -> None:
         w = _waypoint_array(waypoints)
         s = _chord_parameter(w) if parameter is None else _given_parameter(parameter, w.shape[0])
         _check_spline_finite(w, s)
@@ -406,7 +411,7 @@ class WaypointJointPath(JointPath):
     def dof(self) -> int:
         return int(self._waypoints.shape[1])
 
-    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q (rad), q' (rad/[s]), q'' (rad/[s]^2) at s, each (N, n) for s (N,), (n,) for a float."""
         s_arr = np.asarray(s, dtype=float)
         return self._spline(s_arr), self._d1(s_arr), self._d2(s_arr)
@@ -416,11 +421,11 @@ class WaypointJointPath(JointPath):
         """The interior knots, where the spline's q''' (constant on each piece) may jump."""
         return tuple(float(x) for x in self._parameter[1:-1])
 
-    def third_derivative(self, s) -> np.ndarray:
+    def third_derivative(self, s: npt.ArrayLike) -> np.ndarray:
         """q''' (rad/[s]^3) of the spline, exact."""
         return self._d3(np.asarray(s, dtype=float))
 
-    def to_toppra(self):
+    def to_toppra(self) -> Any:
         """toppra's ``SplineInterpolator`` over the same (shifted) parameter and waypoints.
 
         Returns:
@@ -449,7 +454,7 @@ class CallableJointPath(JointPath):
             ``dof`` is not a positive integer; on a call, ``fn``'s answer has the wrong form.
     """
 
-    def __init__(self, fn: Callable, length: float, dof: int) -> None:
+    def __init__(self, fn: Callable[[np.ndarray], Any], length: float, dof: int) -> None:
         if not callable(fn):
             raise PathGeometryError(f"fn must be callable as fn(s) -> (q, q', q''); got {fn!r}")
         if isinstance(length, bool) or not isinstance(length, (int, float, np.number)):
@@ -472,7 +477,7 @@ class CallableJointPath(JointPath):
     def dof(self) -> int:
         return self._dof
 
-    def derivatives(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, q', q'' from ``fn``, each (N, n) for s (N,), (n,) for a float.
 
         Raises:
@@ -493,7 +498,7 @@ class CallableJointPath(JointPath):
             return q[0], dq[0], ddq[0]
         return q, dq, ddq
 
-    def _checked(self, value, name: str, s: np.ndarray) -> np.ndarray:
+    def _checked(self, value: Any, name: str, s: np.ndarray) -> np.ndarray:
         try:
             a = np.asarray(value, dtype=float)
         except (TypeError, ValueError):

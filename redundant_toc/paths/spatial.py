@@ -62,6 +62,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import PathGeometryError
 from .task import TaskPath, _as_vector, _fmt, _shape
@@ -81,12 +82,13 @@ def _round_down(x: float) -> float:
 class _Line:
     """A straight piece: p0 + sigma d, sigma in [0, length]."""
 
-    def __init__(self, p0, d, length):
+    def __init__(self, p0: np.ndarray, d: np.ndarray, length: float) -> None:
         self.p0, self.d, self.length = p0, d, length
 
-    def eval(self, sigma, order):
+    def eval(self, sigma: np.ndarray, order: int) -> np.ndarray:
         if order == 0:
-            return self.p0 + sigma[:, None] * self.d
+            out: np.ndarray = self.p0 + sigma[:, None] * self.d
+            return out
         if order == 1:
             return np.broadcast_to(self.d, (sigma.shape[0], self.d.shape[0]))
         return np.zeros((sigma.shape[0], self.d.shape[0]))
@@ -95,18 +97,21 @@ class _Line:
 class _Blend:
     """A circular piece: c + r (cos phi u + sin phi v), phi = sigma / r in [0, alpha]."""
 
-    def __init__(self, c, u, v, r, alpha):
+    def __init__(self, c: np.ndarray, u: np.ndarray, v: np.ndarray, r: float, alpha: float) -> None:
         self.c, self.u, self.v, self.r = c, u, v, r
         self.length = r * alpha
 
-    def eval(self, sigma, order):
+    def eval(self, sigma: np.ndarray, order: int) -> np.ndarray:
         phi = sigma / self.r
         cos, sin = np.cos(phi)[:, None], np.sin(phi)[:, None]
         if order == 0:
-            return self.c + self.r * (cos * self.u + sin * self.v)
+            out: np.ndarray = self.c + self.r * (cos * self.u + sin * self.v)
+            return out
         if order == 1:
-            return -sin * self.u + cos * self.v
-        return -(cos * self.u + sin * self.v) / self.r
+            out1: np.ndarray = -sin * self.u + cos * self.v
+            return out1
+        out2: np.ndarray = -(cos * self.u + sin * self.v) / self.r
+        return out2
 
 
 def _fresnel_xy(t: np.ndarray, alpha: float, Lc: float) -> tuple[np.ndarray, np.ndarray]:
@@ -123,12 +128,13 @@ class _ClothoidBlend:
     """A symmetric clothoid pair, sigma in [0, 2 Lc]: the first half from a along e1 curving
     toward e2; the second its mirror image, run backwards from b along f1 curving toward f2."""
 
-    def __init__(self, a, e1, e2, b, f1, f2, alpha, Lc):
+    def __init__(self, a: np.ndarray, e1: np.ndarray, e2: np.ndarray, b: np.ndarray,
+                 f1: np.ndarray, f2: np.ndarray, alpha: float, Lc: float) -> None:
         self.a, self.e1, self.e2, self.b, self.f1, self.f2 = a, e1, e2, b, f1, f2
         self.alpha, self.Lc = alpha, Lc
         self.length = 2.0 * Lc
 
-    def eval(self, sigma, order):
+    def eval(self, sigma: np.ndarray, order: int) -> np.ndarray:
         sigma = np.clip(sigma, 0.0, self.length)
         first = sigma <= self.Lc
         t = np.where(first, sigma, self.length - sigma)[:, None]  # from the nearer blend end
@@ -136,13 +142,16 @@ class _ClothoidBlend:
         g2 = np.where(first[:, None], self.e2, self.f2)
         if order == 0:
             X, Y = _fresnel_xy(t, self.alpha, self.Lc)
-            return np.where(first[:, None], self.a, self.b) + X * g1 + Y * g2
+            out: np.ndarray = np.where(first[:, None], self.a, self.b) + X * g1 + Y * g2
+            return out
         theta = self.alpha * t**2 / (2 * self.Lc**2)
         cos, sin = np.cos(theta), np.sin(theta)
         if order == 1:  # d/dsigma = -d/dt on the second half
-            return np.where(first[:, None], 1.0, -1.0) * (cos * g1 + sin * g2)
+            out3: np.ndarray = np.where(first[:, None], 1.0, -1.0) * (cos * g1 + sin * g2)
+            return out3
         kappa = self.alpha * t / self.Lc**2
-        return kappa * (-sin * g1 + cos * g2)
+        out4: np.ndarray = kappa * (-sin * g1 + cos * g2)
+        return out4
 
 
 class BlendedWaypointPath(TaskPath):
@@ -170,7 +179,7 @@ class BlendedWaypointPath(TaskPath):
 
     kind = "waypoints"
 
-    def __init__(self, start, points, blend_radius: float | None = None,
+    def __init__(self, start: npt.ArrayLike, points: npt.ArrayLike, blend_radius: float | None = None,
                  blend: str = "circular") -> None:
         if blend not in ("circular", "clothoid"):
             raise PathGeometryError(f'blend must be "circular" or "clothoid"; got {blend!r}')
@@ -258,7 +267,7 @@ class BlendedWaypointPath(TaskPath):
         self.blend = blend
         self.corners = tuple(corners)
 
-    def _eval(self, s, order):
+    def _eval(self, s: npt.ArrayLike, order: int) -> np.ndarray:
         s, scalar = _shape(s)
         s = np.clip(s, 0.0, self.length)
         k = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, len(self._pieces) - 1)
@@ -268,13 +277,13 @@ class BlendedWaypointPath(TaskPath):
             out[mask] = self._pieces[j].eval(s[mask] - self._starts[j], order)
         return out[0] if scalar else out
 
-    def position(self, s):
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 0)
 
-    def tangent(self, s):
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 1)
 
-    def curvature(self, s):
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         return self._eval(s, 2)
 
     @property
@@ -314,7 +323,8 @@ class BlendedWaypointPath(TaskPath):
                 f"{_fmt(self.points[-1])}{radius}, {self.length:.4g} m")
 
 
-def _clothoid_pair(a, b, d_in, d_out, alpha: float, l: float) -> _ClothoidBlend:
+def _clothoid_pair(a: np.ndarray, b: np.ndarray, d_in: np.ndarray, d_out: np.ndarray, alpha: float,
+                   l: float) -> _ClothoidBlend:
     """The clothoid blend from a (on the incoming segment, l before the corner) to b (l after
     it) turning d_in (unit) into d_out (unit) by alpha, rad (module docstring)."""
     X1, Y1 = (float(x[0]) for x in _fresnel_xy(np.array([1.0]), alpha, 1.0))
@@ -331,7 +341,7 @@ def _clothoid_pair(a, b, d_in, d_out, alpha: float, l: float) -> _ClothoidBlend:
     return _ClothoidBlend(a, d_in, e2, b, -d_out, f2, alpha, Lc)
 
 
-def _check_rotation(R, what: str) -> np.ndarray:
+def _check_rotation(R: npt.ArrayLike, what: str) -> np.ndarray:
     R = np.asarray(R, dtype=float)
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
         raise PathGeometryError(f"{what} must be a finite 3x3 rotation matrix; got {R!r}")
@@ -345,8 +355,10 @@ def _exp3(rho: np.ndarray) -> np.ndarray:
     theta = float(np.linalg.norm(rho))
     K = np.array([[0.0, -rho[2], rho[1]], [rho[2], 0.0, -rho[0]], [-rho[1], rho[0], 0.0]])
     if theta < 1e-12:
-        return np.eye(3) + K
-    return np.eye(3) + math.sin(theta) / theta * K + (1 - math.cos(theta)) / theta**2 * K @ K
+        out: np.ndarray = np.eye(3) + K
+        return out
+    out5: np.ndarray = np.eye(3) + math.sin(theta) / theta * K + (1 - math.cos(theta)) / theta**2 * K @ K
+    return out5
 
 
 class PosePath(TaskPath):
@@ -364,7 +376,8 @@ class PosePath(TaskPath):
 
     has_orientation = True
 
-    def __init__(self, path: TaskPath, start_rotation, rotation: Sequence[float] | None = None):
+    def __init__(self, path: TaskPath, start_rotation: npt.ArrayLike,
+                 rotation: Sequence[float] | None = None) -> None:
         if path.has_orientation or path.dim != 3:
             raise PathGeometryError(
                 f"a pose path needs a 3-D position path; got one of {path.dim} coordinates"
@@ -404,10 +417,10 @@ class PosePath(TaskPath):
     def kinks(self) -> tuple[float, ...]:
         return self.path.kinks
 
-    def position(self, s):
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         return self.path.position(s)
 
-    def rotation(self, s) -> np.ndarray:
+    def rotation(self, s: npt.ArrayLike) -> np.ndarray:
         """R_d(s), (3, 3) or (N, 3, 3)."""
         s_arr, scalar = _shape(s)
         R = np.array([_exp3(self._omega * x) @ self.start_rotation for x in s_arr])
@@ -418,12 +431,12 @@ class PosePath(TaskPath):
         """R_d(length), (3, 3)."""
         return self.rotation(self.length)
 
-    def tangent(self, s):
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         v = np.atleast_2d(self.path.tangent(s))
         out = np.hstack((v, np.broadcast_to(self._omega, (v.shape[0], 3))))
         return out[0] if np.ndim(s) == 0 else out
 
-    def curvature(self, s):
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         w = np.atleast_2d(self.path.curvature(s))
         out = np.hstack((w, np.zeros((w.shape[0], 3))))
         return out[0] if np.ndim(s) == 0 else out

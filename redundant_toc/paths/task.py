@@ -12,11 +12,12 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import PathGeometryError
 
 
-def _as_vector(value, dim: int | None, what: str) -> np.ndarray:
+def _as_vector(value: npt.ArrayLike, dim: int | None, what: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim != 1 or (dim is not None and arr.shape[0] != dim) or not np.all(np.isfinite(arr)):
         want = f"{dim} finite numbers" if dim else "a list of finite numbers"
@@ -32,7 +33,7 @@ class TaskPath(ABC):
     #: True for a pose path (it has ``rotation(s)``; v and w then have six rows)
     has_orientation: bool = False
 
-    def __init__(self, start, length: float) -> None:
+    def __init__(self, start: npt.ArrayLike, length: float) -> None:
         self.start = _as_vector(start, None, "path start")
         if not np.isfinite(length) or length <= 0.0:
             raise PathGeometryError(f"path length must be positive and finite; got {length!r} m")
@@ -41,12 +42,12 @@ class TaskPath(ABC):
     @property
     def dim(self) -> int:
         """Number of task rows m (of v and w); the position's for a position path."""
-        return self.start.shape[0]
+        return int(self.start.shape[0])
 
     @property
     def position_dim(self) -> int:
         """Number of position coordinates (of r)."""
-        return self.start.shape[0]
+        return int(self.start.shape[0])
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -64,7 +65,7 @@ class TaskPath(ABC):
         """r(length), (m,) in m."""
         return self.position(self.length)
 
-    def __call__(self, s, order: int = 0) -> np.ndarray:
+    def __call__(self, s: npt.ArrayLike, order: int = 0) -> np.ndarray:
         """r (order 0, m), v (order 1) or w (order 2, 1/m) at s."""
         if order == 0:
             return self.position(s)
@@ -75,15 +76,15 @@ class TaskPath(ABC):
         raise ValueError(f"order must be 0, 1 or 2; got {order}")
 
     @abstractmethod
-    def position(self, s) -> np.ndarray:
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         """r(s) in m."""
 
     @abstractmethod
-    def tangent(self, s) -> np.ndarray:
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         """v(s) = dr/ds, unit length."""
 
     @abstractmethod
-    def curvature(self, s) -> np.ndarray:
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         """w(s) = dv/ds in 1/m."""
 
     @abstractmethod
@@ -91,9 +92,9 @@ class TaskPath(ABC):
         """One-line human description with units."""
 
 
-def _shape(s) -> tuple[np.ndarray, bool]:
-    s = np.asarray(s, dtype=float)
-    return np.atleast_1d(s), s.ndim == 0
+def _shape(s: npt.ArrayLike) -> tuple[np.ndarray, bool]:
+    arr = np.asarray(s, dtype=float)
+    return np.atleast_1d(arr), arr.ndim == 0
 
 
 class LinePath(TaskPath):
@@ -105,7 +106,7 @@ class LinePath(TaskPath):
 
     kind = "line"
 
-    def __init__(self, start, direction, length: float) -> None:
+    def __init__(self, start: npt.ArrayLike, direction: npt.ArrayLike, length: float) -> None:
         super().__init__(start, length)
         d = _as_vector(direction, self.dim, "line direction")
         norm = float(np.linalg.norm(d))
@@ -116,17 +117,19 @@ class LinePath(TaskPath):
             )
         self.direction = d / norm
 
-    def position(self, s):
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         r = self.start + s[:, None] * self.direction
-        return r[0] if scalar else r
+        out: np.ndarray = r[0] if scalar else r
+        return out
 
-    def tangent(self, s):
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         v = np.broadcast_to(self.direction, (s.shape[0], self.dim)).copy()
-        return v[0] if scalar else v
+        out: np.ndarray = v[0] if scalar else v
+        return out
 
-    def curvature(self, s):
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         w = np.zeros((s.shape[0], self.dim))
         return w[0] if scalar else w
@@ -152,7 +155,8 @@ class ArcPath(TaskPath):
 
     kind = "arc"
 
-    def __init__(self, start, center, angle: float, axis=None) -> None:
+    def __init__(self, start: npt.ArrayLike, center: npt.ArrayLike, angle: float,
+                 axis: npt.ArrayLike | None = None) -> None:
         start = _as_vector(start, None, "arc start")
         if start.shape[0] not in (2, 3):
             raise PathGeometryError(
@@ -162,7 +166,7 @@ class ArcPath(TaskPath):
         center = _as_vector(center, start.shape[0], "arc center")
         if not np.isfinite(angle) or angle == 0.0:
             raise PathGeometryError(f"arc angle must be non-zero and finite; got {angle!r} rad")
-        self.axis = None
+        self.axis: np.ndarray | None = None
         if start.shape[0] == 2:
             if axis is not None:
                 raise PathGeometryError("a planar arc turns about the plane's normal; give no axis")
@@ -191,37 +195,44 @@ class ArcPath(TaskPath):
             self._u = (start - center) / radius
             self._v = np.cross(self.axis, self._u)
 
-    def _phi(self, s):
+    def _phi(self, s: np.ndarray) -> np.ndarray:
         if self.axis is not None:
-            return self._sign * s / self.radius
-        return self._phi0 + self._sign * s / self.radius
+            out: np.ndarray = self._sign * s / self.radius
+            return out
+        out1: np.ndarray = self._phi0 + self._sign * s / self.radius
+        return out1
 
-    def _circle(self, phi):
+    def _circle(self, phi: np.ndarray) -> np.ndarray:
         """(cos phi, sin phi) in the arc's plane, (N, dim)."""
         if self.axis is None:
             return np.column_stack((np.cos(phi), np.sin(phi)))
-        return np.cos(phi)[:, None] * self._u + np.sin(phi)[:, None] * self._v
+        out: np.ndarray = np.cos(phi)[:, None] * self._u + np.sin(phi)[:, None] * self._v
+        return out
 
-    def _circle_normal(self, phi):
+    def _circle_normal(self, phi: np.ndarray) -> np.ndarray:
         """(-sin phi, cos phi) in the arc's plane: d/dphi of :meth:`_circle`."""
         if self.axis is None:
             return np.column_stack((-np.sin(phi), np.cos(phi)))
-        return -np.sin(phi)[:, None] * self._u + np.cos(phi)[:, None] * self._v
+        out: np.ndarray = -np.sin(phi)[:, None] * self._u + np.cos(phi)[:, None] * self._v
+        return out
 
-    def position(self, s):
+    def position(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         r = self.center + self.radius * self._circle(self._phi(s))
-        return r[0] if scalar else r
+        out: np.ndarray = r[0] if scalar else r
+        return out
 
-    def tangent(self, s):
+    def tangent(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         v = self._sign * self._circle_normal(self._phi(s))
-        return v[0] if scalar else v
+        out: np.ndarray = v[0] if scalar else v
+        return out
 
-    def curvature(self, s):
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         s, scalar = _shape(s)
         w = -self._circle(self._phi(s)) / self.radius
-        return w[0] if scalar else w
+        out: np.ndarray = w[0] if scalar else w
+        return out
 
     def describe(self) -> str:
         if self.axis is None:
