@@ -23,7 +23,7 @@ Units: s in m, sd in m/s, sdd in m/s^2, t in s.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -92,10 +92,12 @@ class _Profile:
     def crossing_event(self) -> ProfileEvent:
         reach, sd_reach = self.reach, self.sd_at(self.reach)
 
-        def event(tau, y):
+        def event(tau: float, y: np.ndarray) -> float:
             if y[0] > reach:  # beyond the profile: keep the function negative and continuous
-                return min(y[1] - sd_reach, 0.0) - (y[0] - reach)
-            return y[1] - self.sd_at(max(y[0], 0.0))
+                out: float = min(y[1] - sd_reach, 0.0) - (y[0] - reach)
+                return out
+            out1: float = y[1] - self.sd_at(max(y[0], 0.0))
+            return out1
 
         ev = cast(ProfileEvent, event)
         ev.terminal, ev.direction, ev.code = True, 1, EV_PROFILE
@@ -106,8 +108,9 @@ def reach_end_event(plane: PhasePlane) -> Event:
     """The curve reaches the path's end s_f (terminal)."""
     s_f = plane.length
 
-    def event(tau, y):
-        return y[0] - s_f
+    def event(tau: float, y: np.ndarray) -> float:
+        out: float = y[0] - s_f
+        return out
 
     ev = cast(Event, event)
     ev.terminal, ev.direction, ev.code = True, 1, EV_END
@@ -116,7 +119,7 @@ def reach_end_event(plane: PhasePlane) -> Event:
 
 def stall_event() -> Event:
     """The curve's speed falls back to zero (terminal)."""
-    def event(tau, y):
+    def event(tau: float, y: np.ndarray) -> float:
         return y[1] if tau > 0.0 else 1.0
 
     ev = cast(Event, event)
@@ -128,7 +131,7 @@ def mvc_event(plane: PhasePlane, s_start: float) -> Event:
     """The curve leaves the feasible set (reaches the MVC), ignoring its first 1e-9 of the path."""
     skip = 1e-9 * plane.length
 
-    def event(tau, y):
+    def event(tau: float, y: np.ndarray) -> float:
         if abs(y[0] - s_start) < skip:
             return 1.0
         return plane.margin_at(y[0], max(y[1], 0.0))
@@ -206,7 +209,7 @@ def check_moving_end(plane: PhasePlane, s: float, what: str, sd: float) -> None:
     )
 
 
-def boundary_speed(sd, what: str) -> float:
+def boundary_speed(sd: Any, what: str) -> float:
     """``sd`` as a path speed (m/s) at the path ``what`` ("start", "end").
 
     Raises:
@@ -222,7 +225,8 @@ def boundary_speed(sd, what: str) -> float:
     return value
 
 
-def _accelerate(plane, s0: float, sd0: float, options):
+def _accelerate(plane: PhasePlane, s0: float, sd0: float, options: BobrowOptions
+                ) -> tuple[Curve, str]:
     """Acceleration curve from (s0, sd0) to s_f, the MVC, the VLC or a stall.
 
     Returns:
@@ -247,7 +251,7 @@ def _accelerate(plane, s0: float, sd0: float, options):
     return run.curve, "mvc"
 
 
-def _slide(plane, s0: float, options):
+def _slide(plane: PhasePlane, s0: float, options: BobrowOptions) -> tuple[Curve | None, str]:
     """Slide along the VLC from s0 while the limits allow it.
 
     Returns:
@@ -267,39 +271,40 @@ def _slide(plane, s0: float, options):
     if p0 - g0 > 0.0:
         return None, "leave"
 
-    def reach_end(tau, y):
-        return y[0] - s_f
+    def reach_end(tau: float, y: np.ndarray) -> float:
+        out: float = y[0] - s_f
+        return out
 
-    ev = cast(Event, reach_end)
-    ev.terminal, ev.direction, ev.code = True, 1, EV_END
+    reach_end_ev = cast(Event, reach_end)
+    reach_end_ev.terminal, reach_end_ev.direction, reach_end_ev.code = True, 1, EV_END
 
-    def leave(tau, y):  # > 0: the VLC climbs faster than full acceleration allows
+    def leave(tau: float, y: np.ndarray) -> float:  # > 0: the VLC climbs faster than full acceleration allows
         if y[0] - s0 < skip:
             return -1.0
         v, p = plane.vlc_at(y[0])
         return p - plane.limits_at(y[0], v * (1.0 - 1e-9))[1]
 
-    ev = cast(Event, leave)
-    ev.terminal, ev.direction, ev.code = True, 1, EV_LEAVE
+    leave_ev = cast(Event, leave)
+    leave_ev.terminal, leave_ev.direction, leave_ev.code = True, 1, EV_LEAVE
 
-    def stuck(tau, y):  # > 0: the VLC falls faster than full deceleration allows
+    def stuck(tau: float, y: np.ndarray) -> float:  # > 0: the VLC falls faster than full deceleration allows
         if y[0] - s0 < skip:
             return -1.0
         v, p = plane.vlc_at(y[0])
         return plane.limits_at(y[0], v * (1.0 - 1e-9))[0] - p
 
-    ev = cast(Event, stuck)
-    ev.terminal, ev.direction, ev.code = True, 1, EV_STUCK
+    stuck_ev = cast(Event, stuck)
+    stuck_ev.terminal, stuck_ev.direction, stuck_ev.code = True, 1, EV_STUCK
 
-    def under_mvc(tau, y):  # < 0: the torque MVC is below the VLC
+    def under_mvc(tau: float, y: np.ndarray) -> float:  # < 0: the torque MVC is below the VLC
         if y[0] - s0 < skip:
             return 1.0
         v, _ = plane.vlc_at(y[0])
         return plane.margin_at(y[0], v)
 
-    ev = cast(Event, under_mvc)
-    ev.terminal, ev.direction, ev.code = True, -1, EV_UNDER
-    run = integrate_slide(plane, s0, (reach_end, leave, stuck, under_mvc), options)
+    under_mvc_ev = cast(Event, under_mvc)
+    under_mvc_ev.terminal, under_mvc_ev.direction, under_mvc_ev.code = True, -1, EV_UNDER
+    run = integrate_slide(plane, s0, (reach_end_ev, leave_ev, stuck_ev, under_mvc_ev), options)
     if not run.finished:
         raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m did not "
                           f"finish: {run.message}")
@@ -310,8 +315,9 @@ def _slide(plane, s0: float, options):
     return run.curve, "stuck"
 
 
-def _advance(plane, s0: float, sd0: float, kind, profile: _Profile, tried, label: str,
-             options, slide_first: bool = False) -> bool:
+def _advance(plane: PhasePlane, s0: float, sd0: float, kind: SwitchKind | None, profile: _Profile,
+             tried: list[tuple[str, Curve]], label: str, options: BobrowOptions,
+             slide_first: bool = False) -> bool:
     """Extend ``profile`` from (s0, sd0) by full acceleration and slides along the VLC.
 
     Returns:
@@ -348,10 +354,11 @@ def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None) 
     with ``ahead_of``, everything at or behind that s (a profile there is crossed first)."""
     skip = 1e-9 * plane.length
 
-    def event(tau, y):
+    def event(tau: float, y: np.ndarray) -> float:
         if abs(y[0] - s_start) < skip or (ahead_of is not None and y[0] <= ahead_of):
             return 1.0
-        return plane.vlc_at(y[0])[0] - y[1]
+        out: float = plane.vlc_at(y[0])[0] - y[1]
+        return out
 
     ev = cast(VlcEvent, event)
     ev.terminal, ev.direction, ev.code = True, -1, EV_VLC
@@ -359,7 +366,8 @@ def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None) 
     return ev
 
 
-def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
+def _decelerate(plane: PhasePlane, s0: float, sd0: float, profile: _Profile, options: BobrowOptions
+                ) -> tuple[Curve, float | None]:
     """Deceleration curve integrated backward from (s0, sd0) until it crosses ``profile``.
 
     Returns:
@@ -367,12 +375,13 @@ def _decelerate(plane, s0: float, sd0: float, profile: _Profile, options):
         when it reached s = 0 below a moving start's speed.
     """
 
-    def reach_start(tau, y):
-        return y[0]
+    def reach_start(tau: float, y: np.ndarray) -> float:
+        out: float = y[0]
+        return out
 
-    ev = cast(Event, reach_start)
-    ev.terminal, ev.direction, ev.code = True, -1, EV_START
-    events = [reach_start, mvc_event(plane, s0), profile.crossing_event()]
+    reach_start_ev = cast(Event, reach_start)
+    reach_start_ev.terminal, reach_start_ev.direction, reach_start_ev.code = True, -1, EV_START
+    events: list[Event] = [reach_start_ev, mvc_event(plane, s0), profile.crossing_event()]
     if plane.has_velocity_limits:
         events.append(vlc_event(plane, s0, ahead_of=profile.reach))
     run = integrate_curve(plane, [s0, sd0], -1, "min", events, options)
@@ -416,7 +425,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
     sd_start, sd_end = boundary_speed(sd_start, "start"), boundary_speed(sd_end, "end")
     _check_rest_ends(plane, sd_start, sd_end)
     s_f = plane.length
-    tried: list[tuple[str, object]] = []
+    tried: list[tuple[str, Curve]] = []
     profile = _Profile()
     on_vlc = sd_start > 0.0 and sd_start >= plane.vlc_at(0.0)[0] * (1.0 - 1e-9)
     label = "acceleration from rest" if sd_start == 0.0 else (
@@ -508,7 +517,8 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
     return replace(_assemble(plane, profile, tried), sd_start=sd_start, sd_end=sd_end)
 
 
-def _cannot_slow(plane: PhasePlane, sd_start: float, sd_end: float, braking) -> BoundarySpeedError:
+def _cannot_slow(plane: PhasePlane, sd_start: float, sd_end: float, braking: Curve
+                 ) -> BoundarySpeedError:
     """The error for a start speed the arm cannot brake from to ``sd_end`` within the path."""
     sd_max = float(braking.sd_at(0.0)[0])
     target = "rest" if sd_end == 0.0 else f"{sd_end:.6g} m/s"
@@ -521,7 +531,8 @@ def _cannot_slow(plane: PhasePlane, sd_start: float, sd_end: float, braking) -> 
     )
 
 
-def _assemble(plane: PhasePlane, profile: _Profile, tried) -> PhasePlaneSolution:
+def _assemble(plane: PhasePlane, profile: _Profile, tried: list[tuple[str, Curve]]
+              ) -> PhasePlaneSolution:
     segments, switches = [], []
     t = 0.0
     for piece in profile.pieces:

@@ -71,9 +71,12 @@ Units: s, sigma in m, sd in m/s, sdd and acc in m/s^2, tau in s.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from .events import Event
 from .phase_plane import PhasePlane
 from .result import BobrowOptions, CurveRun
 
@@ -124,7 +127,8 @@ def _horner(c: np.ndarray, theta: np.ndarray) -> np.ndarray:
     out = c[..., 5] + 0.0 * theta
     for k in range(4, -1, -1):
         out = out * theta + c[..., k]
-    return out
+    ret: np.ndarray = out
+    return ret
 
 
 class BulirschStoerCurve:
@@ -176,13 +180,13 @@ class BulirschStoerCurve:
         self.tau_end = float(self._eval_sigma(np.array([self.sigma_end]))[1][0])
 
     # ------------------------------------------------------------------ evaluation in sigma
-    def _bounds(self):
+    def _bounds(self) -> tuple[float, float]:
         """sigma where the Hermite steps begin and end."""
         lo = self._start[0] if self._start else 0.0
         hi = self._stop[0] if self._stop else self.sigma_end
         return lo, hi
 
-    def _masks(self, x: np.ndarray, lo: float, hi: float):
+    def _masks(self, x: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of x (sigma or tau values) fall in the start piece, the stop piece, the steps."""
         m_start = x < lo if self._start else np.zeros(x.shape, bool)
         m_stop = x > hi if self._stop else np.zeros(x.shape, bool)
@@ -195,7 +199,7 @@ class BulirschStoerCurve:
             m_steps = np.zeros(x.shape, bool)
         return m_start, m_stop, m_steps
 
-    def _eval_sigma(self, sigma: np.ndarray):
+    def _eval_sigma(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """sd (K,), tau (K,) at sigma (K,) within [0, sigma_end]."""
         sigma = np.clip(sigma, 0.0, self.sigma_end)
         sd = np.full_like(sigma, self.sd0)  # a curve that never moved stays at its start
@@ -215,7 +219,7 @@ class BulirschStoerCurve:
             tau[m_steps] = _step_tau(cx[i], ds[i], tau_a[i], corr[i], theta)
         return sd, tau
 
-    def _start_at_sigma(self, q):
+    def _start_at_sigma(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert self._start is not None  # called on the start piece only
         sigma1, a0, k, T = self._start
         tau = np.sqrt(2.0 * q / a0)
@@ -240,7 +244,7 @@ class BulirschStoerCurve:
             sd, tau = self._start_at_sigma(q)
         return float(sd[0]), float(tau[0])
 
-    def _stop_at_sigma(self, q):
+    def _stop_at_sigma(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert self._stop is not None  # called on the stop piece only
         sigma_a, sd_a, tau_a, dec = self._stop
         d = q - sigma_a
@@ -257,19 +261,20 @@ class BulirschStoerCurve:
         s1 = self.s0 + self.sign * self.sigma_end
         return (min(self.s0, s1), max(self.s0, s1))
 
-    def _sigma(self, s) -> np.ndarray:
+    def _sigma(self, s: npt.ArrayLike) -> np.ndarray:
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return self.sign * (s - self.s0)
+        out: np.ndarray = self.sign * (s - self.s0)
+        return out
 
-    def sd_at(self, s) -> np.ndarray:
+    def sd_at(self, s: npt.ArrayLike) -> np.ndarray:
         """Speed sd (K,) of the curve at path positions s (K,) (clipped to the curve's range)."""
         return self._eval_sigma(self._sigma(s))[0]
 
-    def tau_at(self, s) -> np.ndarray:
+    def tau_at(self, s: npt.ArrayLike) -> np.ndarray:
         """Curve time tau (K,) at which it passes s (K,)."""
         return self._eval_sigma(self._sigma(s))[1]
 
-    def state(self, tau) -> np.ndarray:
+    def state(self, tau: npt.ArrayLike) -> np.ndarray:
         """(2, K) array of s, sd at curve times tau (K,) (clipped to [0, tau_end])."""
         tau = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, self.tau_end)
         sigma = np.zeros_like(tau)
@@ -327,22 +332,27 @@ def _horner_d(c: np.ndarray, theta: np.ndarray) -> np.ndarray:
     out = 5.0 * c[:, 5]
     for k in range(4, 0, -1):
         out = out * theta + k * c[:, k]
-    return out
+    ret: np.ndarray = out
+    return ret
 
 
 def _time_quadrature(cx: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """int_0^theta dtheta' / sqrt(x(theta')) for the x polynomials cx (K, 6), theta (K,)."""
     u = theta[:, None] * _GL_U[None, :]
     x = _horner(cx, u)
-    return theta * (_GL_W[None, :] / np.sqrt(np.maximum(x, 1e-300))).sum(axis=1)
+    out: np.ndarray = theta * (_GL_W[None, :] / np.sqrt(np.maximum(x, 1e-300))).sum(axis=1)
+    return out
 
 
-def _step_tau(cx, ds, tau_a, corr, theta) -> np.ndarray:
+def _step_tau(cx: np.ndarray, ds: np.ndarray | float, tau_a: np.ndarray | float,
+              corr: np.ndarray | float, theta: np.ndarray) -> np.ndarray:
     """tau within steps: tau_a + ds * int_0^theta 1/sd + corr * theta, at theta (K,)."""
-    return tau_a + ds * _time_quadrature(cx, theta) + corr * theta
+    out: np.ndarray = tau_a + ds * _time_quadrature(cx, theta) + corr * theta
+    return out
 
 
-def _illinois(fun, a: float, b: float, fa: float, fb: float, xtol: float) -> float:
+def _illinois(fun: Callable[[float], float], a: float, b: float, fa: float, fb: float,
+              xtol: float) -> float:
     """Root of fun in [a, b] with fa, fb of opposite signs (or zero): bracketing secant."""
     if fa == 0.0:
         return a
@@ -388,14 +398,15 @@ class _RowEnds:
     def binding(self, s: np.ndarray, sd: np.ndarray) -> np.ndarray:
         """(K,) index of the row that gives g (or f) at s, sd."""
         ends = self.ends(s, sd)
-        return ends.argmin(axis=1) if self.upper else ends.argmax(axis=1)
+        out: np.ndarray = ends.argmin(axis=1) if self.upper else ends.argmax(axis=1)
+        return out
 
 
 class _Integration:
     """One curve being integrated: right-hand side, events and the curve built so far."""
 
-    def __init__(self, plane: PhasePlane, y0, sign: int, accel: str, events,
-                 options: BobrowOptions) -> None:
+    def __init__(self, plane: PhasePlane, y0: Sequence[float], sign: int, accel: str,
+                 events: Sequence[Event], options: BobrowOptions) -> None:
         self.plane = plane
         self.sign = sign
         self.accel = accel
@@ -416,7 +427,7 @@ class _Integration:
             return sign * limits_at(s, sd)[pick]
 
         self.acc_at = acc_at
-        self.hits: list = [None] * len(self.events)
+        self.hits: list[tuple[float, tuple[float, float]] | None] = [None] * len(self.events)
         self.g_old = [float(ev(0.0, np.array([self.s0, self.sd0]))) for ev in self.events]
 
     def acc(self, sigma: float, sd: float) -> float:
@@ -428,7 +439,8 @@ class _Integration:
         sd, tau = self.curve.eval_newest(sigma)
         return float(self.events[k](tau, np.array([self.s0 + self.sign * sigma, sd])))
 
-    def check_events(self, sigma_a: float, sigma_b: float, y_b) -> float | None:
+    def check_events(self, sigma_a: float, sigma_b: float, y_b: tuple[float, float, float]
+                     ) -> float | None:
         """Events over [sigma_a, sigma_b]; sigma of the first terminal one that fired, or None.
 
         ``y_b`` = (tau, s, sd) at sigma_b, so that the step end is evaluated on the step's own
@@ -448,7 +460,10 @@ class _Integration:
                     or ((up or down) and direction == 0)):
                 continue
             xtol = 4.0 * np.finfo(float).eps * max(abs(sigma_b), self.length)
-            root = _illinois(lambda x, k=k: self._event_value(k, x), sigma_a, sigma_b, g0, g1, xtol)
+            def value(x: float, k: int = k) -> float:  # (a def: mypy types no lambda with defaults)
+                return self._event_value(k, x)
+
+            root = _illinois(value, sigma_a, sigma_b, g0, g1, xtol)
             found.append((root, k))
         self.g_old = g_new
         found.sort()
@@ -461,7 +476,7 @@ class _Integration:
         return None
 
     # ------------------------------------------------------------------ rest start and stop
-    def start_from_rest(self):
+    def start_from_rest(self) -> tuple[float, float, float, float] | None:
         """Local expansion over the first START_FRACTION of the path; state after it, or None."""
         a0 = self.acc(0.0, 0.0)
         if not a0 > 0.0:
@@ -494,7 +509,7 @@ class _Integration:
 
     # ------------------------------------------------------------------ one extrapolated step
     def step(self, sigma_a: float, sd_a: float, tau_a: float, acc_a: float, H: float,
-             k_target: int, H_max: float):
+             k_target: int, H_max: float) -> tuple[np.ndarray | None, int, int, float]:
         """Try a step of length H > 0 (sigma units); the next step is chosen no longer than H_max.
 
         Returns:
@@ -502,8 +517,8 @@ class _Integration:
             else None; n the substeps of the last level.
         """
         s_a = self.s0 + self.sign * sigma_a
-        x_tab: list = []
-        table = None
+        x_tab: list[float] = []
+        table: np.ndarray | None = None
         k_last = min(k_target + 1, len(NSEQ) - 1)
         H_k = np.full(len(NSEQ), np.nan)
         yp_a = acc_a / sd_a
@@ -568,7 +583,8 @@ class _Integration:
         lo, hi = sigma_a + theta[j - 1] * dsigma, sigma_a + theta[j] * dsigma
         p_lo, p_hi = psi(lo), psi(hi)
         if p_lo * p_hi > 0.0:
-            return 0.5 * (lo + hi)
+            out: float = 0.5 * (lo + hi)
+            return out
         return _illinois(psi, lo, hi, p_lo, p_hi, 4.0 * np.finfo(float).eps * self.length)
 
     def _dense_error(self, sigma_a: float, dsigma: float, cx: np.ndarray) -> float:
@@ -672,13 +688,16 @@ class _Integration:
         return CurveRun(self.curve, tuple(self.hits), False, why + where)
 
 
-def _hermite_x(x_nodes, dx_nodes, dsigma: float) -> np.ndarray:
+def _hermite_x(x_nodes: Sequence[float] | np.ndarray, dx_nodes: npt.ArrayLike, dsigma: float
+               ) -> np.ndarray:
     """Quintic coefficients (6,) in theta of x = sd^2 from its values and dx/dsigma at 0, 1/2, 1."""
     dx = np.asarray(dx_nodes) * dsigma
-    return _HERMITE @ np.array([x_nodes[0], dx[0], x_nodes[1], dx[1], x_nodes[2], dx[2]])
+    out: np.ndarray = _HERMITE @ np.array([x_nodes[0], dx[0], x_nodes[1], dx[1], x_nodes[2], dx[2]])
+    return out
 
 
-def _rzextr(i: int, xest: float, yest: np.ndarray, x_tab: list, d):
+def _rzextr(i: int, xest: float, yest: np.ndarray, x_tab: list[float], d: np.ndarray | None
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rational-function extrapolation to x = 0 of the i-th estimate (Numerical Recipes' rzextr).
 
     Args:
@@ -697,6 +716,7 @@ def _rzextr(i: int, xest: float, yest: np.ndarray, x_tab: list, d):
         d = np.zeros((nv, len(NSEQ)))
         d[:, 0] = yest
         return d, yest.copy(), yest.copy()
+    assert d is not None  # the table of the earlier levels (i > 0)
     v = d[:, 0].copy()
     c = yest.copy()
     d[:, 0] = yest
@@ -717,8 +737,8 @@ def _rzextr(i: int, xest: float, yest: np.ndarray, x_tab: list, d):
     return d, yy, ddy
 
 
-def integrate_curve_bs(plane: PhasePlane, y0, sign: int, accel: str, events,
-                       options: BobrowOptions) -> CurveRun:
+def integrate_curve_bs(plane: PhasePlane, y0: Sequence[float], sign: int, accel: str,
+                       events: Sequence[Event], options: BobrowOptions) -> CurveRun:
     r"""Integrate sdd = g (``accel="max"``) or f (``"min"``) from y0 = (s0, sd0) by Bulirsch-Stoer.
 
     The contract of :func:`.bobrow.integrate_curve`: ``sign = +1`` forward in time (s increasing),

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 
 class ChainedProfile:
@@ -28,7 +30,7 @@ class ChainedProfile:
         switches: every piece's switches, in time order, s and t on the whole motion.
     """
 
-    def __init__(self, profiles: Sequence, offsets: Sequence[float]) -> None:
+    def __init__(self, profiles: Sequence[Any], offsets: Sequence[float]) -> None:
         self.profiles = tuple(profiles)
         self.offsets = np.asarray(offsets, dtype=float)
         durations = [float(p.duration_s) for p in self.profiles]
@@ -42,7 +44,7 @@ class ChainedProfile:
         if all(hasattr(p, "sample3") for p in self.profiles):
             self.sample3 = self._sample3
 
-    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s (on the whole path), sd, sdd at t (K,), clipped to [0, t_f]."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.profiles) - 1)
@@ -53,7 +55,7 @@ class ChainedProfile:
             s[mask], sd[mask], sdd[mask] = si + self.offsets[i], sdi, sddi
         return s, sd, sdd
 
-    def _sample3(self, t):
+    def _sample3(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s, sd, sdd and sddd at t (K,) (every piece third order)."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         k = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.profiles) - 1)

@@ -10,13 +10,18 @@ Units: s in m, sd in m/s, sdd in m/s^2, tau in s.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import SolverError
 from ..integration import BudgetExceeded, integrate_budgeted
 from .bulirsch_stoer import integrate_curve_bs
+from .events import Event
 from .phase_plane import PhasePlane
-from .result import BobrowOptions, CurveRun
+from .result import BobrowOptions, Curve, CurveRun
 
 #: (ts, ys, Fs, hs) of a compiled curve
 _Raw = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -32,7 +37,7 @@ class PhaseCurve:
     sdd = f, starting from the path end (tau = t_f - t). s is monotonic in tau.
     """
 
-    def __init__(self, sol, sign: int, accel: str, raw: _Raw | None = None) -> None:
+    def __init__(self, sol: Any, sign: int, accel: str, raw: _Raw | None = None) -> None:
         self.sol = sol.sol
         self.sign = sign
         self.accel = accel
@@ -40,9 +45,9 @@ class PhaseCurve:
         #: (ts, ys, Fs, hs) of a compiled curve (its lookups then run compiled), else None
         self.raw = raw
         self._t = np.asarray(sol.t, dtype=float)
-        self._tables = None
+        self._tables: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def _table(self):
+    def _table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s and sd at the step times and 4 points inside each step (built on first use)."""
         if self._tables is None:
             t = self._t
@@ -71,11 +76,12 @@ class PhaseCurve:
             return float(min(s[0], s[-1])), float(max(s[0], s[-1]))
         return float(self._s_tab.min()), float(self._s_tab.max())
 
-    def state(self, tau) -> np.ndarray:
+    def state(self, tau: npt.ArrayLike) -> np.ndarray:
         """(2, K) array of s, sd at tau (K,)."""
-        return self.sol(np.clip(tau, 0.0, self.tau_end))
+        out: np.ndarray = self.sol(np.clip(tau, 0.0, self.tau_end))
+        return out
 
-    def tau_at(self, s) -> np.ndarray:
+    def tau_at(self, s: npt.ArrayLike) -> np.ndarray:
         """Curve time at which it passes s (K,) (s within the curve's range)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if self.raw is not None:
@@ -96,15 +102,17 @@ class PhaseCurve:
             tau = np.clip(tau - step, lo, hi)
             if np.all(np.abs(step) < 1e-15 * (1.0 + np.abs(tau))):
                 break
-        return tau
+        out: np.ndarray = tau
+        return out
 
-    def sd_at(self, s) -> np.ndarray:
+    def sd_at(self, s: npt.ArrayLike) -> np.ndarray:
         """Speed sd (K,) of the curve at path positions s (K,)."""
         if self.raw is not None:
             from .compiled import curve_lookup
 
             return curve_lookup(*self.raw, np.atleast_1d(np.asarray(s, dtype=float)))[1]
-        return self.sol(self.tau_at(s))[1]
+        out: np.ndarray = self.sol(self.tau_at(s))[1]
+        return out
 
     def points(self) -> np.ndarray:
         """(K, 2) samples (s, sd) along the curve, for plots."""
@@ -122,23 +130,26 @@ class BridgeCurve:
         self.sdd = (sd1 * sd1 - sd0 * sd0) / (2.0 * (s1 - s0))
         self.tau_end = 2.0 * (s1 - s0) / (sd0 + sd1)
 
-    def state(self, tau) -> np.ndarray:
+    def state(self, tau: npt.ArrayLike) -> np.ndarray:
         tau = np.clip(np.asarray(tau, dtype=float), 0.0, self.tau_end)
         return np.vstack((self.s0 + self.sd0 * tau + 0.5 * self.sdd * tau * tau,
                           self.sd0 + self.sdd * tau))
 
-    def sd_at(self, s) -> np.ndarray:
+    def sd_at(self, s: npt.ArrayLike) -> np.ndarray:
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return np.sqrt(np.maximum(self.sd0**2 + 2.0 * self.sdd * (s - self.s0), 0.0))
+        out: np.ndarray = np.sqrt(np.maximum(self.sd0**2 + 2.0 * self.sdd * (s - self.s0), 0.0))
+        return out
 
-    def tau_at(self, s) -> np.ndarray:
-        return 2.0 * (np.atleast_1d(s) - self.s0) / (self.sd0 + self.sd_at(s))
+    def tau_at(self, s: npt.ArrayLike) -> np.ndarray:
+        out: np.ndarray = 2.0 * (np.atleast_1d(s) - self.s0) / (self.sd0 + self.sd_at(s))
+        return out
 
     def points(self) -> np.ndarray:
         return np.array([[self.s0, self.sd0], [self.s1, self.sd1]])
 
 
-def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, options: BobrowOptions) -> CurveRun:
+def integrate_curve(plane: PhasePlane, y0: Sequence[float], sign: int, accel: str,
+                    events: Sequence[Event], options: BobrowOptions) -> CurveRun:
     r"""Integrate sdd = g (``accel="max"``) or f (``"min"``) from y0 = (s0, sd0).
 
     ``sign = +1`` integrates forward in time, ``-1`` backward (s decreasing). Each event is a
@@ -156,7 +167,7 @@ def integrate_curve(plane: PhasePlane, y0, sign: int, accel: str, events, option
     if options.integrator not in ("dop853", "compiled"):
         raise ValueError(f"unknown integrator {options.integrator!r}")
 
-    def rhs(tau, y):
+    def rhs(tau: float, y: np.ndarray) -> tuple[float, float]:
         f, g, _ = plane.limits_at(y[0], max(y[1], 0.0))
         return (sign * y[1], sign * (g if accel == "max" else f))
 
@@ -190,22 +201,23 @@ class SlideCurve(PhaseCurve):
     the dense output's shape; the speed reported is sd_v(s) itself).
     """
 
-    def __init__(self, sol, plane: PhasePlane, raw=None) -> None:
+    def __init__(self, sol: Any, plane: PhasePlane, raw: _Raw | None = None) -> None:
         self.plane = plane
         super().__init__(sol, +1, "slide", raw)
 
-    def state(self, tau) -> np.ndarray:
+    def state(self, tau: npt.ArrayLike) -> np.ndarray:
         y = self.sol(np.clip(tau, 0.0, self.tau_end))
         return np.vstack((y[0], self.plane.vlc(np.atleast_1d(y[0]))))
 
-    def sd_at(self, s) -> np.ndarray:
+    def sd_at(self, s: npt.ArrayLike) -> np.ndarray:
         return self.plane.vlc(np.atleast_1d(np.asarray(s, dtype=float)))
 
     def points(self) -> np.ndarray:
         return np.column_stack((self._s_tab, self.plane.vlc(self._s_tab)))
 
 
-def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions) -> CurveRun:
+def integrate_slide(plane: PhasePlane, s0: float, events: Sequence[Event], options: BobrowOptions
+                    ) -> CurveRun:
     """Slide along the velocity-limit curve from s0 until one of ``events`` stops it.
 
     Each event is ``event(tau, y)`` as in :func:`integrate_curve`, with y = (s, sd).
@@ -217,7 +229,7 @@ def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions
                              f"sliding along the velocity limits from s = {s0:.4f} m",
                              lambda sol, raw: SlideCurve(sol, plane, raw))
 
-    def rhs(tau, y):
+    def rhs(tau: float, y: np.ndarray) -> tuple[float, float]:
         v, p = plane.vlc_at(y[0])
         return (v, p)
 
@@ -246,7 +258,7 @@ def integrate_slide(plane: PhasePlane, s0: float, events, options: BobrowOptions
 MODE_MAX, MODE_MIN, MODE_SLIDE = 0, 1, 2  # as in .compiled
 
 
-def compiled_applies(plane: PhasePlane, events) -> bool:
+def compiled_applies(plane: PhasePlane, events: Sequence[Event]) -> bool:
     """True when the compiled integrator can run these events on this plane: affine rows (no
     Python bounds function), every event one of the coded ones, and a profile (for a crossing)
     made of compiled curves, slides and bridges only."""
@@ -270,10 +282,10 @@ class DenseSolution:
             coefficients of each step on its full length hs (K,).
     """
 
-    def __init__(self, ts, ys, Fs, hs) -> None:
+    def __init__(self, ts: np.ndarray, ys: np.ndarray, Fs: np.ndarray, hs: np.ndarray) -> None:
         self.ts, self.ys, self.Fs, self.hs = ts, ys, Fs, hs
 
-    def __call__(self, t):
+    def __call__(self, t: npt.ArrayLike) -> np.ndarray:
         scalar = np.ndim(t) == 0
         t = np.atleast_1d(np.asarray(t, dtype=float))
         k = np.clip(np.searchsorted(self.ts, t, side="left") - 1, 0, self.hs.shape[0] - 1)
@@ -284,7 +296,8 @@ class DenseSolution:
             y += F[:, F.shape[1] - 1 - i]
             y *= x if i % 2 == 0 else (1.0 - x)
         y += self.ys[k]
-        return y[0] if scalar else y.T
+        out: np.ndarray = y[0] if scalar else y.T
+        return out
 
 
 class _Solved:
@@ -295,7 +308,7 @@ class _Solved:
         self.t = dense.ts
 
 
-def _profile_arrays(profile) -> _ProfileArrays:
+def _profile_arrays(profile: Any) -> _ProfileArrays:
     """The profile's pieces as flat arrays for the compiled crossing event."""
     pieces = profile.pieces
     n = len(pieces)
@@ -331,8 +344,9 @@ def _profile_arrays(profile) -> _ProfileArrays:
 _EMPTY_PROFILE: _ProfileArrays | None = None
 
 
-def _run_compiled(plane: PhasePlane, y0, mode: int, sign: int, events, options: BobrowOptions,
-                  where: str, make_curve) -> CurveRun:
+def _run_compiled(plane: PhasePlane, y0: Sequence[float], mode: int, sign: int,
+                  events: Sequence[Any], options: BobrowOptions, where: str,
+                  make_curve: Callable[[_Solved, _Raw], Curve]) -> CurveRun:
     """One curve through :func:`.compiled.integrate`, wrapped as a :class:`CurveRun`."""
     from . import compiled as cc
 

@@ -27,13 +27,17 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Iterable
 from dataclasses import replace
+from typing import TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from ..constraints.base import (
     Constraint,
     ConstraintRows,
+    PathDynamics,
     VelocityRows,
     first_order,
     second_order,
@@ -44,6 +48,8 @@ from ..errors import ConstraintError
 from ..splines import PiecewisePolynomial, cubic_spline, not_a_knot_coefficients
 from . import compiled as _core
 
+_R = TypeVar("_R", ConstraintRows, VelocityRows)
+
 #: a row with |a_j| below this fraction of max |a| over the grid counts as zero-inertia.
 ZERO_INERTIA_RTOL = 1e-9
 
@@ -51,7 +57,7 @@ ZERO_INERTIA_RTOL = 1e-9
 VLC_CAP = 1e12
 
 
-def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks=()) -> PiecewisePolynomial:
+def piecewise_cubic(x: np.ndarray, y: np.ndarray, breaks: Iterable[int] = ()) -> PiecewisePolynomial:
     """Not-a-knot cubic splines of y (N, P) over x (N,), fitted separately on each side of every
     break interval [x_k, x_k+1] (k in ``breaks``) and linear across it: a jump of the data
     inside such an interval rings nowhere. Without breaks, one spline
@@ -82,7 +88,7 @@ class PhasePlane:
     """
 
     def __init__(self, rows: ConstraintRows, velocity: VelocityRows | None = None,
-                 breaks=()) -> None:
+                 breaks: Iterable[int] = ()) -> None:
         self.rows = rows
         self.velocity = velocity
         self.s_grid = np.ascontiguousarray(rows.s, dtype=float)
@@ -106,7 +112,7 @@ class PhasePlane:
             self._vcoef = np.ascontiguousarray(self._vspline.c.transpose(1, 0, 2))
 
     @classmethod
-    def from_constraints(cls, constraints, dyn) -> PhasePlane:
+    def from_constraints(cls, constraints: Iterable[Constraint], dyn: PathDynamics) -> PhasePlane:
         """The phase plane of a list of :class:`~redundant_toc.constraints.base.Constraint`.
 
         Args:
@@ -176,11 +182,11 @@ class PhasePlane:
         """True when first-order rows (a velocity-limit curve) are present."""
         return self.velocity is not None
 
-    def vlc(self, s) -> np.ndarray:
+    def vlc(self, s: npt.ArrayLike) -> np.ndarray:
         """Velocity-limit curve sd_v(s), (K,) at s (K,); :data:`VLC_CAP` where nothing binds."""
         return self.vlc_slope(s)[0]
 
-    def vlc_slope(self, s) -> tuple[np.ndarray, np.ndarray]:
+    def vlc_slope(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         r"""sd_v(s) and p(s) = sd_v sd_v', the acceleration that slides along the VLC; (K,) each."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         if self.velocity is None:
@@ -212,12 +218,14 @@ class PhasePlane:
                 slope = (dnum * e - num * dv[j]) / (e * e)
         return best, best * slope
 
-    def speed_limit(self, s) -> np.ndarray:
+    def speed_limit(self, s: npt.ArrayLike) -> np.ndarray:
         """min(MVC, VLC) at s (K,): the largest admissible sd, m/s."""
-        return np.minimum(self.mvc(s), self.vlc(s))
+        out: np.ndarray = np.minimum(self.mvc(s), self.vlc(s))
+        return out
 
     # ------------------------------------------------------------------ coefficients
-    def coefficients(self, s):
+    def coefficients(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                           np.ndarray | None, np.ndarray | None]:
         """Rows at s (K,): a, b, e, c, lo, hi each (K, m) (lo, hi None for callable bounds)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         vals = self._spline(s)
@@ -227,12 +235,15 @@ class PhasePlane:
             return a, b, e, c, vals[:, 4 * m : 5 * m], vals[:, 5 * m : 6 * m]
         return a, b, e, c, None, None
 
-    def _bounds(self, s, sd, lo, hi):
+    def _bounds(self, s: np.ndarray, sd: np.ndarray, lo: np.ndarray | None,
+                hi: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         if self.affine:
+            assert lo is not None and hi is not None  # affine: coefficients gives them
             return lo, hi
+        assert self.rows.bounds_fn is not None  # not affine: the bounds are a function
         return self.rows.bounds_fn(s, sd)
 
-    def row_ends(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def row_ends(self, s: npt.ArrayLike, sd: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r"""Each row's sdd interval and zero-inertia slack at (s, sd).
 
         Args:
@@ -257,7 +268,7 @@ class PhasePlane:
         slack = np.where(small, np.minimum(hi - r, r - lo), np.inf)
         return low, up, slack
 
-    def limits(self, s, sd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def limits(self, s: npt.ArrayLike, sd: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r"""Admissible sdd interval [f, g] and the zero-inertia residual at (s, sd).
 
         Args:
@@ -314,13 +325,13 @@ class PhasePlane:
         f, g, z = self.limits_at(s, sd)
         return z if z < 0.0 else g - f
 
-    def margin(self, s, sd) -> np.ndarray:
+    def margin(self, s: npt.ArrayLike, sd: npt.ArrayLike) -> np.ndarray:
         """g - f where the zero-inertia rows hold, else their (negative) slack; (K,)."""
         f, g, z = self.limits(s, sd)
         return np.where(z < 0.0, z, g - f)
 
     # ------------------------------------------------------------------ MVC
-    def mvc(self, s, sd_cap: float = 1e3) -> np.ndarray:
+    def mvc(self, s: npt.ArrayLike, sd_cap: float = 1e3) -> np.ndarray:
         r"""Maximum velocity curve sd_max(s), (K,) in m/s, at s (K,).
 
         Affine rows: closed form (in the compiled core), the first positive root of the pairwise
@@ -367,7 +378,7 @@ def _shifted(spline: PiecewisePolynomial, k: int, s0: float, x: np.ndarray) -> P
     return PiecewisePolynomial(c, x)
 
 
-def _checked_rows(constraint, dyn, kind):
+def _checked_rows(constraint: Constraint, dyn: PathDynamics, kind: type[_R]) -> _R:
     rows = constraint.rows(dyn)
     if not isinstance(rows, kind):
         want = "ConstraintRows (order 2)" if kind is ConstraintRows else "VelocityRows (order 1)"

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, TypeVar, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from .phase_plane import PhasePlane
 
@@ -40,11 +41,11 @@ class Curve(Protocol):
     @property
     def s_range(self) -> tuple[float, float]: ...
 
-    def state(self, tau) -> np.ndarray: ...
+    def state(self, tau: npt.ArrayLike) -> np.ndarray: ...
 
-    def tau_at(self, s) -> np.ndarray: ...
+    def tau_at(self, s: npt.ArrayLike) -> np.ndarray: ...
 
-    def sd_at(self, s) -> np.ndarray: ...
+    def sd_at(self, s: npt.ArrayLike) -> np.ndarray: ...
 
     def points(self) -> np.ndarray: ...
 
@@ -122,7 +123,8 @@ class Segment:
     tau0: float
 
     def tau(self, t: _T) -> _T:
-        return self.tau0 + self.curve.sign * (t - self.t_start)
+        out: _T = self.tau0 + self.curve.sign * (t - self.t_start)
+        return out
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ class PhasePlaneSolution:
     sd_start: float = 0.0
     sd_end: float = 0.0
 
-    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s (m), sd (m/s), sdd (m/s^2) at times t (K,) in s, clipped to [0, t_f]."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         s = np.empty_like(t)
@@ -187,6 +189,6 @@ class CurveRun:
     """
 
     curve: Curve
-    hits: tuple
+    hits: tuple[tuple[float, tuple[float, ...]] | None, ...]
     finished: bool
     message: str

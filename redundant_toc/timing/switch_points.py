@@ -74,7 +74,8 @@ SINGULAR_GAP = 1e-6
 JUMP_MARGIN = 1e-6
 
 
-def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float):
+def mvc_slope_terms(plane: PhasePlane, s: np.ndarray, h: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """MVC speed v, its slope m (central differences of width 2h) and alpha at s (K,)."""
     if plane.affine:
         return _core.mvc_terms_many(plane._coef, plane.s_grid, plane.m, plane._a_eps,
@@ -134,7 +135,7 @@ def _jump_points(plane: PhasePlane, sd_cap: float) -> list[SwitchPoint]:
 
 def _vlc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchPoint]:
     """Switch points on the VLC, where sliding along it turns admissible (p - f from - to +)."""
-    def delta(x):
+    def delta(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, p = plane.vlc_slope(x)
         f, _, _ = plane.limits(x, v * (1.0 - 1e-9))
         return v, p - f
@@ -178,13 +179,14 @@ def _mvc_points(plane: PhasePlane, s: np.ndarray, sd_cap: float) -> list[SwitchP
         if flips.size:
             j = int(flips[0])
             def a_j(x: float, j: int = j) -> float:  # (a def: mypy types no lambda with defaults)
-                return plane.coefficients(x)[0][0, j]
+                a_x: float = plane.coefficients(x)[0][0, j]
+                return a_x
 
             s_star = brentq(a_j, s_lo, s_hi, xtol=1e-14)
             points.append(_singular_point(plane, s_star, length))
             continue
 
-        def delta_at(x):
+        def delta_at(x: float) -> float:
             vv, mm, aa = mvc_slope_terms(plane, np.array([x]), h)
             return float(aa[0] / vv[0] - mm[0])
 
@@ -219,11 +221,12 @@ def _has_kink(plane: PhasePlane, s_star: float, width: float) -> bool:
     """True where the MVC's one-sided slopes differ by an amount that does not shrink with the
     window (a kink); on a smooth MVC the difference falls in proportion to the window."""
 
-    def jump(w):
+    def jump(w: float) -> tuple[float, float]:
         v = plane.mvc(np.array([s_star - w, s_star, s_star + w]))
         left, right = (v[1] - v[0]) / w, (v[2] - v[1]) / w
         return abs(right - left), abs(left) + abs(right)
 
     wide, scale = jump(width)
     narrow, _ = jump(0.1 * width)
-    return narrow > 0.5 * wide and narrow > 1e-6 * (1.0 + scale)
+    kinked: bool = narrow > 0.5 * wide and narrow > 1e-6 * (1.0 + scale)
+    return kinked

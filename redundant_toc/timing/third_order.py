@@ -46,13 +46,19 @@ This module knows nothing of robots: it takes rows on the grid. Units: s in the 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
-from typing import cast
+from typing import Any, Literal, TypeVar, cast, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from ..constraints.base import ConstraintRows, ThirdOrderRows, VelocityRows
 from ..errors import ConstraintError, SolverError
+from .result import Switch
+
+#: a column index or indices of the LP
+_K = TypeVar("_K", int, np.ndarray)
 
 #: Gauss-Legendre nodes and weights of the interval durations (exact to ~1e-14 on the grid)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
@@ -114,7 +120,7 @@ class ThirdOrderRowsOnGrid:
         """The rows at the given nodes (increasing, the first and the last included)."""
         ds = np.add.reduceat(self.ds, nodes[:-1])
 
-        def pick(rows, names):
+        def pick(rows: Any, names: tuple[str, ...]) -> Any:
             return None if rows is None else replace(
                 rows, s=rows.s[nodes], **{k: getattr(rows, k)[nodes] for k in names})
 
@@ -140,8 +146,8 @@ def coarse_nodes(ds: np.ndarray, factor: int = 4) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
-def graded_grid(length: float, points: int, inner=(), end_levels: int = 20, nodes=()
-                ) -> tuple[np.ndarray, np.ndarray]:
+def graded_grid(length: float, points: int, inner: Iterable[float] = (), end_levels: int = 20,
+                nodes: Iterable[float] = ()) -> tuple[np.ndarray, np.ndarray]:
     """The solver's grid: ``points`` uniform points on [0, L], each of the ``inner`` points
     (kinks, where q''' jumps) bracketed by two nodes 1e-9 L apart and each of ``nodes`` made
     one (uniform points within a quarter step of either dropped), and ``end_levels`` nodes
@@ -274,7 +280,8 @@ class IntervalShapes:
         self.gl_sigma, self.gl_weight = sig, 0.5 * _GL_W
         self.gl_psi = self.psi(np.arange(N)[:, None], sig[None, :])   # (N, 8)
 
-    def _dist(self, j, sigma):
+    def _dist(self, j: np.ndarray, sigma: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For cube-root intervals: (distance a at the near end of the path, b, distance at
         sigma) -- from the start for FROM_START, from the end for TO_END."""
         s, ds, to_end = self.s, self.ds, self.to_end
@@ -284,7 +291,7 @@ class IntervalShapes:
         d = np.where(start, s[j] + sigma * ds[j], to_end[j] - sigma * ds[j])
         return start, a, b, np.maximum(d, 0.0)
 
-    def phi(self, j, sigma):
+    def phi(self, j: npt.ArrayLike, sigma: npt.ArrayLike) -> np.ndarray:
         """phi_j(sigma), (K,) for interval indices j (K,) and sigma (K,)."""
         j, sigma = np.broadcast_arrays(np.asarray(j), np.asarray(sigma, dtype=float))
         out = sigma.astype(float).copy()
@@ -296,9 +303,10 @@ class IntervalShapes:
         first, last = j == 0, j == self.ds.shape[0] - 1
         out[first] = np.cbrt(np.minimum(sigma[first] / self.r0, 1.0))
         out[last] = 1.0 - np.cbrt(np.minimum((1.0 - sigma[last]) / self.r1, 1.0))
-        return out
+        ret: np.ndarray = out
+        return ret
 
-    def end_pieces(self):
+    def end_pieces(self) -> list[tuple[float, float, float]]:
         """For the first and the last interval: (C, rho, s_r), with the interval's time
         C / sqrt(x) (x the sd^2 at its inner node), rho = x_r / x at the ramp's end, and the
         ramp's length s_r."""
@@ -310,10 +318,11 @@ class IntervalShapes:
             out.append((C, rho, r * h))
         return out
 
-    def _ends(self, j):
-        return (j == 0) | (j == self.ds.shape[0] - 1)
+    def _ends(self, j: np.ndarray) -> np.ndarray:
+        out: np.ndarray = (j == 0) | (j == self.ds.shape[0] - 1)
+        return out
 
-    def dphi(self, j, sigma):
+    def dphi(self, j: npt.ArrayLike, sigma: npt.ArrayLike) -> np.ndarray:
         """d phi_j / d sigma."""
         j, sigma = np.broadcast_arrays(np.asarray(j), np.asarray(sigma, dtype=float))
         out = np.ones(sigma.shape)
@@ -330,7 +339,7 @@ class IntervalShapes:
             out[last] = np.where(g < 1.0, 1.0 / (3.0 * self.r1 * np.cbrt(g) ** 2), 0.0)
         return out
 
-    def psi(self, j, sigma):
+    def psi(self, j: npt.ArrayLike, sigma: npt.ArrayLike) -> np.ndarray:
         """Psi_j(sigma) = int_0^sigma phi_j."""
         j, sigma = np.broadcast_arrays(np.asarray(j), np.asarray(sigma, dtype=float))
         out = 0.5 * sigma * sigma
@@ -353,11 +362,12 @@ class IntervalShapes:
             # towards the end sigma runs from b down to d: int_d^b (1 - (rho - ra) / span)
             fe = ((b - d) - (0.75 * (b * rb - d * rd) - ra * (b - d)) / span) / h
             out[cube] = np.where(start, fs, fe)
-        return out
+        ret: np.ndarray = out
+        return ret
 
 
 # --------------------------------------------------------------------------- the profile
-def _hyperbolic(lam: np.ndarray, t: np.ndarray):
+def _hyperbolic(lam: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """C = cosh(sqrt(lam) t) (cos for lam < 0), S = sinh(.) / sqrt(lam), E = (C - 1) / lam:
     the solution of s'' = u + lam s is s = v S + u E, s' = v C + u S; series for small lam t^2."""
     z = lam * t * t
@@ -391,7 +401,7 @@ class JerkProfile:
         s, x, u: the grid and the nodal sd^2, sdd.   t: (N+1,) node times, s.
     """
 
-    switches: tuple = ()
+    switches: tuple[Switch, ...] = ()
 
     def __init__(self, shapes: IntervalShapes, x: np.ndarray, u: np.ndarray) -> None:
         self.shapes = shapes
@@ -425,10 +435,11 @@ class JerkProfile:
         self.j_start = self.u[1] / self._ramp[0][0]         # sddd of the ramp from rest
         self.j_end = -self.u[N - 1] / self._ramp[1][0]      # of the ramp to rest (> 0)
 
-    def _x(self, j, sigma):
+    def _x(self, j: np.ndarray, sigma: np.ndarray) -> np.ndarray:
         """x = sd^2 at sigma in interval j."""
         psi = self.shapes.psi(j, sigma)
-        return self.x[j] + 2.0 * self.ds[j] * (self.u[j] * (sigma - psi) + self.u[j + 1] * psi)
+        out: np.ndarray = self.x[j] + 2.0 * self.ds[j] * (self.u[j] * (sigma - psi) + self.u[j + 1] * psi)
+        return out
 
     def _linear_times(self, k: np.ndarray) -> np.ndarray:
         v0, v1, u0, lam, ds = self.v[k], self.v[k + 1], self.u[k], self.lam[k], self.ds[k]
@@ -439,16 +450,18 @@ class JerkProfile:
             t = t - step
             if np.all(np.abs(step) <= 1e-15 * t):
                 break
-        return t
+        out: np.ndarray = t
+        return out
 
     def _cube_time(self, j: np.ndarray, sigma: np.ndarray) -> np.ndarray:
         """The time from s_j to sigma on cube-root intervals j: ds_j int_0^sigma x^(-1/2)."""
         sh = self.shapes
         points = sigma[:, None] * sh.gl_sigma[None, :]
         x = self._x(np.broadcast_to(j[:, None], points.shape), points)
-        return self.ds[j] * sigma * (sh.gl_weight[None, :] / np.sqrt(x)).sum(axis=1)
+        out: np.ndarray = self.ds[j] * sigma * (sh.gl_weight[None, :] / np.sqrt(x)).sum(axis=1)
+        return out
 
-    def sample3(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample3(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s, sd, sdd, sddd at times t (K,) in s, clipped to [0, t_f]."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         N, sh = self.N, self.shapes
@@ -501,11 +514,11 @@ class JerkProfile:
         np.maximum(sd, 0.0, out=sd)
         return s, sd, sdd, sddd
 
-    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, sd, sdd at times t (K,) in s (the profile contract of every solver)."""
         return self.sample3(t)[:3]
 
-    def state_at(self, s) -> tuple[np.ndarray, np.ndarray]:
+    def state_at(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """x = sd^2 and u = sdd at path positions s (K,), through the interval shapes."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.s[-1])
         j = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, self.N - 1)
@@ -516,7 +529,14 @@ class JerkProfile:
 
 
 # --------------------------------------------------------------------------- the duration
-def _durations(shapes: IntervalShapes, x: np.ndarray, u: np.ndarray, grad: bool = False):
+@overload
+def _durations(shapes: IntervalShapes, x: np.ndarray, u: np.ndarray,
+               grad: Literal[False] = False) -> float: ...
+@overload
+def _durations(shapes: IntervalShapes, x: np.ndarray, u: np.ndarray,
+               grad: Literal[True]) -> tuple[float, np.ndarray | None, np.ndarray | None]: ...
+def _durations(shapes: IntervalShapes, x: np.ndarray, u: np.ndarray, grad: bool = False
+               ) -> float | tuple[float, np.ndarray | None, np.ndarray | None]:
     """t_f of nodal (x, u) (the model above) and, with ``grad``, its gradient (dx, du)."""
     N, ds = x.shape[0] - 1, shapes.ds
     k = np.arange(1, N - 1)
@@ -549,7 +569,8 @@ class _Rows:
     def __init__(self) -> None:
         self.parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
-    def add(self, cols, vals, lo, hi) -> None:
+    def add(self, cols: Sequence[np.ndarray], vals: Sequence[np.ndarray | float], lo: npt.ArrayLike,
+            hi: npt.ArrayLike) -> None:
         lo = np.asarray(lo, dtype=float)
         R = lo.shape[0]
         C, V = np.zeros((R, 4), dtype=np.int64), np.zeros((R, 4))
@@ -557,7 +578,7 @@ class _Rows:
             C[:, j], V[:, j] = c, v
         self.parts.append((C, V, lo, np.broadcast_to(np.asarray(hi, dtype=float), (R,))))
 
-    def arrays(self):
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(C (R, 4), V (R, 4), lo (R,), hi (R,)): every row's columns and values."""
         C = np.concatenate([p[0] for p in self.parts])
         V = np.concatenate([p[1] for p in self.parts])
@@ -594,13 +615,14 @@ class _ThirdOrderLP:
         self.log: list[tuple[int, int, int]] = []   # per solve: rows used, rows in all, rounds
 
     # variables
-    def X(self, k):
+    def X(self, k: _K) -> _K:
         return k
 
-    def U(self, k):
-        return self.N + 1 + k
+    def U(self, k: _K) -> _K:
+        out: _K = self.N + 1 + k
+        return out
 
-    def _column_bounds(self, x_cap):
+    def _column_bounds(self, x_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         N, _ds, third = self.N, self.rows.ds, self.rows.third
         xl, xu = np.zeros(N + 1), np.asarray(x_cap, dtype=float).copy()
         xu[0] = xu[N] = 0.0
@@ -623,7 +645,8 @@ class _ThirdOrderLP:
                 uu[k] = 0.0
         return np.concatenate((xl, ul)), np.concatenate((xu, uu))
 
-    def catalogue(self, xbar: np.ndarray, ubar: np.ndarray | None = None):
+    def catalogue(self, xbar: np.ndarray, ubar: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
         """Every row of the LP linearized at ``xbar`` (and ``ubar``, for the midpoints' sd^2):
         (A (R, 2N+2), lo, hi, equalities)."""
         rows, N, ds, sh = self.rows, self.N, self.rows.ds, self.shapes
@@ -771,7 +794,8 @@ class _ThirdOrderLP:
             )
 
     def _solution(self) -> np.ndarray:
-        return np.asarray(self.highs.getSolution().col_value, dtype=float) * self.scale
+        out: np.ndarray = np.asarray(self.highs.getSolution().col_value, dtype=float) * self.scale
+        return out
 
 
 @dataclass(frozen=True)
@@ -829,7 +853,7 @@ def _midpoints(rows: ThirdOrderRowsOnGrid, shapes: IntervalShapes) -> _Midpoints
     return _Midpoints(j=j, k0=k0, k1=k1, phi=phi, a=a, b=b, e=e, c=c, lo=lo, hi=hi, cap=cap)
 
 
-def _quiet_highs(highspy):
+def _quiet_highs(highspy: Any) -> Any:
     """A HiGHS instance with its output off. HiGHS prints its banner on file descriptor 1 when
     it is created (past Python's ``sys.stdout``): fd 1 points at the null device meanwhile, so
     that a command's summary or ``--json -`` on standard output stays clean."""
@@ -847,18 +871,20 @@ def _quiet_highs(highspy):
     null = os.open(os.devnull, os.O_WRONLY) if saved is not None else None
     try:
         if saved is not None:
+            assert null is not None  # opened with saved
             os.dup2(null, 1)
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
     finally:
         if saved is not None:
+            assert null is not None  # opened with saved
             os.dup2(saved, 1)
             os.close(saved)
             os.close(null)
     return h
 
 
-def _diag(v):
+def _diag(v: np.ndarray) -> Any:
     import scipy.sparse as sp
 
     return sp.diags(v)
@@ -889,13 +915,13 @@ class ThirdOrderSolution:
     history: tuple[float, ...] = field(default=())
 
     @property
-    def switches(self) -> tuple:
+    def switches(self) -> tuple[Switch, ...]:
         return ()
 
-    def sample(self, t):
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.profile.sample(t)
 
-    def sample3(self, t):
+    def sample3(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return self.profile.sample3(t)
 
 
@@ -922,7 +948,8 @@ def _max_violation(lp: _ThirdOrderLP, x: np.ndarray, u: np.ndarray) -> float:
     return worst
 
 
-def _feasible_along(lp, z0, z1, N, alphas):
+def _feasible_along(lp: _ThirdOrderLP, z0: np.ndarray, z1: np.ndarray, N: int,
+                    alphas: Iterable[float]) -> Iterator[tuple[float, np.ndarray]]:
     """The alphas (in the given order) at which z0 + alpha (z1 - z0) keeps every row."""
     for alpha in alphas:
         z = z0 + alpha * (z1 - z0)
@@ -949,10 +976,10 @@ def _third_violation(lp: _ThirdOrderLP, x: np.ndarray, u: np.ndarray) -> float:
     return worst
 
 
-def _scaled_to_feasible(lp, z, N) -> np.ndarray:
+def _scaled_to_feasible(lp: _ThirdOrderLP, z: np.ndarray, N: int) -> np.ndarray:
     """z time-scaled (x, u -> g x, g u, g <= 1) until the second-order rows hold (g = 0, rest,
     always does: the holding torque is inside the bounds, checked before)."""
-    def bad(x, u):   # beyond the LP's own feasibility tolerance
+    def bad(x: np.ndarray, u: np.ndarray) -> bool:   # beyond the LP's own feasibility tolerance
         return _max_violation(lp, x, u) > 0.0 or _third_violation(lp, x, u) > 1e-6
 
     if not bad(z[:N + 1], z[N + 1:]):
@@ -964,7 +991,8 @@ def _scaled_to_feasible(lp, z, N) -> np.ndarray:
             lo = g
         else:
             hi = g
-    return lo * z
+    out: np.ndarray = lo * z
+    return out
 
 
 def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bound_s: float,
@@ -1049,6 +1077,7 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         _, gx, gu = _durations(shapes, xbar, u0, grad=True)
         if gx is None:
             gx, gu = -np.gradient(s) * x_scale ** -1.5, np.zeros(N + 1)
+        assert gu is not None  # _durations gives both or neither
         cost = np.concatenate((gx, gu))
     # from the coarse solution the rows that bind are known well: a tighter choice of the first
     # LP's rows spares the cold simplex most of its work (a sixth of the time on the Panda)
@@ -1067,8 +1096,9 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
     for _ in range(2, options.max_iterations + 1):
         iterations += 1
         _, gx, gu = _durations(shapes, z[:N + 1], z[N + 1:], grad=True)
+        assert gx is not None and gu is not None  # z has a finite duration
         z_lp = lp.solve(z[:N + 1], z, np.concatenate((gx, gu)))
-        best = (t_f, None)
+        best: tuple[float, np.ndarray | None] = (t_f, None)
         for alpha, z_a in _feasible_along(lp, z, z_lp, N, (1.0, 0.5, 0.25, 0.1, 0.03, 0.01)):
             t_a = _durations(shapes, z_a[:N + 1], z_a[N + 1:])
             if t_a < best[0]:
@@ -1078,7 +1108,7 @@ def solve_third_order(rows: ThirdOrderRowsOnGrid, x_upper: np.ndarray, lower_bou
         if best[1] is None:
             break
         gain = t_f - best[0]
-        t_f, z = best
+        t_f, z = best[0], best[1]
         history.append(t_f)
         if gain <= options.rtol * t_f:
             break

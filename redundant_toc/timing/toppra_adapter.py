@@ -14,18 +14,19 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
-from ..constraints.base import Constraint, VelocityRows, not_for_toppra
+from ..constraints.base import Constraint, ConstraintRows, VelocityRows, not_for_toppra
 from ..errors import SolverError
 from ..model.robot import RobotModel
 from ..paths.joint import JointPath
 from .result import Switch, SwitchKind
 
 
-def _toppra():
+def _toppra() -> Any:
     import toppra  # imported at the boundary only
     import toppra.algorithm
     import toppra.constraint
@@ -34,22 +35,22 @@ def _toppra():
     return toppra
 
 
-def make_toppra_path(path: JointPath):
+def make_toppra_path(path: JointPath) -> Any:
     """Wrap a :class:`JointPath` as a toppra ``AbstractGeometricPath``."""
     toppra = _toppra()
     # toppra's base class, looked up on the module imported at run time (no type information)
     geometric_path: Any = toppra.interpolator.AbstractGeometricPath
 
-    class _ToppraJointPath(geometric_path):
-        def __call__(self, path_positions, order=0):
+    class _ToppraJointPath(geometric_path):  # type: ignore[misc]  # toppra has no type information
+        def __call__(self, path_positions: npt.ArrayLike, order: int = 0) -> np.ndarray:
             return path(path_positions, order)
 
         @property
-        def dof(self):
+        def dof(self) -> int:
             return path.dof
 
         @property
-        def path_interval(self):
+        def path_interval(self) -> np.ndarray:
             return np.array([0.0, path.length])
 
     return _ToppraJointPath()
@@ -82,9 +83,10 @@ class ToppraResult:
     @property
     def sdd(self) -> np.ndarray:
         """(N - 1,) constant sdd on each grid interval, m/s^2."""
-        return (self.sd[1:] ** 2 - self.sd[:-1] ** 2) / (2.0 * np.diff(self.s))
+        out: np.ndarray = (self.sd[1:] ** 2 - self.sd[:-1] ** 2) / (2.0 * np.diff(self.s))
+        return out
 
-    def sample(self, t):
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s (m), sd (m/s), sdd (m/s^2) at t (K,) in s."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.s.shape[0] - 2)
@@ -155,7 +157,7 @@ def solve_toppra(
     return ToppraResult(float(t[-1]), elapsed, grid.shape[0], grid, sd, t, switches)
 
 
-def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath):
+def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath) -> Any:
     """A toppra ``LinearConstraint`` that evaluates ``constraint``'s rows on toppra's grid.
 
     Second-order rows lo <= a sdd + b sd^2 + c <= hi become toppra's a u + b x + c = v,
@@ -169,13 +171,14 @@ def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath):
 
     from ..dynamics import compute_path_dynamics
 
-    class _RowsConstraint(LinearConstraint):
-        def __init__(self):
+    class _RowsConstraint(LinearConstraint):  # type: ignore[misc]  # toppra has no type information
+        def __init__(self) -> None:
             super().__init__()
             self.dof = path.dof
             self.discretization_type = DiscretizationType.Interpolation
 
-        def compute_constraint_params(self, tp_path, gridpoints, *args, **kwargs):
+        def compute_constraint_params(self, tp_path: Any, gridpoints: npt.ArrayLike, *args: Any,
+                                      **kwargs: Any) -> Any:
             dyn = compute_path_dynamics(robot, path, np.asarray(gridpoints, dtype=float))
             rows = constraint.rows(dyn)
             if isinstance(rows, VelocityRows):
@@ -185,6 +188,8 @@ def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath):
                 xmax = np.minimum(bound.min(axis=1), 1e8) ** 2
                 xbound = np.column_stack((np.zeros_like(xmax), xmax))
                 return None, None, None, None, None, None, xbound
+            # second order here (a third-order user constraint would fail on bounds_fn: reported)
+            rows = cast(ConstraintRows, rows)
             if rows.bounds_fn is not None or np.any(rows.e != 0.0):
                 raise not_for_toppra(constraint, "depends on sd linearly or through a callable")
             m = rows.m
