@@ -4,6 +4,8 @@ The typed memoryviews of the extension accept any C-contiguous float64 (or int64
 they are written here as numpy arrays of those dtypes.
 """
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 
@@ -52,4 +54,15 @@ def mvc_terms_many(
     coef: _F, knots: _F, m: int, eps: float, s: _F, h: float, length: float, sd_cap: float
 ) -> tuple[_F, _F, _F]: ...
 def gtsv(lower: _F, diag: _F, upper: _F, b: _F) -> _F: ...
+
+BRENTQ_RTOL: float
+
+def brentq(
+    f: Callable[[float], float],
+    xa: float,
+    xb: float,
+    xtol: float = ...,
+    rtol: float = ...,
+    maxiter: int = ...,
+) -> float: ...
 def tableau() -> tuple[_F, _F, _F, _F, _F]: ...

@@ -482,6 +482,7 @@ def run_case(case: Case, hang_s: int = HANG_S) -> Outcome:
                 problem = load_problem(path)
                 solution = solve(problem)  # while the URDF still exists
         else:
+            assert case.data is not None  # a case is TOML text or a dictionary
             solution = solve(problem_from_dict(copy.deepcopy(case.data)))
         wrong = _check_solution(solution)
         if wrong:
