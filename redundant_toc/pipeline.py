@@ -47,7 +47,7 @@ from .io.resources import resolve_urdf
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
 from .paths.chain import ChainedTaskPath
-from .paths.joint import JointPath, TailJointPath
+from .paths.joint import JointPath, TailJointPath, WaypointJointPath
 from .paths.spatial import BlendedWaypointPath, PosePath
 from .paths.task import ArcPath, LinePath, TaskPath
 from .redundancy.base import reach_annulus
@@ -628,10 +628,14 @@ def describe_path(parts: Parts) -> str:
     if parts.task_path is not None:
         return parts.task_path.describe()
     path = parts.joint_path
-    # a WaypointJointPath; a TailJointPath of one (from_state) has no waypoints: AttributeError,
-    # a bug (reported; not changed here)
-    return (f"joint-space spline through {path.waypoints.shape[0]} waypoints, s in rad "  # type: ignore[attr-defined]
-            f"(chord length or the given parameter), length {path.length:.4f}")
+    rest = ""
+    if isinstance(path, TailJointPath):  # re-timed from a state: the rest of the spline
+        rest = f", the rest from s = {path.offset_m:.4f}"
+        path = path.parent
+    if not isinstance(path, WaypointJointPath):
+        return f"joint path, s in rad, length {path.length:.4f}{rest}"
+    return (f"joint-space spline through {path.waypoints.shape[0]} waypoints, s in rad "
+            f"(chord length or the given parameter), length {path.length:.4f}{rest}")
 
 
 def measure(parts: Parts, sample: TrajectorySample):

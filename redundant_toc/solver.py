@@ -113,9 +113,16 @@ class TimeOptimalResult:
 
     @property
     def max_ratio(self) -> float:
-        """Largest ratio of any constraint at the check rate (1 = at a bound)."""
-        # None after retime(check=False): AttributeError (a gap, reported; not changed here)
-        return self.check.max_ratio()  # type: ignore[union-attr]
+        """Largest ratio of any constraint at the check rate (1 = at a bound).
+
+        Raises:
+            OptionError: the result was made without the check (``check=False``).
+        """
+        if self.check is None:
+            raise OptionError(
+                "this result was made without the check at the controller's rate (check=False), "
+                "so it has no max_ratio; make it with check=True")
+        return self.check.max_ratio()
 
 
 def _constraint_list(constraints) -> tuple[Constraint, ...]:

@@ -210,6 +210,8 @@ def test_retiming_on_the_panda_and_afresh_from_the_path(panda_line):
 
 def test_retiming_refusals(example1):
     parts, result = example1
+    with pytest.raises(OptionError, match="without the check"):
+        _ = retime(result, t=0.5 * result.duration_s, check=False).max_ratio
     with pytest.raises(OptionError, match=r"must lie in the motion"):
         retime(result, t=result.duration_s + 1.0)
     with pytest.raises(OptionError, match="give t"):
@@ -238,6 +240,17 @@ def test_the_cli_retimes_from_a_state(tmp_path, capsys):
     assert "go together" in capsys.readouterr().err
     assert main(["solve", "example1", "--from-s", "0.2", "--from-sd", "30"]) == EXIT_INFEASIBLE
     assert "cannot re-time from the state s = 0.2 m" in capsys.readouterr().err
+
+
+def test_the_cli_retimes_a_joint_waypoint_path_from_a_state(tmp_path, capsys):
+    out = tmp_path / "rest.json"
+    assert main(["solve", "joint_waypoints", "--grid-points", "200", "--from-s", "0.1",
+                 "--from-sd", "0", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["from_s"] == pytest.approx(0.1) and data["path_parameter_unit"] == "rad"
+    assert data["path"].startswith("joint-space spline through ")
+    assert data["path"].endswith(", the rest from s = 0.1000")
+    assert data["max_torque_ratio"] <= 1.001
 
 
 # ------------------------------------------------------------------ stops
