@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -188,8 +188,8 @@ def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath) 
                 xmax = np.minimum(bound.min(axis=1), 1e8) ** 2
                 xbound = np.column_stack((np.zeros_like(xmax), xmax))
                 return None, None, None, None, None, None, xbound
-            # second order here (a third-order user constraint would fail on bounds_fn: reported)
-            rows = cast(ConstraintRows, rows)
+            if not isinstance(rows, ConstraintRows):  # third order: toppra's are second order
+                raise not_for_toppra(constraint, "is of third order (it bounds sddd)")
             if rows.bounds_fn is not None or np.any(rows.e != 0.0):
                 raise not_for_toppra(constraint, "depends on sd linearly or through a callable")
             m = rows.m
