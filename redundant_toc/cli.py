@@ -31,6 +31,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import __version__
+from .constants import CONTROLLER_RATE_HZ
 from .errors import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -282,14 +283,13 @@ def format_report(report) -> str:
 
 
 #: default sampling rate of ``solve --trajectory``, Hz
-TRAJECTORY_RATE_HZ = 1000.0
 
 
 def _cmd_solve(args) -> int:
     from .io.trajectory_file import check_trajectory_output, write_trajectory
 
     _grid("--grid-points", args.grid_points)
-    rate_hz = TRAJECTORY_RATE_HZ if args.rate is None else args.rate
+    rate_hz = CONTROLLER_RATE_HZ if args.rate is None else args.rate
     if args.trajectory:  # refuse a bad extension, folder or rate before minutes of solving
         check_trajectory_output(args.trajectory, rate_hz)
     elif args.rate is not None:
@@ -429,7 +429,7 @@ def _cmd_optimize(args) -> int:
     if args.trajectory:  # refuse a bad extension before minutes of searching
         from .io.trajectory_file import check_trajectory_output
 
-        check_trajectory_output(args.trajectory, TRAJECTORY_RATE_HZ)
+        check_trajectory_output(args.trajectory, CONTROLLER_RATE_HZ)
 
     def check(inputs, problem):
         out = _file_options(args, inputs, [("json", "--json", True),
@@ -485,8 +485,8 @@ def _cmd_optimize(args) -> int:
         from .io.trajectory_file import write_trajectory
 
         rows = write_trajectory(verified.winner.trajectory, out["trajectory"].given,
-                                TRAJECTORY_RATE_HZ)
-        print(_wrote(out["trajectory"], f" ({rows} samples at {TRAJECTORY_RATE_HZ:g} Hz)"),
+                                CONTROLLER_RATE_HZ)
+        print(_wrote(out["trajectory"], f" ({rows} samples at {CONTROLLER_RATE_HZ:g} Hz)"),
               file=say)
     return 0
 
@@ -644,7 +644,7 @@ def _positive(flag: str, value: float, unit: str = "", maximum: float | None = N
 
 
 def _grid(flag: str, value: int | None) -> None:
-    from .io.problem import GRID_POINTS_RANGE
+    from .constants import GRID_POINTS_RANGE
 
     lo, hi = GRID_POINTS_RANGE
     if value is not None and not lo <= value <= hi:
@@ -864,7 +864,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "uniformly in time: OUT.csv (columns t,s,sd,sdd,q1..,qd1..,qdd1..,tau1.., "
                        "SI units) or OUT.npz (one array per group, plus joint_names)")
     solve.add_argument("--rate", type=float, metavar="HZ",
-                       help=f"samples per second of --trajectory (default {TRAJECTORY_RATE_HZ:g}; "
+                       help=f"samples per second of --trajectory (default {CONTROLLER_RATE_HZ:g}; "
                        "the last sample is at t_f)")
     solve.add_argument("--from-s", type=float, metavar="S",
                        help="re-time the rest of the path from this path position (with "

@@ -26,6 +26,7 @@ from typing import cast
 
 import numpy as np
 
+from .constants import CONTROLLER_RATE_HZ
 from .constraints.base import (
     Constraint,
     ConstraintRows,
@@ -238,7 +239,7 @@ def solve_jerk_limited(
     constraints: Sequence[Constraint],
     grid_points: int,
     options: BobrowOptions = BobrowOptions(),
-    check_rate_hz: float = 1000.0,
+    check_rate_hz: float = CONTROLLER_RATE_HZ,
     max_ratio: float = 1.001,
     max_refinements: int = 5,
     third_order_options: ThirdOrderOptions | None = None,

@@ -13,6 +13,7 @@ from typing import cast
 
 import numpy as np
 
+from .constants import CONTROLLER_RATE_HZ, GRID_POINTS_RANGE
 from .constraints.base import Constraint, PathDynamics
 from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .constraints.third_order import JointJerkLimits, TorqueRateLimits
@@ -34,7 +35,6 @@ from .errors import (
     fmt_q,
 )
 from .io.problem import (
-    GRID_POINTS_RANGE,
     JOINT_WAYPOINTS,
     MAX_MAGNITUDE,
     MIN_PATH_LENGTH_M,
@@ -62,8 +62,6 @@ from .trajectory import Trajectory, TrajectorySample
 #: an explicit path start farther than this from fk(q0) is refused, in m
 START_TOLERANCE_M = 5e-3
 
-#: rate at which the trajectory is resampled to measure torques and path error, in Hz
-CHECK_RATE_HZ = 1000.0
 
 
 @dataclass(frozen=True)
@@ -550,7 +548,7 @@ class Report:
     obstacles: list | None = None
     obstacle_search: dict | None = None
     grid_points_requested: int | None = None
-    check_rate_hz: float = CHECK_RATE_HZ
+    check_rate_hz: float = CONTROLLER_RATE_HZ
     max_orientation_error_rad: float | None = None
     holding_torque_ratio: float | None = None
     task: str = "xy"
@@ -788,7 +786,7 @@ def solve(
         compiled_load = time.perf_counter() - t_load
     try:
         result = time_optimal(robot, path, parts.constraints, grid_points, solver, options,
-                              CHECK_RATE_HZ, sd_start=sd_start, sd_end=sd_end,
+                              CONTROLLER_RATE_HZ, sd_start=sd_start, sd_end=sd_end,
                               stops=_stops(parts, problem))
     except BoundarySpeedError as exc:   # the problem-file layer names the key to change
         if from_state is not None and exc.end == "start":
@@ -814,7 +812,7 @@ def solve(
     solve_time = result.solve_time_s
     dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
     trajectory = result.trajectory
-    rate = check_rate(trajectory.duration_s, CHECK_RATE_HZ)
+    rate = check_rate(trajectory.duration_s, CONTROLLER_RATE_HZ)
     sample = result.check  # already resampled at this rate by the solver's check
     assert sample is not None  # time_optimal always checks
     path_err, ratio, bang = measure(parts, sample)

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from .constants import CONTROLLER_RATE_HZ, DEFAULT_GRID_POINTS
 from .constraints.base import Constraint, third_order
 from .errors import BoundarySpeedError, ConstraintError, OptionError
 from .model.robot import RobotModel
@@ -195,10 +196,10 @@ def retime(
     sd: float | None = None,
     sdd: float | None = None,
     sd_end: float | None = None,
-    grid_points: int = 1000,
+    grid_points: int = DEFAULT_GRID_POINTS,
     options: BobrowOptions = BobrowOptions(),
     check: bool = True,
-    check_rate_hz: float = 1000.0,
+    check_rate_hz: float = CONTROLLER_RATE_HZ,
 ) -> TimeOptimalResult:
     """The time-optimal rest of a motion, from the state the arm is in.
 
@@ -332,10 +333,10 @@ def stop_along_path(
     t: float | None = None,
     s: float | None = None,
     sd: float | None = None,
-    grid_points: int = 1000,
+    grid_points: int = DEFAULT_GRID_POINTS,
     options: BobrowOptions = BobrowOptions(),
     check: bool = True,
-    check_rate_hz: float = 1000.0,
+    check_rate_hz: float = CONTROLLER_RATE_HZ,
 ) -> StopResult:
     """The fastest stop that stays on the path, from the state at t (or a given state).
 

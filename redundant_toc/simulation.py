@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .constants import CONTROLLER_RATE_HZ
 from .errors import OptionError, SolverError
 from .trajectory import Trajectory
 
@@ -128,7 +129,7 @@ class SimulationOptions:
     method: str = "DOP853"
     rtol: float = 1e-11
     atol: float = 1e-12
-    output_rate_hz: float = 1000.0
+    output_rate_hz: float = CONTROLLER_RATE_HZ
     gains: FeedbackGains = field(default_factory=FeedbackGains)
     initial_offset_rad: tuple[float, ...] = ()
     saturate: bool = True

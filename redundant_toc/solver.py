@@ -17,6 +17,12 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from .constants import (
+    CONTROLLER_RATE_HZ,
+    DEFAULT_GRID_POINTS,
+    MAX_CONTROLLER_ROWS,
+    MAX_GRID_POINTS,
+)
 from .constraints.base import Constraint, PathDynamics, third_order
 from .dynamics import compute_path_dynamics, path_grid
 from .errors import (
@@ -43,21 +49,14 @@ if TYPE_CHECKING:
 #: largest admissible |tau - mid| / half-width of the output resampled at 1 kHz
 MAX_TORQUE_RATIO = 1.001
 
-#: the grid refinement stops at this many points (memory grows like the grid: ~3 kB a point)
-MAX_GRID_POINTS = 200_000
-
 #: at most this many instants are resampled to check a trajectory: a motion longer than 5 s is
 #: checked below 1 kHz (its path speed is low; still 5000 instants along the path), instead of
 #: for hours in gigabytes of samples (a sample costs 0.1-0.3 ms, and every refinement pass
 #: checks again)
 MAX_CHECK_SAMPLES = 5_000
 
-#: the controller's view (:func:`redundant_toc.stream.controller_check`) streams at most this many
-#: rows: 1 kHz up to 200 s of motion (RNEA on each row, about 5 us)
-MAX_CONTROLLER_ROWS = 200_000
 
-
-def check_rate(duration_s: float, rate_hz: float = 1000.0,
+def check_rate(duration_s: float, rate_hz: float = CONTROLLER_RATE_HZ,
                max_samples: int = MAX_CHECK_SAMPLES) -> float:
     """The rate (Hz) at which a trajectory of ``duration_s`` is checked: ``rate_hz``, lowered so
     that at most ``max_samples`` instants are evaluated."""
@@ -142,10 +141,10 @@ def time_optimal(
     robot: RobotModel,
     path: JointPath,
     constraints: Constraint | Sequence[Constraint],
-    grid_points: int = 1000,
+    grid_points: int = DEFAULT_GRID_POINTS,
     solver: str = "bobrow",
     options: BobrowOptions = BobrowOptions(),
-    check_rate_hz: float = 1000.0,
+    check_rate_hz: float = CONTROLLER_RATE_HZ,
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
     third_order_options: ThirdOrderOptions | None = None,
@@ -270,7 +269,7 @@ def solve_time_optimal(
     constraints: Constraint | Sequence[Constraint],
     grid_points: int,
     options: BobrowOptions = BobrowOptions(),
-    check_rate_hz: float = 1000.0,
+    check_rate_hz: float = CONTROLLER_RATE_HZ,
     max_ratio: float = MAX_TORQUE_RATIO,
     max_refinements: int = 5,
     sd_start: float = 0.0,

@@ -27,6 +27,7 @@ from typing import cast
 
 import numpy as np
 
+from .constants import CONTROLLER_RATE_HZ
 from .constraints.base import Constraint
 from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .constraints.third_order import JointJerkLimits, TorqueRateLimits
@@ -146,7 +147,7 @@ def boundary_velocities(stream) -> tuple[np.ndarray | None, np.ndarray | None]:
                 tuple(None if sd[i] == 0.0 else dq[i] * sd[i] for i in range(2)))
 
 
-def controller_check(trajectory: Trajectory, rate_hz: float = 1000.0,
+def controller_check(trajectory: Trajectory, rate_hz: float = CONTROLLER_RATE_HZ,
                      constraints: Sequence[Constraint] | None = None) -> ControllerCheck:
     """Stream ``trajectory`` at ``rate_hz`` (on the period) and measure it as the controller does.
 

@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .constants import CONTROLLER_RATE_HZ
 from .constraints.base import Constraint
 from .constraints.torque import TorqueLimits
 from .dynamics import compute_path_dynamics
@@ -164,7 +165,7 @@ class Trajectory:
                                 np.array(lo, dtype=float), np.array(hi, dtype=float),
                                 sddd=sddd, qddd=qddd, tau_rate=tau_rate)
 
-    def resample(self, rate_hz: float = 1000.0) -> TrajectorySample:
+    def resample(self, rate_hz: float = CONTROLLER_RATE_HZ) -> TrajectorySample:
         """The trajectory on a uniform time grid at ``rate_hz`` (end point included)."""
         count = int(np.ceil(self.duration_s * rate_hz)) + 1
         return self.sample(np.linspace(0.0, self.duration_s, count))

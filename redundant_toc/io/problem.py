@@ -30,6 +30,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from ..constants import GRID_POINTS_RANGE
 from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
 from ..search.settings import SearchSettings, search_from_table
 from .resources import examples_dir, resolve_limits
@@ -73,7 +74,6 @@ RATE_LIMIT_TABLES = (("acceleration_limits", "rad/s^2"), ("jerk_limits", "rad/s^
                      ("torque_rate_limits", "N*m/s"))
 RESOLUTIONS = ("pseudoinverse", "inverse_function", "null_space", "null_space_spline")
 ACCELERATION_FORMS = ("consistent", "minimum_norm")
-GRID_POINTS_RANGE = (10, 200_000)
 #: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
 #: it is physical, and its squares would overflow
 MAX_MAGNITUDE = 1e9

@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..constants import CONTROLLER_RATE_HZ
 from ..errors import OptionError, OutputError
 from .output import write_atomic
 
@@ -88,7 +89,7 @@ def _round_down(x: float, digits: int = 3) -> float:
     return math.floor(x / unit) * unit
 
 
-def check_trajectory_output(path: str | Path, rate_hz: float = 1000.0) -> str:
+def check_trajectory_output(path: str | Path, rate_hz: float = CONTROLLER_RATE_HZ) -> str:
     """Refuse a trajectory output before any work is done: extension, folder, rate.
 
     Args:
@@ -188,7 +189,7 @@ def _write_yaml(trajectory, rows: int, n: int, rate_hz: float, tmp: Path) -> Non
         write_joint_trajectory_yaml(handle, trajectory.robot.joints.names, chunks)
 
 
-def write_trajectory(trajectory, path: str | Path, rate_hz: float = 1000.0) -> int:
+def write_trajectory(trajectory, path: str | Path, rate_hz: float = CONTROLLER_RATE_HZ) -> int:
     """Stream ``trajectory`` at ``rate_hz`` (rows at t_k = k / rate, the motion slowed to end on
     a period) and write it to ``path``, atomically.
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..constants import GRID_POINTS_RANGE
 from ..errors import ProblemFileError
 
 #: the search spaces (docs/theory.md §14)
@@ -108,7 +109,7 @@ def search_from_table(table, where: str) -> SearchSettings:
     checks = {
         "budget": _integer(table, "budget", where, 1, MAX_BUDGET, "candidates evaluated"),
         "seed": _integer(table, "seed", where, 0, MAX_SEED, "the optimizer's seed"),
-        "grid_points": _integer(table, "grid_points", where, 10, 200_000,
+        "grid_points": _integer(table, "grid_points", where, *GRID_POINTS_RANGE,
                                 "grid of each candidate's solve"),
         "control_points": _integer(table, "control_points", where, 4, 64,
                                    "control points of w(s)"),

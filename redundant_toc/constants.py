@@ -1,0 +1,20 @@
+"""Defaults and bounds that the package's stages share, each written once.
+
+Units: Hz, grid points, rows.
+"""
+
+from __future__ import annotations
+
+#: the controller's rate, Hz: motions are checked, resampled, written and streamed at it by
+#: default (a 1 kHz controller: libfranka's, and ros2_control's usual update rate)
+CONTROLLER_RATE_HZ = 1000.0
+
+#: phase-plane grid points by default, and the range a problem may ask for
+DEFAULT_GRID_POINTS = 1000
+GRID_POINTS_RANGE = (10, 200_000)
+#: the grid refinement stops at this many points (memory grows like the grid: ~3 kB a point)
+MAX_GRID_POINTS = GRID_POINTS_RANGE[1]
+
+#: the controller's view (:func:`redundant_toc.stream.controller_check`) streams at most this many
+#: rows: 1 kHz up to 200 s of motion (RNEA on each row, about 5 us)
+MAX_CONTROLLER_ROWS = 200_000
