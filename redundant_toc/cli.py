@@ -26,7 +26,7 @@ import re
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -681,13 +681,26 @@ def _simulation_options(args):
     )
 
 
+@contextlib.contextmanager
+def _options_named(options: dict[str, str]) -> Iterator[None]:
+    """Name the command-line options of the parameters a library error advises changing."""
+    try:
+        yield
+    except RedundantTocError as exc:
+        named = [options[p] for p in exc.parameters if p in options]
+        if not named:
+            raise
+        raise exc.advised(f"({', '.join(named)})") from None
+
+
 def _cmd_simulate(args) -> int:
     from .simulation import simulate_solution
 
     options = _simulation_options(args)
     solution, out = _solve_for(args, lambda inputs, _: _file_options(
         args, inputs, [("json", "--json", True)]))
-    report = simulate_solution(solution, options)
+    with _options_named({"natural_frequency_rad_s": "--natural-frequency"}):
+        report = simulate_solution(solution, options)
     say = _summary_stream(out["json"])
     print(f"{_text(report.name)}: {solution.report.path}, t_f = {report.duration_s:.6f} s",
           file=say)
@@ -706,7 +719,8 @@ def _cmd_plot(args) -> int:
     solution, out = _solve_for(args, _folder_option("--out", args.out, not args.no_simulation))
     # the tracking figure measures the tip against the task path: a joint path has none
     track = not args.no_simulation and solution.parts.task_path is not None
-    simulation = simulate_solution(solution) if track else None
+    with _options_named({"max_duration_s": "--no-simulation skips it"}):
+        simulation = simulate_solution(solution) if track else None
     files = plot_solution(solution, args.out, simulation)
     print(f"{_text(solution.parts.problem.name)}: wrote {len(files)} files into "
           f"{_text(args.out)}{one_line(out.note())}")

@@ -13,7 +13,12 @@ Exit codes:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TypeVar
+
 import numpy as np
+
+_E = TypeVar("_E", bound="RedundantTocError")
 
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
@@ -27,14 +32,27 @@ class RedundantTocError(Exception):
         message: what is wrong, where, and what to change.
         s_m: where along the path it happened (the path parameter s), if it has a place.
         q_rad: the joint angles there, rad, if known.
+        parameters: the names of the arguments the message advises changing, as the library
+            calls them (``"method"``, ``"null_space_gain"``): the problem-file and command-line
+            layers name their keys and options for them (:meth:`advised`).
     """
 
     exit_code = EXIT_BAD_INPUT
 
-    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None) -> None:
+    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 parameters: Sequence[str] = ()) -> None:
         super().__init__(message)
         self.s_m = None if s_m is None else float(s_m)
         self.q_rad = None if q_rad is None else tuple(float(x) for x in np.ravel(q_rad))
+        self.parameters = tuple(parameters)
+
+    def advised(self: _E, advice: str) -> _E:
+        """The same error (its class and every field) with ``advice`` after its message: how a
+        layer above the library says where to make the change (a problem-file key, an option)."""
+        new = type(self).__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.args = (f"{self.args[0]} {advice}", *self.args[1:])
+        return new
 
 
 class ProblemFileError(RedundantTocError):

@@ -8,6 +8,7 @@ path; ``solve(problem)`` adds the time-optimal profile and the trajectory and me
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import cast
 
@@ -29,6 +30,7 @@ from .errors import (
     OptionError,
     PathGeometryError,
     ProblemFileError,
+    RedundantTocError,
     SolverError,
     TorqueInfeasibleError,
     WorkspaceError,
@@ -302,6 +304,12 @@ def check_joint_ranges(where, robot: RobotModel, q0: np.ndarray) -> None:
             )
 
 
+def resolution_keys(parameters: Sequence[str]) -> str:
+    """The problem-file keys of the redundancy resolution's parameters, as advice:
+    ``("method", "null_space_gain")`` -> ``"(redundancy.method, redundancy.null_space_gain)"``."""
+    return "(" + ", ".join(f"redundancy.{name}" for name in parameters) + ")"
+
+
 def check_stated_start(where, robot: RobotModel, start: np.ndarray) -> None:
     """Refuse a stated path start that the arm cannot reach at all.
 
@@ -383,14 +391,19 @@ def build(problem: Problem, robot: RobotModel | None = None,
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
     avoidance = None
-    if problem.obstacles or problem.resolution_method != "pseudoinverse":
-        avoidance = resolve_with_obstacles(
-            robot, task_path, q0, problem.obstacles, problem.resolution_method, options,
-            progress=progress, **problem.avoidance,
-        )
-        joint_path = avoidance.joint_path
-    else:
-        joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    try:
+        if problem.obstacles or problem.resolution_method != "pseudoinverse":
+            avoidance = resolve_with_obstacles(
+                robot, task_path, q0, problem.obstacles, problem.resolution_method, options,
+                progress=progress, **problem.avoidance,
+            )
+            joint_path = avoidance.joint_path
+        else:
+            joint_path = resolve_pseudoinverse(robot, task_path, q0, options)
+    except RedundantTocError as exc:  # the problem-file layer names the keys to change
+        if not exc.parameters:
+            raise
+        raise exc.advised(resolution_keys(exc.parameters)) from None
     return Parts(
         problem, robot, task_path, limits, joint_path, offset, time.perf_counter() - t0,
         obstacles=() if avoidance is None else avoidance.obstacles,

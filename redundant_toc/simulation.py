@@ -443,7 +443,7 @@ def simulate(
             f"the motion lasts {t_f:.1f} s; the simulation covers motions up to "
             f"{options.max_duration_s:g} s (SimulationOptions.max_duration_s; about 0.5 ms per "
             f"evaluation, thousands per second of motion): simulate a shorter or faster motion, "
-            f"or skip the simulation (plot --no-simulation)"
+            f"or do without the simulation", parameters=("max_duration_s",),
         )
     bounds = (0.0, *switch_times(trajectory), t_f)
     n = robot.nq
@@ -485,7 +485,8 @@ def simulate(
                 f"the {mode.value} simulation needed more than {options.max_evaluations} "
                 f"evaluations (SimulationOptions.max_evaluations) and was stopped at "
                 f"t = {stop.t_s:.4f} s of {t_f:.4f} s; a lower feedback natural frequency "
-                f"(--natural-frequency) or a shorter motion needs fewer"
+                f"(FeedbackGains.natural_frequency_rad_s) or a shorter motion needs fewer",
+                parameters=("natural_frequency_rad_s",),
             ) from None
         if sol.status != 0:
             raise SolverError(

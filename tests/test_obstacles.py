@@ -300,6 +300,23 @@ def toml_problem(tmp_path, obstacles: str, method: str = "inverse_function") -> 
     return path
 
 
+def test_a_collision_names_the_argument_and_the_problem_file_its_key(tmp_path, capsys):
+    """The library advises in its own words (method=..., with the error's fields filled); the
+    problem-file layer adds the key to change."""
+    obstacles = ('[[obstacles]]\ncenter = [0.6, -0.3]\n[[obstacles]]\ncenter = [0.3, -0.2]\n'
+                 'radius = 0.05\n')
+    problem = load_problem(toml_problem(tmp_path, obstacles, "pseudoinverse"))
+    with pytest.raises(CollisionError) as refused:
+        build(problem)
+    message = str(refused.value)
+    assert 'use method="inverse_function" (omit weights' in message
+    assert message.endswith('or "null_space", or move the obstacle (redundancy.method)')
+    assert refused.value.parameters == ("method",)
+    assert refused.value.s_m is not None and len(refused.value.q_rad) == 3
+    assert main(["solve", str(toml_problem(tmp_path, obstacles, "pseudoinverse"))]) == 3
+    assert capsys.readouterr().err.strip().endswith("(redundancy.method)")
+
+
 @pytest.mark.parametrize(
     "obstacles, method, code, pattern",
     [

@@ -216,6 +216,12 @@ def test_simulate_command_refuses_a_20_minute_motion(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: the motion lasts ") and err.count("\n") == 1
     assert "up to 120 s" in err
+    assert err.strip().endswith("or do without the simulation")  # simulate has no way around
+    # plot can do without: the command line names the option (the library names its parameter)
+    assert main(["plot", str(problem), "--out", str(tmp_path / "figures")]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().endswith("or do without the simulation (--no-simulation skips it)")
+    assert not (tmp_path / "figures").exists()
 
 
 def test_evaluation_budget_stops_a_run(solutions):

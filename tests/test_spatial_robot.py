@@ -277,9 +277,10 @@ def test_the_inverse_function_is_refused_beyond_one_degree_of_redundancy(panda, 
     obstacle = rt.Obstacle((0.3, 0.3, 0.9), 0.05, (1.0,) * 7, (1.0,) * 7, (0.0, 0.0))
     with pytest.raises(ObstacleSpecError,
                        match=r"needs exactly one degree of redundancy; panda has 7 joints for 3 "
-                             r"task coordinates \(4 degrees of redundancy\): use \[redundancy\] "
-                             r"method = \"null_space\""):
+                             r"task coordinates \(4 degrees of redundancy\): use "
+                             r"method=\"null_space\"$") as refused:
         rt.resolve(panda, line, q0, method="inverse_function", obstacles=[obstacle])
+    assert refused.value.parameters == ("method",)  # the library's words; no problem-file key
     pose = PosePath(line, panda_pose.tip_rotation(q0))
     with pytest.raises(ObstacleSpecError, match=r"is for position tasks; for a pose task use"):
         rt.resolve(panda_pose, pose, q0, method="inverse_function", obstacles=[obstacle])

@@ -248,28 +248,33 @@ def check_collision(profile: ClearanceProfile, obstacles: Sequence[Obstacle], me
     obs = obstacles[worst.obstacle - 1]
     if not inverse_function:
         advice = {
-            "pseudoinverse": "use [redundancy] method = \"null_space\"",
-            "null_space": "raise [redundancy] null_space_gain or add \"joint_range\" to "
-                          "redundancy.objectives",
+            "pseudoinverse": "use method=\"null_space\"",
+            "null_space": "raise null_space_gain or add \"joint_range\" to the objectives",
             "null_space_spline": "change the null-space spline coefficients",
         }.get(method, "use another resolution")
+        parameters = {"null_space": ("null_space_gain", "objectives"),
+                      "null_space_spline": ("coefficients",)}.get(method, ("method",))
         raise CollisionError(
             f"the {method} joint path collides: {worst.link} enters obstacle {worst.obstacle} "
             f"({obs.describe()}) by {-worst.clearance_m:.4f} m at s = {worst.s_m:.4f} m, "
-            f"q = {fmt_q(np.asarray(worst.q_rad))}; {advice}, or move the obstacle"
+            f"q = {fmt_q(np.asarray(worst.q_rad))}; {advice}, or move the obstacle",
+            s_m=worst.s_m, q_rad=worst.q_rad, parameters=parameters,
         )
     advice = {
-        "pseudoinverse": "use [redundancy] method = \"inverse_function\" (omit weights, powers "
-        "and beta to have them found) or \"null_space\"",
+        "pseudoinverse": "use method=\"inverse_function\" (omit weights, powers and beta to have "
+        "them found) or \"null_space\"",
         "inverse_function": "omit the obstacles' weights, powers and beta to have them found, "
-        "change them, or use [redundancy] method = \"null_space\"",
-        "null_space": "raise [redundancy] null_space_gain or use method = \"inverse_function\"",
+        "change them, or use method=\"null_space\"",
+        "null_space": "raise null_space_gain or use method=\"inverse_function\"",
         "null_space_spline": "change the null-space spline coefficients",
     }.get(method, "use another redundancy resolution")
+    parameters = {"null_space": ("null_space_gain", "method"),
+                  "null_space_spline": ("coefficients",)}.get(method, ("method",))
     raise CollisionError(
         f"the {method} joint path collides: {worst.link} enters obstacle {worst.obstacle} "
         f"({obs.describe()}) by {-worst.clearance_m:.4f} m at s = {worst.s_m:.4f} m, "
-        f"q = {fmt_q(np.asarray(worst.q_rad))}; {advice}, or move the obstacle"
+        f"q = {fmt_q(np.asarray(worst.q_rad))}; {advice}, or move the obstacle",
+        s_m=worst.s_m, q_rad=worst.q_rad, parameters=parameters,
     )
 
 

@@ -377,8 +377,9 @@ def _integrate_piece(robot, task_path, rate, span, q_start, events, options, exp
             f"the joint path integration crawls: {MAX_RATE_EVALUATIONS} evaluations reached only "
             f"s = {s_at:.4f} m of {task_path.length:.4f} m, q = {fmt_q(q_at)} "
             f"(sigma_min(J) = {sigma:.3g} m/rad): the joint rates change too fast there (near a "
-            f"singularity, or stiff [redundancy] gains); change the path, the initial joint "
-            f"angles or the gains"
+            f"singularity, or stiff resolution gains); change the path, the initial joint "
+            f"angles or the gains",
+            s_m=s_at, q_rad=q_at, parameters=("correction_gain",),
         ) from None
 
 

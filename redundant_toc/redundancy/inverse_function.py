@@ -148,14 +148,14 @@ def check_one_degree(robot) -> None:
     if robot.task == "pose":
         raise ObstacleSpecError(
             "the inverse-kinematic function is for position tasks; for a pose task use "
-            "[redundancy] method = \"null_space\""
+            "method=\"null_space\"", parameters=("method",),
         )
     if robot.nq != robot.task_dim + 1:
         raise ObstacleSpecError(
             f"the inverse-kinematic function adds one equation, so it needs exactly one degree "
             f"of redundancy; {robot.name} has {robot.nq} joints for {robot.task_dim} task "
-            f"coordinates ({robot.nq - robot.task_dim} degrees of redundancy): use [redundancy] "
-            f"method = \"null_space\""
+            f"coordinates ({robot.nq - robot.task_dim} degrees of redundancy): use "
+            f"method=\"null_space\"", parameters=("method",),
         )
 
 

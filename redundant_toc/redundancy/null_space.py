@@ -303,7 +303,8 @@ def resolve_null_space(
         raise CollisionError(
             f"the null_space joint path reaches an obstacle at s = {s:.4f} m, q = {fmt_q(q)} "
             f"(clearance {d_min(q):.4f} m): the null-space push (gain {gain:g} rad^2/m) cannot "
-            f"hold it off; raise [redundancy] null_space_gain or use method = \"inverse_function\""
+            f"hold it off; raise null_space_gain or use method=\"inverse_function\"",
+            s_m=s, q_rad=q, parameters=("null_space_gain", "method"),
         )
 
     def explain_failure(s, q):
@@ -311,8 +312,9 @@ def resolve_null_space(
             raise CollisionError(
                 f"the null_space joint path cannot be integrated past s = {s:.4f} m, "
                 f"q = {fmt_q(q)}: a link is {d_min(q):.4f} m from an obstacle and the push "
-                f"grad ln d (gain {gain:g} rad^2/m) becomes stiff there; use [redundancy] "
-                f"method = \"inverse_function\", change null_space_gain, or move the obstacle"
+                f"grad ln d (gain {gain:g} rad^2/m) becomes stiff there; use "
+                f"method=\"inverse_function\", change null_space_gain, or move the obstacle",
+                s_m=s, q_rad=q, parameters=("method", "null_space_gain"),
             )
 
     guards = standard_guards(robot, options)

@@ -171,12 +171,13 @@ def resolve_with_obstacles(
     if objectives is not None and method != "null_space":
         raise ObstacleSpecError(
             f"objectives are what the null-space motion climbs; the {method} resolution takes "
-            f"none (use method = \"null_space\")"
+            f"none (use method=\"null_space\")", parameters=("method", "objectives"),
         )
     if coefficients is not None and method != "null_space_spline":
         raise ObstacleSpecError(
             f"coefficients are the control points of the null_space_spline self-motion; the "
-            f"{method} resolution takes none (use method = \"null_space_spline\")"
+            f"{method} resolution takes none (use method=\"null_space_spline\")",
+            parameters=("method", "coefficients"),
         )
     if coefficients is None and method == "null_space_spline":
         raise OptionError(

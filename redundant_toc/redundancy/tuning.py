@@ -328,8 +328,8 @@ def _tune(robot, chain, task_path, q0, obstacles, options, conditioning_threshol
         raise ObstacleError(
             f"no constants of the inverse-kinematic function were found in {done} candidates "
             f"that keep the path tracked, the joints in range and [J; grad F] well conditioned; "
-            f"give weights, powers and beta by hand, raise [redundancy] search_budget, or use "
-            f"method = \"null_space\""
+            f"give weights, powers and beta by hand, raise search_budget, or use "
+            f"method=\"null_space\"", parameters=("search_budget", "method"),
         )
     chosen = space.decode(best_x, task_path.length)
     return TuningResult(chosen, best, done, failed, space.searched(), time.perf_counter() - start)
