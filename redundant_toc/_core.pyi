@@ -4,7 +4,7 @@ The typed memoryviews of the extension accept any C-contiguous float64 (or int64
 they are written here as numpy arrays of those dtypes.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -56,6 +56,17 @@ def mvc_terms_many(
 def gtsv(lower: _F, diag: _F, upper: _F, b: _F) -> _F: ...
 
 BRENTQ_RTOL: float
+
+def dop853(
+    fun: Callable[[float, _F], npt.ArrayLike],
+    t0: float,
+    y0: npt.ArrayLike,
+    t_bound: float,
+    rtol: float,
+    atol: float,
+    events: Sequence[Callable[[float, _F], float]] = ...,
+    max_evaluations: int = ...,
+) -> tuple[int, int, _F, _F, _F, _F, int]: ...
 
 def brentq(
     f: Callable[[float], float],

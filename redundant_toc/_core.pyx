@@ -36,6 +36,7 @@ cdef enum:
 
 cdef double A[N_EXT][N_EXT]
 cdef double B[N_STAGES]
+cdef double C[N_EXT]
 cdef double E3[N_STAGES + 1]
 cdef double E5[N_STAGES + 1]
 cdef double D[N_DENSE - 3][N_EXT]
@@ -48,6 +49,8 @@ cdef void _load_tableau():
             A[i][j] = _dc.A[i, j]
     for j in range(N_STAGES):
         B[j] = _dc.B[j]
+    for j in range(N_EXT):
+        C[j] = _dc.C[j]
     for j in range(N_STAGES + 1):
         E3[j] = _dc.E3[j]
         E5[j] = _dc.E5[j]
@@ -90,6 +93,7 @@ cdef enum:
     STATUS_BOUND = 0
     STATUS_STEP = -1
     STATUS_BUDGET = 2
+    STATUS_ERROR = 3
 
 
 # ------------------------------------------------------------------ the phase plane
@@ -365,11 +369,6 @@ cdef double _event_value(const Curve* cv, int code, double t, const double* y) n
     return sd - _profile_sd(cv, max(s, 0.0))
 
 
-cdef inline void _dense_state(const double* F, const double* y_old, double x, double* out) noexcept nogil:
-    out[0] = _dense_eval(F, y_old, x, 0)
-    out[1] = _dense_eval(F, y_old, x, 1)
-
-
 # ------------------------------------------------------------------ Brent's method for a root
 ctypedef double (*ScalarFn)(double x, void* ctx) noexcept nogil
 
@@ -453,58 +452,118 @@ cdef int _brentq(ScalarFn f, void* ctx, double xa, double xb, double xtol, doubl
     return ROOT_MAXITER
 
 
+# ------------------------------------------------------------------ the DOP853 integrator
+# One loop for every integration of the package: the phase-plane curves (a compiled right-hand
+# side and compiled events) and the joint paths and the curves of planes with callable bounds
+# (Python functions, called back). scipy's DOP853 (solve_ivp): its tableau, initial step, error
+# norm, step-size control and dense output, with terminal events located by Brent's method on
+# the step's interpolant.
+ctypedef int (*RhsFn)(void* ctx, double t, const double* y, double* out) noexcept
+ctypedef double (*EventFn)(void* ctx, int i, double t, const double* y) noexcept
+
+
+cdef struct System:
+    int n                    # state dimension
+    RhsFn rhs                # dy/dt into out; 0, or -1 when a Python function raised
+    EventFn event            # the value of event i at (t, y)
+    void* ctx
+    Py_ssize_t n_ev
+    const int* directions    # (n_ev,): +1 counts - to +, -1 + to -, 0 either
+    int* failed              # set when a Python event function raised
+
+
 cdef struct EventAlong:
-    const Curve* cv
-    int code
+    const System* sy
+    int i
     double t0, h
     const double* F
     const double* y_old
+    double* y
+
+
+cdef inline void _dense_state(const double* F, const double* y_old, double x, int n,
+                              double* out) noexcept:
+    """scipy's DOP853 dense output at x in [0, 1] of a step (F: (7, n))."""
+    cdef int i, c
+    cdef double v
+    for c in range(n):
+        v = 0.0
+        for i in range(N_DENSE):
+            v += F[n * (N_DENSE - 1 - i) + c]
+            if i % 2 == 0:
+                v *= x
+            else:
+                v *= 1.0 - x
+        out[c] = v + y_old[c]
 
 
 cdef double _event_along(double t, void* ctx) noexcept nogil:
     """The value of an event at time t on a step's dense output."""
+    with gil:
+        return _event_along_gil(t, ctx)
+
+
+cdef double _event_along_gil(double t, void* ctx) noexcept:
     cdef EventAlong* ev = <EventAlong*>ctx
-    cdef double y[2]
-    _dense_state(ev.F, ev.y_old, (t - ev.t0) / ev.h, y)
-    return _event_value(ev.cv, ev.code, t, y)
+    _dense_state(ev.F, ev.y_old, (t - ev.t0) / ev.h, ev.sy.n, ev.y)
+    return ev.sy.event(ev.sy.ctx, ev.i, t, ev.y)
 
 
-cdef double _event_root(const Curve* cv, int code, double t0, double t1, double h,
-                        const double* F, const double* y_old) noexcept nogil:
-    """Root in [t0, t1] of the event ``code`` along the step's dense output (:func:`_brentq`,
+cdef double _event_root(const System* sy, int i, double t0, double t1, double h,
+                        const double* F, const double* y_old, double* y) noexcept:
+    """Root in [t0, t1] of event i along the step's dense output (:func:`_brentq`,
     xtol = rtol = 4 eps, as scipy's ``solve_event_equation``)."""
     cdef EventAlong ev
     cdef double root = t1
-    ev.cv = cv
-    ev.code = code
+    ev.sy = sy
+    ev.i = i
     ev.t0 = t0
     ev.h = h
     ev.F = F
     ev.y_old = y_old
+    ev.y = y
     _brentq(_event_along, &ev, t0, t1, 4.0 * EPS, 4.0 * EPS, 100, &root)
     return root
 
 
 cdef struct Steps:
+    int n
     Py_ssize_t cap
     double* ts   # (cap,)
-    double* ys   # (cap, 2)
-    double* Fs   # (cap - 1, 7, 2)
+    double* ys   # (cap, n)
+    double* Fs   # (cap - 1, 7, n)
     double* hs   # (cap - 1,)
 
 
-cdef int _grow(Steps* st) noexcept nogil:
+cdef int _steps_init(Steps* st, int n) noexcept:
+    st.n = n
+    st.cap = 256
+    st.ts = <double*>malloc(st.cap * sizeof(double))
+    st.ys = <double*>malloc(n * st.cap * sizeof(double))
+    st.Fs = <double*>malloc(N_DENSE * n * (st.cap - 1) * sizeof(double))
+    st.hs = <double*>malloc((st.cap - 1) * sizeof(double))
+    return 0 if (st.ts != NULL and st.ys != NULL and st.Fs != NULL and st.hs != NULL) else -1
+
+
+cdef void _steps_free(Steps* st) noexcept:
+    free(st.ts)
+    free(st.ys)
+    free(st.Fs)
+    free(st.hs)
+
+
+cdef int _grow(Steps* st) noexcept:
     cdef Py_ssize_t cap = 2 * st.cap
     cdef void* p
     p = realloc(st.ts, cap * sizeof(double))
     if p == NULL:
         return -1
     st.ts = <double*>p
-    p = realloc(st.ys, 2 * cap * sizeof(double))
+    p = realloc(st.ys, st.n * cap * sizeof(double))
     if p == NULL:
         return -1
     st.ys = <double*>p
-    p = realloc(st.Fs, 14 * (cap - 1) * sizeof(double))
+    p = realloc(st.Fs, N_DENSE * st.n * (cap - 1) * sizeof(double))
     if p == NULL:
         return -1
     st.Fs = <double*>p
@@ -516,193 +575,369 @@ cdef int _grow(Steps* st) noexcept nogil:
     return 0
 
 
-cdef int _integrate(const Curve* cv, const double* y0, double t_bound, double rtol, double atol,
-                    long max_evaluations, const int64_t* events, Py_ssize_t n_ev, double* g_old,
-                    double* g_new, Steps* st, Py_ssize_t* n_out, int* fired_out,
-                    long* nfev_out) noexcept nogil:
-    """The integration loop; returns the status (see :func:`integrate`) or -2 when out of memory."""
-    cdef double K[N_EXT][2]
-    cdef double y[2]
-    cdef double f[2]
-    cdef double y1[2]
-    cdef double f1[2]
-    cdef double y_new[2]
-    cdef double f_new[2]
-    cdef double tmp[2]
-    cdef double F[N_DENSE][2]
-    cdef long nfev
-    cdef double t = 0.0, interval, d0, d1, d2, h0, h1, h_abs, min_step, t_new, h
+cdef int _dop853(const System* sy, double t0, const double* y0, double t_bound, double rtol,
+                 double atol, long max_evaluations, Steps* st, Py_ssize_t* n_out,
+                 int* fired_out, long* nfev_out) noexcept:
+    """The integration loop from (t0, y0) forward to t_bound or the first terminal event.
+
+    Returns the status: 1 an event, 0 reached t_bound, -1 the step size collapsed, 2 the
+    evaluation budget is spent, 3 a Python function raised, -2 out of memory.
+    """
+    cdef int n = sy.n
+    cdef double* work = <double*>malloc(((N_EXT + N_DENSE + 8) * n + 2 * sy.n_ev + 1)
+                                        * sizeof(double))
+    if work == NULL:
+        return -2
+    cdef double* K = work                 # (N_EXT, n)
+    cdef double* F = K + N_EXT * n        # (N_DENSE, n)
+    cdef double* y = F + N_DENSE * n
+    cdef double* f = y + n
+    cdef double* y1 = f + n
+    cdef double* f1 = y1 + n
+    cdef double* y_new = f1 + n
+    cdef double* f_new = y_new + n
+    cdef double* tmp = f_new + n
+    cdef double* y_ev = tmp + n
+    cdef double* g_old = y_ev + n
+    cdef double* g_new = g_old + sy.n_ev
+    cdef long nfev = 0
+    cdef double t = t0, interval, d0, d1, d2, h0, h1, h_abs, min_step, t_new, h
     cdef double err5, err3, scale, e5, e3, error_norm, factor, dy, acc, t_root, root
     cdef bint accepted, rejected, up, down
     cdef int status = STATUS_BOUND, fired = -1, dirn, stage, j, c, r, idx
     cdef Py_ssize_t n_steps = 0, i
-    y[0] = y0[0]
-    y[1] = y0[1]
-    _rhs(cv, y, f)
-    nfev = 1
-    st.ts[0] = 0.0
-    st.ys[0] = y[0]
-    st.ys[1] = y[1]
-    for i in range(n_ev):
-        g_old[i] = _event_value(cv, <int>events[i], t, y)
-    # initial step, as scipy's select_initial_step (order 8)
-    interval = fabs(t_bound)
-    d0 = sqrt((pow(y[0] / (atol + fabs(y[0]) * rtol), 2)
-               + pow(y[1] / (atol + fabs(y[1]) * rtol), 2)) / 2.0)
-    d1 = sqrt((pow(f[0] / (atol + fabs(y[0]) * rtol), 2)
-               + pow(f[1] / (atol + fabs(y[1]) * rtol), 2)) / 2.0)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, interval)
-    y1[0] = y[0] + h0 * f[0]
-    y1[1] = y[1] + h0 * f[1]
-    _rhs(cv, y1, f1)
-    nfev += 1
-    d2 = sqrt((pow((f1[0] - f[0]) / (atol + fabs(y[0]) * rtol), 2)
-               + pow((f1[1] - f[1]) / (atol + fabs(y[1]) * rtol), 2)) / 2.0) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = pow(0.01 / max(d1, d2), 1.0 / 8.0)  # scipy: error estimator order 7, + 1
-    h_abs = min(100.0 * h0, h1, interval)
+    try:
+        for c in range(n):
+            y[c] = y0[c]
+        if sy.rhs(sy.ctx, t, y, f) != 0:
+            return STATUS_ERROR
+        nfev = 1
+        st.ts[0] = t
+        for c in range(n):
+            st.ys[c] = y[c]
+        for i in range(sy.n_ev):
+            g_old[i] = sy.event(sy.ctx, <int>i, t, y)
+        if sy.failed[0]:
+            return STATUS_ERROR
+        # initial step, as scipy's select_initial_step (order 8)
+        interval = fabs(t_bound - t0)
+        d0 = 0.0
+        d1 = 0.0
+        for c in range(n):
+            d0 += pow(y[c] / (atol + fabs(y[c]) * rtol), 2)
+            d1 += pow(f[c] / (atol + fabs(y[c]) * rtol), 2)
+        d0 = sqrt(d0 / n)
+        d1 = sqrt(d1 / n)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        h0 = min(h0, interval)
+        for c in range(n):
+            y1[c] = y[c] + h0 * f[c]
+        if sy.rhs(sy.ctx, t + h0, y1, f1) != 0:
+            return STATUS_ERROR
+        nfev += 1
+        d2 = 0.0
+        for c in range(n):
+            d2 += pow((f1[c] - f[c]) / (atol + fabs(y[c]) * rtol), 2)
+        d2 = sqrt(d2 / n) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = pow(0.01 / max(d1, d2), 1.0 / 8.0)  # scipy: error estimator order 7, + 1
+        h_abs = min(100.0 * h0, h1, interval)
 
-    while True:
-        if t >= t_bound:
-            status = STATUS_BOUND
-            break
-        if nfev > max_evaluations:
-            status = STATUS_BUDGET
-            break
-        min_step = 10.0 * fabs(nextafter(t, INFINITY) - t)
-        if h_abs < min_step:
-            h_abs = min_step
-        accepted = False
-        rejected = False
-        while not accepted:
-            if h_abs < min_step:
-                status = STATUS_STEP
+        while True:
+            if t >= t_bound:
+                status = STATUS_BOUND
                 break
-            t_new = t + h_abs
-            if t_new > t_bound:
-                t_new = t_bound
-            h = t_new - t
-            h_abs = fabs(h)
-            # rk_step
-            K[0][0] = f[0]
-            K[0][1] = f[1]
-            for stage in range(1, N_STAGES):
-                tmp[0] = y[0]
-                tmp[1] = y[1]
-                for j in range(stage):
-                    tmp[0] += h * A[stage][j] * K[j][0]
-                    tmp[1] += h * A[stage][j] * K[j][1]
-                _rhs(cv, tmp, K[stage])
-            y_new[0] = y[0]
-            y_new[1] = y[1]
-            for j in range(N_STAGES):
-                y_new[0] += h * B[j] * K[j][0]
-                y_new[1] += h * B[j] * K[j][1]
-            _rhs(cv, y_new, f_new)
-            K[N_STAGES][0] = f_new[0]
-            K[N_STAGES][1] = f_new[1]
-            nfev += N_STAGES
-            err5 = 0.0
-            err3 = 0.0
-            for c in range(2):
-                scale = atol + max(fabs(y[c]), fabs(y_new[c])) * rtol
-                e5 = 0.0
-                e3 = 0.0
-                for j in range(N_STAGES + 1):
-                    e5 += K[j][c] * E5[j]
-                    e3 += K[j][c] * E3[j]
-                err5 += pow(e5 / scale, 2)
-                err3 += pow(e3 / scale, 2)
-            if err5 == 0.0 and err3 == 0.0:
-                error_norm = 0.0
-            else:
-                error_norm = fabs(h) * err5 / sqrt((err5 + 0.01 * err3) * 2.0)
-            if error_norm < 1.0:
-                if error_norm == 0.0:
-                    factor = MAX_FACTOR
-                else:
-                    factor = min(MAX_FACTOR, SAFETY * pow(error_norm, ERROR_EXPONENT))
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                accepted = True
-            else:
-                h_abs *= max(MIN_FACTOR, SAFETY * pow(error_norm, ERROR_EXPONENT))
-                rejected = True
             if nfev > max_evaluations:
+                status = STATUS_BUDGET
                 break
-        if status == STATUS_STEP:
-            break
-        if not accepted:
-            status = STATUS_BUDGET
-            break
-        # dense output of the step (scipy's _dense_output_impl)
-        for idx in range(N_EXTRA):
-            stage = N_STAGES + 1 + idx
-            tmp[0] = y[0]
-            tmp[1] = y[1]
-            for j in range(stage):
-                tmp[0] += h * A[stage][j] * K[j][0]
-                tmp[1] += h * A[stage][j] * K[j][1]
-            _rhs(cv, tmp, K[stage])
-        nfev += N_EXTRA
-        for c in range(2):
-            dy = y_new[c] - y[c]
-            F[0][c] = dy
-            F[1][c] = h * K[0][c] - dy
-            F[2][c] = 2.0 * dy - h * (f_new[c] + K[0][c])
-            for r in range(N_DENSE - 3):
-                acc = 0.0
-                for j in range(N_EXT):
-                    acc += D[r][j] * K[j][c]
-                F[3 + r][c] = h * acc
-        # store the step (grow the arrays when full)
-        if n_steps + 2 > st.cap:
-            if _grow(st) != 0:
-                return -2
-        for r in range(N_DENSE):
-            st.Fs[14 * n_steps + 2 * r] = F[r][0]
-            st.Fs[14 * n_steps + 2 * r + 1] = F[r][1]
-        # events at the new point; the first root in time among the active ones ends the curve
-        t_root = INFINITY
-        for i in range(n_ev):
-            g_new[i] = _event_value(cv, <int>events[i], t_new, y_new)
-            up = g_old[i] <= 0.0 and g_new[i] >= 0.0
-            down = g_old[i] >= 0.0 and g_new[i] <= 0.0
-            dirn = DIRECTION[events[i]]
-            if (up and dirn > 0) or (down and dirn < 0):
-                root = _event_root(cv, <int>events[i], t, t_new, h, &F[0][0], y)
-                if root < t_root:
-                    t_root = root
-                    fired = <int>i
-        st.hs[n_steps] = h
-        if fired >= 0:
-            # the curve ends at the root; the step's interpolant (on its full h) covers it
-            _dense_state(&F[0][0], y, (t_root - t) / h, tmp)
+            min_step = 10.0 * fabs(nextafter(t, INFINITY) - t)
+            if h_abs < min_step:
+                h_abs = min_step
+            accepted = False
+            rejected = False
+            while not accepted:
+                if h_abs < min_step:
+                    status = STATUS_STEP
+                    break
+                t_new = t + h_abs
+                if t_new > t_bound:
+                    t_new = t_bound
+                h = t_new - t
+                h_abs = fabs(h)
+                # rk_step
+                for c in range(n):
+                    K[c] = f[c]
+                for stage in range(1, N_STAGES):
+                    for c in range(n):
+                        tmp[c] = y[c]
+                    for j in range(stage):
+                        for c in range(n):
+                            tmp[c] += h * A[stage][j] * K[j * n + c]
+                    if sy.rhs(sy.ctx, t + C[stage] * h, tmp, K + stage * n) != 0:
+                        return STATUS_ERROR
+                for c in range(n):
+                    y_new[c] = y[c]
+                for j in range(N_STAGES):
+                    for c in range(n):
+                        y_new[c] += h * B[j] * K[j * n + c]
+                if sy.rhs(sy.ctx, t + h, y_new, f_new) != 0:
+                    return STATUS_ERROR
+                for c in range(n):
+                    K[N_STAGES * n + c] = f_new[c]
+                nfev += N_STAGES
+                err5 = 0.0
+                err3 = 0.0
+                for c in range(n):
+                    scale = atol + max(fabs(y[c]), fabs(y_new[c])) * rtol
+                    e5 = 0.0
+                    e3 = 0.0
+                    for j in range(N_STAGES + 1):
+                        e5 += K[j * n + c] * E5[j]
+                        e3 += K[j * n + c] * E3[j]
+                    err5 += pow(e5 / scale, 2)
+                    err3 += pow(e3 / scale, 2)
+                if err5 == 0.0 and err3 == 0.0:
+                    error_norm = 0.0
+                else:
+                    error_norm = fabs(h) * err5 / sqrt((err5 + 0.01 * err3) * n)
+                if error_norm < 1.0:
+                    if error_norm == 0.0:
+                        factor = MAX_FACTOR
+                    else:
+                        factor = min(MAX_FACTOR, SAFETY * pow(error_norm, ERROR_EXPONENT))
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_abs *= factor
+                    accepted = True
+                else:
+                    h_abs *= max(MIN_FACTOR, SAFETY * pow(error_norm, ERROR_EXPONENT))
+                    rejected = True
+                if nfev > max_evaluations:
+                    break
+            if status == STATUS_STEP:
+                break
+            if not accepted:
+                status = STATUS_BUDGET
+                break
+            # dense output of the step (scipy's _dense_output_impl)
+            for idx in range(N_EXTRA):
+                stage = N_STAGES + 1 + idx
+                for c in range(n):
+                    tmp[c] = y[c]
+                for j in range(stage):
+                    for c in range(n):
+                        tmp[c] += h * A[stage][j] * K[j * n + c]
+                if sy.rhs(sy.ctx, t + C[stage] * h, tmp, K + stage * n) != 0:
+                    return STATUS_ERROR
+            nfev += N_EXTRA
+            for c in range(n):
+                dy = y_new[c] - y[c]
+                F[c] = dy
+                F[n + c] = h * K[c] - dy
+                F[2 * n + c] = 2.0 * dy - h * (f_new[c] + K[c])
+                for r in range(N_DENSE - 3):
+                    acc = 0.0
+                    for j in range(N_EXT):
+                        acc += D[r][j] * K[j * n + c]
+                    F[(3 + r) * n + c] = h * acc
+            # store the step (grow the arrays when full)
+            if n_steps + 2 > st.cap:
+                if _grow(st) != 0:
+                    return -2
+            for r in range(N_DENSE * n):
+                st.Fs[N_DENSE * n * n_steps + r] = F[r]
+            # events at the new point; the first root in time among the active ones ends it
+            t_root = INFINITY
+            for i in range(sy.n_ev):
+                g_new[i] = sy.event(sy.ctx, <int>i, t_new, y_new)
+                up = g_old[i] <= 0.0 and g_new[i] >= 0.0
+                down = g_old[i] >= 0.0 and g_new[i] <= 0.0
+                dirn = sy.directions[i]
+                if (up and dirn > 0) or (down and dirn < 0) or ((up or down) and dirn == 0):
+                    root = _event_root(sy, <int>i, t, t_new, h, F, y, y_ev)
+                    if root < t_root:
+                        t_root = root
+                        fired = <int>i
+            if sy.failed[0]:
+                return STATUS_ERROR
+            st.hs[n_steps] = h
+            if fired >= 0:
+                # it ends at the root; the step's interpolant (on its full h) covers it
+                _dense_state(F, y, (t_root - t) / h, n, tmp)
+                n_steps += 1
+                st.ts[n_steps] = t_root
+                for c in range(n):
+                    st.ys[n * n_steps + c] = tmp[c]
+                status = STATUS_EVENT
+                break
             n_steps += 1
-            st.ts[n_steps] = t_root
-            st.ys[2 * n_steps] = tmp[0]
-            st.ys[2 * n_steps + 1] = tmp[1]
-            status = STATUS_EVENT
-            break
-        n_steps += 1
-        st.ts[n_steps] = t_new
-        st.ys[2 * n_steps] = y_new[0]
-        st.ys[2 * n_steps + 1] = y_new[1]
-        t = t_new
-        y[0] = y_new[0]
-        y[1] = y_new[1]
-        f[0] = f_new[0]
-        f[1] = f_new[1]
-        for i in range(n_ev):
-            g_old[i] = g_new[i]
-    n_out[0] = n_steps
-    fired_out[0] = fired
-    nfev_out[0] = nfev
-    return status
+            st.ts[n_steps] = t_new
+            for c in range(n):
+                st.ys[n * n_steps + c] = y_new[c]
+            t = t_new
+            for c in range(n):
+                y[c] = y_new[c]
+                f[c] = f_new[c]
+            for i in range(sy.n_ev):
+                g_old[i] = g_new[i]
+        return status
+    finally:
+        n_out[0] = n_steps
+        fired_out[0] = fired
+        nfev_out[0] = nfev
+        free(work)
+
+
+cdef object _steps_arrays(Steps* st, Py_ssize_t n_steps):
+    """ts (K+1,), ys (K+1, n), Fs (K, 7, n), hs (K,) of the stored steps, as numpy arrays."""
+    cdef int n = st.n
+    ts = np.empty(n_steps + 1)
+    ys = np.empty((n_steps + 1, n))
+    Fs = np.empty((n_steps, N_DENSE, n))
+    hs = np.empty(n_steps)
+    _copy(ts, st.ts, n_steps + 1)
+    _copy(ys.reshape(-1), st.ys, n * (n_steps + 1))
+    _copy(Fs.reshape(-1), st.Fs, N_DENSE * n * n_steps)
+    _copy(hs, st.hs, n_steps)
+    return ts, ys, Fs, hs
+
+
+# the phase plane's system: its compiled right-hand side and events
+cdef struct PlaneSystem:
+    Curve* cv
+    const int64_t* codes
+
+
+cdef int _plane_rhs(void* ctx, double t, const double* y, double* out) noexcept:
+    _rhs((<PlaneSystem*>ctx).cv, y, out)
+    return 0
+
+
+cdef double _plane_event(void* ctx, int i, double t, const double* y) noexcept:
+    cdef PlaneSystem* ps = <PlaneSystem*>ctx
+    return _event_value(ps.cv, <int>ps.codes[i], t, y)
+
+
+# a Python system: its functions called back (any exception kept, and raised again)
+cdef class _PySystem:
+    cdef object fun
+    cdef object events
+    cdef object error
+    cdef int n
+    cdef int failed
+
+    def __init__(self, fun, events, int n):
+        self.fun = fun
+        self.events = events
+        self.n = n
+        self.error = None
+        self.failed = 0
+
+
+cdef int _py_rhs(void* ctx, double t, const double* y, double* out) noexcept:
+    cdef _PySystem ps = <_PySystem>ctx
+    cdef double[::1] view
+    cdef int c
+    try:
+        state = np.empty(ps.n)
+        view = state
+        for c in range(ps.n):
+            view[c] = y[c]
+        rate = np.asarray(ps.fun(t, state), dtype=float).reshape(-1)
+        if rate.shape[0] != ps.n:
+            raise ValueError(f"the right-hand side returned {rate.shape[0]} values for a state "
+                             f"of {ps.n}")
+        view = np.ascontiguousarray(rate)
+        for c in range(ps.n):
+            out[c] = view[c]
+        return 0
+    except BaseException as exc:  # kept, and raised again by dop853
+        ps.error = exc
+        ps.failed = 1
+        return -1
+
+
+cdef double _py_event(void* ctx, int i, double t, const double* y) noexcept:
+    cdef _PySystem ps = <_PySystem>ctx
+    cdef double[::1] view
+    cdef int c
+    if ps.failed:
+        return NAN
+    try:
+        state = np.empty(ps.n)
+        view = state
+        for c in range(ps.n):
+            view[c] = y[c]
+        return float(ps.events[i](t, state))
+    except BaseException as exc:
+        ps.error = exc
+        ps.failed = 1
+        return NAN
+
+
+def dop853(fun, double t0, y0, double t_bound, double rtol, double atol, events=(),
+           long max_evaluations=9_000_000_000_000_000_000):
+    """Integrate dy/dt = fun(t, y) from (t0, y0) forward to t_bound or to the first root of a
+    terminal event, with the compiled DOP853 loop that also integrates the phase-plane curves.
+
+    Args:
+        fun: ``fun(t, y) -> dy/dt`` on float t and (n,) y.
+        t0, t_bound: the interval, t_bound >= t0.
+        y0: (n,) initial state.
+        rtol, atol: tolerances.
+        events: terminal event functions ``event(t, y) -> float`` with a ``direction``
+            attribute (+1 counts a change from - to +, -1 from + to -, 0 either; default 0).
+        max_evaluations: the integration stops (status 2) once it has used this many
+            evaluations of ``fun``.
+
+    Returns:
+        (status, fired, ts, ys, Fs, hs, nfev): status 1 an event (``fired`` its index), 0
+        t_bound reached, -1 the step size collapsed, 2 the budget spent; the step times ts
+        (K+1,), states ys (K+1, n), dense-output coefficients Fs (K, 7, n) of each step's
+        interpolant on its full length hs (K,) (the last step ends early at an event root), and
+        the evaluations.
+
+    Raises:
+        Whatever ``fun`` or an event raises.
+    """
+    state = np.ascontiguousarray(y0, dtype=float).reshape(-1)
+    cdef double[::1] y = state
+    cdef int n = <int>state.shape[0]
+    if n == 0:
+        raise ValueError("y0 must hold at least one value")
+    events = list(events)
+    cdef Py_ssize_t i, n_ev = len(events)
+    directions = np.zeros(max(n_ev, 1), dtype=np.intc)
+    cdef int[::1] dirs = directions
+    for i in range(n_ev):
+        dirs[i] = int(np.sign(getattr(events[i], "direction", 0)))
+    cdef _PySystem ps = _PySystem(fun, events, n)
+    cdef System sy
+    sy.n = n
+    sy.rhs = _py_rhs
+    sy.event = _py_event
+    sy.ctx = <void*>ps
+    sy.n_ev = n_ev
+    sy.directions = &dirs[0]
+    sy.failed = &ps.failed
+    cdef Steps st
+    cdef Py_ssize_t n_steps = 0
+    cdef int fired = -1, status = -2
+    cdef long nfev = 0
+    try:
+        if _steps_init(&st, n) == 0:
+            status = _dop853(&sy, t0, &y[0], t_bound, rtol, atol, max_evaluations, &st,
+                             &n_steps, &fired, &nfev)
+        if ps.error is not None:
+            raise ps.error
+        if status == -2:
+            raise MemoryError("out of memory integrating")
+        ts, ys, Fs, hs = _steps_arrays(&st, n_steps)
+    finally:
+        _steps_free(&st)
+    return status, fired, ts, ys, Fs, hs, nfev
 
 
 cdef Plane _plane(const double[:, :, ::1] coef, const double[::1] knots, Py_ssize_t m, double eps,
@@ -773,38 +1008,33 @@ def integrate(int mode, int sign, const double[::1] y0, double t_bound, double r
     cv.profile.hs = &all_hs[0]
     cv.profile.reach = reach
     cv.profile.sd_reach = sd_reach
+    cdef int[::1] dirs = np.array([DIRECTION[events[i]] for i in range(n_ev)] or [0],
+                                  dtype=np.intc)
+    cdef PlaneSystem plane_system
+    plane_system.cv = &cv
+    plane_system.codes = &events[0] if n_ev > 0 else NULL
+    cdef int never = 0
+    cdef System sy
+    sy.n = 2
+    sy.rhs = _plane_rhs
+    sy.event = _plane_event
+    sy.ctx = &plane_system
+    sy.n_ev = n_ev
+    sy.directions = &dirs[0]
+    sy.failed = &never
     cdef Steps st
-    st.cap = 256
-    st.ts = <double*>malloc(st.cap * sizeof(double))
-    st.ys = <double*>malloc(2 * st.cap * sizeof(double))
-    st.Fs = <double*>malloc(14 * (st.cap - 1) * sizeof(double))
-    st.hs = <double*>malloc((st.cap - 1) * sizeof(double))
-    cdef double* g = <double*>malloc((2 * n_ev + 1) * sizeof(double))
     cdef Py_ssize_t n_steps = 0
     cdef int fired = -1, status = -2
     cdef long nfev = 0
     try:
-        if st.ts != NULL and st.ys != NULL and st.Fs != NULL and st.hs != NULL and g != NULL:
-            with nogil:
-                status = _integrate(&cv, &y0[0], t_bound, rtol, atol, max_evaluations,
-                                    &events[0] if n_ev > 0 else NULL, n_ev, g, g + n_ev, &st,
-                                    &n_steps, &fired, &nfev)
+        if _steps_init(&st, 2) == 0:
+            status = _dop853(&sy, 0.0, &y0[0], t_bound, rtol, atol, max_evaluations, &st,
+                             &n_steps, &fired, &nfev)
         if status == -2:
             raise MemoryError("out of memory integrating a phase-plane curve")
-        ts = np.empty(n_steps + 1)
-        ys = np.empty((n_steps + 1, 2))
-        Fs = np.empty((n_steps, N_DENSE, 2))
-        hs = np.empty(n_steps)
-        _copy(ts, st.ts, n_steps + 1)
-        _copy(ys.reshape(-1), st.ys, 2 * (n_steps + 1))
-        _copy(Fs.reshape(-1), st.Fs, 14 * n_steps)
-        _copy(hs, st.hs, n_steps)
+        ts, ys, Fs, hs = _steps_arrays(&st, n_steps)
     finally:
-        free(st.ts)
-        free(st.ys)
-        free(st.Fs)
-        free(st.hs)
-        free(g)
+        _steps_free(&st)
     return status, fired, ts, ys, Fs, hs, nfev
 
 

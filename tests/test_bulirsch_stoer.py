@@ -102,7 +102,8 @@ def test_duration_error_follows_rtol():
 
 
 def test_events_follow_solve_ivp_rules():
-    """Non-terminal, wrong-direction and terminal events, located as the default integrator does."""
+    """Non-terminal, wrong-direction and terminal events (solve_ivp's rules; the package's own
+    events are all terminal, and DOP853 takes only those: the terminal one is compared)."""
     plane = one_row_plane()
 
     def quarter(tau, y):  # both directions, not terminal
@@ -112,10 +113,10 @@ def test_events_follow_solve_ivp_rules():
         return y[0] - 0.3
 
     falling.direction = -1
-    events = (quarter, falling, _terminal(lambda tau, y: y[1] - 0.9, 1))
-    runs = {name: integrate_curve(plane, [0.0, 0.0], +1, "max", events, opts)
-            for name, opts in (("bs", BS), ("dop", DOP))}
-    run = runs["bs"]
+    stop = _terminal(lambda tau, y: y[1] - 0.9, 1)
+    events = (quarter, falling, stop)
+    run = integrate_curve(plane, [0.0, 0.0], +1, "max", events, BS)
+    dop = integrate_curve(plane, [0.0, 0.0], +1, "max", (stop,), DOP)
     assert run.finished
     assert run.hits[1] is None
     tau, (s, sd) = run.hits[0]
@@ -125,8 +126,7 @@ def test_events_follow_solve_ivp_rules():
     assert (tau, s, sd) == pytest.approx((0.9, 0.405, 0.9), abs=1e-9)
     assert run.curve.s_range == pytest.approx((0.0, 0.405), abs=1e-10)
     assert run.curve.tau_end == pytest.approx(tau, abs=1e-12)
-    for k in (0, 2):
-        assert runs["bs"].hits[k][1][0] == pytest.approx(runs["dop"].hits[k][1][0], abs=1e-10)
+    assert run.hits[2][1][0] == pytest.approx(dop.hits[0][1][0], abs=1e-10)
 
 
 def test_backward_curve_and_crossing_event_match_the_default_integrator():

@@ -203,8 +203,8 @@ def test_null_space_motion_clears_a_sphere_the_pseudoinverse_hits():
 
     problem = load_problem("panda_obstacle")
     with pytest.raises(CollisionError, match=r"the pseudoinverse joint path collides: panda_link5 "
-                                             r"enters obstacle 1 .*use \[redundancy\] method = "
-                                             r"\"null_space\", or move the obstacle$"):
+                                             r"enters obstacle 1 .*use method=\"null_space\", or "
+                                             r"move the obstacle \(redundancy\.method\)$"):
         build(replace(problem, resolution_method="pseudoinverse", avoidance={}))
     parts = build(problem)
     sol = solve(problem, grid_points=GRID, parts=parts)

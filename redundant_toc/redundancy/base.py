@@ -357,8 +357,7 @@ def integrate_rates(
         q_start = sol.y[:, -1]
     if len(pieces) == 1:
         return pieces[0]
-    ts = np.concatenate([pieces[0].ts] + [piece.ts[1:] for piece in pieces[1:]])
-    return DenseSolution(ts, [f for piece in pieces for f in piece.interpolants])
+    return DenseSolution.joined(pieces)
 
 
 def _integrate_piece(robot, task_path, rate, span, q_start, events, options, explain_failure,

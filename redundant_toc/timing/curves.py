@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import SolverError
-from ..integration import BudgetExceeded, integrate_budgeted
+from ..integration import BudgetExceeded, DenseSolution, integrate_budgeted
 from .bulirsch_stoer import integrate_curve_bs
 from .events import Event
 from .phase_plane import PhasePlane
@@ -272,32 +272,6 @@ def compiled_applies(plane: PhasePlane, events: Sequence[Event]) -> bool:
         ):
             return False
     return True
-
-
-class DenseSolution:
-    """The dense output of a compiled curve, callable like scipy's ``OdeSolution``.
-
-    Args:
-        ts: (K+1,) step times; ys: (K+1, 2) states; Fs: (K, 7, 2) DOP853 interpolant
-            coefficients of each step on its full length hs (K,).
-    """
-
-    def __init__(self, ts: np.ndarray, ys: np.ndarray, Fs: np.ndarray, hs: np.ndarray) -> None:
-        self.ts, self.ys, self.Fs, self.hs = ts, ys, Fs, hs
-
-    def __call__(self, t: npt.ArrayLike) -> np.ndarray:
-        scalar = np.ndim(t) == 0
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        k = np.clip(np.searchsorted(self.ts, t, side="left") - 1, 0, self.hs.shape[0] - 1)
-        x = ((t - self.ts[k]) / self.hs[k])[:, None]
-        F = self.Fs[k]  # (K, 7, 2)
-        y = np.zeros((t.shape[0], 2))
-        for i in range(F.shape[1]):
-            y += F[:, F.shape[1] - 1 - i]
-            y *= x if i % 2 == 0 else (1.0 - x)
-        y += self.ys[k]
-        out: np.ndarray = y[0] if scalar else y.T
-        return out
 
 
 class _Solved:
