@@ -1,13 +1,16 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-r"""The compiled core (a C extension built at install time, from Cython): phase-plane curves,
-the plane's f, g, MVC and VLC on arrays, and the tridiagonal solve of the package's splines.
+r"""The compiled core (a C extension built at install time, from Cython): the package's one
+integrator and one root finder, the plane's f, g, MVC and VLC on arrays, and the tridiagonal
+solve of the package's splines.
 
-One phase-plane curve is integrated here from start to its terminal event: the 12-stage
-Dormand-Prince 8(5,3) step with scipy's coefficients (:mod:`redundant_toc.dop853_coefficients`),
-scipy's error norm, step-size control, initial step and 7th-order dense output, and the events
-of :mod:`.bobrow` (path end, MVC, stall, velocity-limit curve, sliding limits, crossing the
-profile built so far) located by Brent's method on the dense output, as scipy's ``solve_ivp``
-does. Python pays one call per curve instead of one per stage, event and step.
+The integrator is one loop (:func:`_dop853`): the 12-stage Dormand-Prince 8(5,3) step with
+scipy's coefficients (:mod:`redundant_toc.dop853_coefficients`), scipy's error norm, step-size
+control, initial step and 7th-order dense output, and terminal events located by Brent's method
+(:func:`brentq`, scipy's) on the dense output, as scipy's ``solve_ivp`` does. A phase-plane curve
+runs it with a compiled right-hand side and the events of :mod:`.bobrow` (path end, MVC, stall,
+velocity-limit curve, sliding limits, crossing the profile built so far): Python pays one call
+per curve instead of one per stage, event and step. The joint paths and the curves of planes
+with callable bounds run it with Python functions called back (:func:`dop853`).
 
 The plane is read from its cubic-spline coefficients (:class:`~.phase_plane.PhasePlane`: ``coef``
 (N-1, 4, 6m) for the rows a, b, e, c, lo, hi; ``vcoef`` (N-1, 4, 3mv) for the first-order rows

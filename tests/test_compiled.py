@@ -1,6 +1,7 @@
 """The compiled phase-plane core (the extension module built at install) against independent
-references on every shipped example: the Python DOP853 integrator (the same durations and
-switches), the rows evaluated by numpy (f, g), a scan and bisection of the margin (the MVC's
+references on every shipped example: the curves integrated with the right-hand side and the
+events evaluated in Python from the rows (numpy; the same durations and switches), the rows
+evaluated by numpy (f, g), a scan and bisection of the margin (the MVC's
 closed form), the velocity rows' bounds and their finite differences (the VLC and its slope)."""
 
 from __future__ import annotations

@@ -27,8 +27,7 @@ from redundant_toc.brent import fminbound
 from redundant_toc.integration import BudgetExceeded, integrate_budgeted
 from redundant_toc.timing.compiled import brentq
 
-#: agreement asked, relative to the largest value compared (the brief's 1e-12; the algorithm is
-#: scipy's operation for operation and agrees to the last bit here)
+#: agreement asked of the bounded minimum, relative (scipy's algorithm operation for operation)
 RTOL = 1e-12
 
 
