@@ -36,6 +36,7 @@ RUNS = {
     "retiming_results.py": ["--examples", "example2", "panda_line", "--grid-points", "200",
                             "--toppra-grid", "300", "--repeats", "3"],
     "startup.py": ["--runs", "1", "--search-runs", "1"],
+    "durations.py": ["--examples", "example1", "multi_arc", "--json", "{tmp}/d.json"],
 }
 
 #: scripts that need the robots of example-robot-data (the robots extra)
