@@ -18,7 +18,7 @@ HERE = Path(__file__).resolve().parent
 
 class BuildPyWithData(build_py):
     """build_py that also copies models/ and examples/ (at the top of the repository) into the
-    package as ``redundant_toc/_data`` (found there by :mod:`redundant_toc.io.resources`)."""
+    package as ``redundant_toc/_data`` (found there by :mod:`redundant_toc.resources`)."""
 
     def run(self) -> None:
         super().run()

@@ -7,7 +7,7 @@ operating-system error on an input or output is bad input too (exit code 2, with
 other exception is an internal error (one line, exit code 4). Every message goes through
 :func:`one_line`: control characters and newlines escaped, very long messages cut.
 
-Output options are checked before any work (:mod:`redundant_toc.io.output`): a target that is
+Output options are checked before any work (:mod:`redundant_toc.output`): a target that is
 not a regular file, that is an input of the run (the problem file, its URDF), or whose folder
 cannot be written is refused with exit code 2 before the problem is solved. ``--json -`` writes
 the JSON to standard output (the human summary then goes to standard error). SIGTERM and SIGHUP
@@ -39,16 +39,16 @@ from .errors import (
     OutputError,
     RedundantTocError,
 )
-from .io.output import (
+from .io.problem import SOLVERS, load_problem
+from .output import (
     OutputTarget,
     check_distinct,
     check_output_file,
     check_output_folder,
     write_json,
 )
-from .io.problem import SOLVERS, load_problem
-from .io.resources import examples_dir
 from .progress import set_quiet
+from .resources import examples_dir
 from .search.settings import SPACES
 
 
@@ -125,7 +125,7 @@ def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Path | None]]:
     """The run's input files: the problem file and, once it is read, its URDF."""
     found: list[tuple[str, Path | None]] = [("the problem file", problem_path)]
     if problem is not None:
-        from .io.resources import resolve_urdf
+        from .resources import resolve_urdf
 
         found.append(("the URDF", resolve_urdf(problem.urdf, problem.folder)))
     return found
@@ -584,7 +584,7 @@ DEMO_OUTPUT_DIR = "redundant_toc_output"
 def _write_outputs(solution, target: OutputTarget) -> None:
     """Simulate, plot and export the HTML replay of a solution into a checked ``--out`` folder
     (demo), all or nothing."""
-    from .io.output import staged_folder
+    from .output import staged_folder
     from .simulation import simulate_solution
     from .viz.plots import file_prefix, plot_solution
     from .viz.replay import export_html
@@ -747,7 +747,7 @@ def _cmd_replay(args) -> int:
     def check(inputs, problem):
         files = _file_options(args, inputs, [("html", "--html", False)])
         # the model's meshes and textures are checked before the solve, not after it
-        from .io.resources import resolve_urdf
+        from .resources import resolve_urdf
         from .viz.replay import visual_assets
 
         if problem is not None:  # the second call, once the problem file is read

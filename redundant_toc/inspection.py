@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import resources
 from .errors import OptionError, ProblemFileError
-from .io import resources
 from .model.link_chain import _child_link
 from .model.robot import RobotModel
 

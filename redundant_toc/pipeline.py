@@ -45,7 +45,6 @@ from .io.problem import (
     Problem,
     joint_path_from_spec,
 )
-from .io.resources import resolve_urdf
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
 from .paths.chain import ChainedTaskPath
@@ -55,6 +54,7 @@ from .paths.task import ArcPath, LinePath, TaskPath
 from .redundancy.base import reach_annulus
 from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles
+from .resources import resolve_urdf
 from .solver import TimeOptimalResult, check_rate, time_optimal
 from .timing.chained import ChainedProfile
 from .timing.result import BobrowOptions, PhasePlaneSolution

@@ -15,10 +15,10 @@ import argparse
 import json
 import sys
 
-from redundant_toc.io.output import write_json
 from redundant_toc.io.problem import load_problem
-from redundant_toc.io.resources import examples_dir
+from redundant_toc.output import write_json
 from redundant_toc.pipeline import solve
+from redundant_toc.resources import examples_dir
 
 
 def main(argv=None) -> int:

@@ -20,7 +20,7 @@ try:
 except ImportError:  # pragma: no cover
     sys.exit("scripts/fuzz.py needs hypothesis: pip install hypothesis (or pip install -e '.[test]')")
 
-from redundant_toc.io.output import write_json
+from redundant_toc.output import write_json
 from redundant_toc.testing.fuzz import (
     BOUND_S,
     Outcome,

@@ -38,8 +38,8 @@ import numpy as np
 import redundant_toc as rt
 from redundant_toc.errors import RedundantTocError
 from redundant_toc.io.problem import load_problem
-from redundant_toc.io.resources import models_dir
 from redundant_toc.pipeline import build, solve
+from redundant_toc.resources import models_dir
 from redundant_toc.stream import controller_check
 
 EXAMPLES = ["panda_line", "panda_arc", "panda_waypoints", "panda_pose", "panda_joint_waypoints",

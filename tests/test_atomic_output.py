@@ -1,6 +1,6 @@
 """Outputs are atomic: a failed, refused or killed write leaves the old file or the new one whole.
 
-:func:`redundant_toc.io.output.write_atomic` writes a hidden temporary file in the target's folder
+:func:`redundant_toc.output.write_atomic` writes a hidden temporary file in the target's folder
 and renames it onto the target; every writer of the package (JSON, figures, HTML replay) goes
 through it. A writer killed mid-write (SIGKILL: no cleanup possible) leaves the old file intact and
 at most a hidden ``.<name>.*.tmp``; an interrupted one (SIGINT) or a failing one removes it.
@@ -21,7 +21,7 @@ import pytest
 from marks import default_signals
 
 from redundant_toc.errors import OutputError
-from redundant_toc.io.output import write_atomic, write_json
+from redundant_toc.output import write_atomic, write_json
 
 PACKAGE = Path(__file__).resolve().parent.parent / "redundant_toc"
 OLD = '{"old": true}\n'
@@ -29,7 +29,7 @@ OLD = '{"old": true}\n'
 #: a writer whose callback writes half a payload, reports it, then pauses (to be killed there)
 SLOW_WRITER = textwrap.dedent("""
     import sys, time
-    from redundant_toc.io.output import write_atomic
+    from redundant_toc.output import write_atomic
 
     def slow(tmp):
         with open(tmp, "w") as handle:

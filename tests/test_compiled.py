@@ -11,8 +11,8 @@ import pytest
 
 from redundant_toc.dynamics import compute_path_dynamics
 from redundant_toc.io.problem import load_problem
-from redundant_toc.io.resources import examples_dir
 from redundant_toc.pipeline import build
+from redundant_toc.resources import examples_dir
 from redundant_toc.timing import phase_plane
 from redundant_toc.timing.bobrow import solve_bobrow
 from redundant_toc.timing.phase_plane import PhasePlane

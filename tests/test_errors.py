@@ -23,7 +23,7 @@ from problem_files import (
 from redundant_toc import errors
 from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL
-from redundant_toc.io.resources import models_dir
+from redundant_toc.resources import models_dir
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import pytest
 from marks import default_signals
 
-from redundant_toc.io.resources import models_dir
+from redundant_toc.resources import models_dir
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE1 = REPO / "examples" / "example1.toml"
@@ -208,7 +208,7 @@ def test_unwritable_output_path_is_refused_before_any_work():
     assert len(errors) == 1 and re.match(
         r"^error: cannot write /proc/x\.json: cannot create files in /proc \(.*\); choose "
         r"another path$", errors[0]), errors
-    assert "redundant_toc.io.output" in imported  # the CLI ran (its output checks)
+    assert "redundant_toc.output" in imported  # the CLI ran (its output checks)
     loaded = imported & {"redundant_toc.pipeline", "pinocchio", "redundant_toc.timing.compiled",
                          "scipy.integrate"}
     assert not loaded, f"the refused run loaded {sorted(loaded)}"

@@ -34,8 +34,8 @@ from problem_files import (
 
 from redundant_toc.errors import ProblemFileError, UrdfError
 from redundant_toc.io.problem import load_problem
-from redundant_toc.io.resources import models_dir
 from redundant_toc.model.robot import RobotModel
+from redundant_toc.resources import models_dir
 from redundant_toc.viz.replay import (
     MAX_ASSET_BYTES,
     MAX_REPLAY_FRAMES,

@@ -15,10 +15,10 @@ from problem_files import (
     write_problem,  # tests/ is on sys.path (pytest's prepend import mode)
 )
 
+from redundant_toc import resources
 from redundant_toc.cli import main
 from redundant_toc.errors import EXIT_BAD_INPUT, EXIT_INFEASIBLE
 from redundant_toc.inspection import POINT_DIGITS, inspect_robot
-from redundant_toc.io import resources
 from redundant_toc.io.problem import load_problem
 from redundant_toc.model.robot import RobotModel
 

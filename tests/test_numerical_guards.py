@@ -234,9 +234,9 @@ def test_inner_reach_radius_is_a_true_lower_bound(tmp_path, first_link_m):
     """The tip can never come closer to the base than the inner radius: for the reference arm
     max(0, l1 - l2 - l3) = 0 but the joint ranges keep it >= 0.119 m away; with l1 = 1.0 m the
     chain alone keeps it >= 0.22 m away."""
-    from redundant_toc.io.resources import models_dir
     from redundant_toc.model.robot import RobotModel
     from redundant_toc.redundancy.base import reach_annulus
+    from redundant_toc.resources import models_dir
 
     text = (models_dir() / "three_link_planar.urdf").read_text()
     urdf = tmp_path / "arm.urdf"

@@ -41,7 +41,7 @@ def test_unpacked_wheel_resolves_its_own_data(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = (
-        "import redundant_toc.io.resources as r, redundant_toc.io.problem as p;"
+        "import redundant_toc.resources as r, redundant_toc.io.problem as p;"
         "from redundant_toc.model.robot import RobotModel;"
         f"assert r.__file__.startswith({str(site)!r}), r.__file__;"
         "assert '_data' in str(r.models_dir()), r.models_dir();"

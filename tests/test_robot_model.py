@@ -7,8 +7,8 @@ import pytest
 import yourdfpy
 
 from redundant_toc.errors import RedundantTocError, UrdfError
-from redundant_toc.io.resources import models_dir
 from redundant_toc.model.robot import RobotModel
+from redundant_toc.resources import models_dir
 
 # Table 3.1, used here only as the independent reference the URDF must reproduce
 L = (0.50, 0.43, 0.35)

@@ -17,13 +17,13 @@ from conftest import PANDA, PANDA_FINGERS, PANDA_TIP
 from marks import robot_data
 
 import redundant_toc as rt
+from redundant_toc import resources
 from redundant_toc.errors import (
     ObstacleSpecError,
     TorqueInfeasibleError,
     UrdfError,
     WorkspaceError,
 )
-from redundant_toc.io import resources
 from redundant_toc.model.robot import RobotModel, task_from_spec
 from redundant_toc.paths.spatial import PosePath
 from redundant_toc.redundancy.base import check_reach, reach_annulus

@@ -31,8 +31,8 @@ import pytest
 import redundant_toc as rt
 from redundant_toc.cli import main
 from redundant_toc.errors import UrdfError
-from redundant_toc.io.resources import models_dir
 from redundant_toc.model.robot import RobotModel
+from redundant_toc.resources import models_dir
 from redundant_toc.viz.plots import (
     DPI,
     FIGURE_SIZES_IN,

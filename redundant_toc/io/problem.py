@@ -32,8 +32,8 @@ else:  # pragma: no cover
 
 from ..constants import GRID_POINTS_RANGE
 from ..errors import ObstacleSpecError, PathGeometryError, ProblemFileError
+from ..resources import examples_dir, resolve_limits
 from ..search.settings import SearchSettings, search_from_table
-from .resources import examples_dir, resolve_limits
 
 if TYPE_CHECKING:  # imported where used: they load scipy, which a refused file never needs
     from ..obstacles.obstacle import Obstacle
@@ -1164,7 +1164,7 @@ def resolve_problem_path(name_or_path: str | Path) -> Path:
         ProblemFileError: neither is there; the path is a folder, a device, a FIFO or a socket
             (which would block or never end); the file system refuses to look.
     """
-    from .output import file_kind
+    from ..output import file_kind
 
     text = str(name_or_path)
     path = Path(text).expanduser()

@@ -45,7 +45,7 @@ import numpy as np
 import yaml
 
 from ..errors import OutputError, RedundantTocError
-from .output import file_kind
+from ..output import file_kind
 
 #: the per-joint fields of a point, in message order, and their units
 POINT_FIELDS = ("positions", "velocities", "accelerations", "effort")

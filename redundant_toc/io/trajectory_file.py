@@ -29,7 +29,7 @@ prints it (:mod:`redundant_toc.io.ros_trajectory`): ``joint_names`` and one poin
 positions, velocities, accelerations, effort and ``time_from_start`` -- the message a
 ``joint_trajectory_controller`` takes.
 
-Every file goes through :func:`redundant_toc.io.output.write_atomic`: a refused or failed write
+Every file goes through :func:`redundant_toc.output.write_atomic`: a refused or failed write
 leaves no file (or the old one) behind.
 """
 
@@ -44,7 +44,7 @@ import numpy as np
 
 from ..constants import CONTROLLER_RATE_HZ
 from ..errors import OptionError, OutputError
-from .output import write_atomic
+from ..output import write_atomic
 
 if TYPE_CHECKING:
     from ..trajectory import TrajectorySample

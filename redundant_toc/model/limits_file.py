@@ -59,8 +59,8 @@ from pathlib import Path
 import yaml
 
 from ..errors import LimitsFileError
-from ..io.output import file_kind
-from ..io.resources import resolve_limits
+from ..output import file_kind
+from ..resources import resolve_limits
 
 #: the largest joint-limits file read, bytes (a real one is a few KiB)
 MAX_BYTES = 1 << 20

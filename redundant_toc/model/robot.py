@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import UrdfError, fmt_q
-from ..io.resources import package_dirs, resolve_urdf
+from ..resources import package_dirs, resolve_urdf
 from .native_output import captured_stderr_fd
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -183,7 +183,7 @@ def _validated_keys() -> set[str]:
 def _remember_validated(key: str) -> None:
     """Add the key to the cache (atomically); a cache that cannot be written is not used."""
     from ..errors import RedundantTocError
-    from ..io.output import write_atomic
+    from ..output import write_atomic
 
     keys = sorted((_validated_keys() | {key}) - {""})
     text = "\n".join(keys[-1000:]) + "\n"  # bounded: the newest thousand
@@ -301,7 +301,7 @@ class RobotModel:
 
     Attributes:
         urdf_path: the URDF file.   package_dirs: folders that ``package://`` URIs resolve
-            against (:func:`~redundant_toc.io.resources.package_dirs`).
+            against (:func:`~redundant_toc.resources.package_dirs`).
         full_model: the model of every URDF joint.   model: the arm (``full_model`` with the
             locked joints fixed).   locked_joints: {name: value held}.
         task: "position" or "pose".   task_axes: the position axes.

@@ -26,10 +26,10 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from ..errors import InfeasibleError, RedundantTocError
-from ..io.output import write_atomic
 from ..io.problem import Problem, problem_from_dict
-from ..io.resources import ROBOT_DATA_PREFIX, models_dir, resolve_urdf
+from ..output import write_atomic
 from ..pipeline import Solution
+from ..resources import ROBOT_DATA_PREFIX, models_dir, resolve_urdf
 from ..simulation import SimulationMode, SimulationResult
 from ..simulation import simulate as run_simulation
 from .optimize import SearchResult

@@ -47,8 +47,8 @@ import numpy as np
 
 from ..errors import RedundantTocError
 from ..io.problem import load_problem, problem_from_dict
-from ..io.resources import examples_dir, models_dir
 from ..pipeline import solve
+from ..resources import examples_dir, models_dir
 
 #: a case must end within this, s (tests assert it; a case still running at HANG_S is stopped)
 BOUND_S = 30.0

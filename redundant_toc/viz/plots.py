@@ -40,7 +40,7 @@ import numpy as np
 from ..constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from ..constraints.third_order import JointJerkLimits, TorqueRateLimits
 from ..errors import RedundantTocError
-from ..io.output import staged_folder, write_atomic
+from ..output import staged_folder, write_atomic
 from ..timing.phase_plane import VLC_CAP
 from ..timing.toppra_adapter import ToppraResult  # toppra itself is imported on use only
 
@@ -965,7 +965,7 @@ def plot_solution(
     """Write every figure of a solved problem into ``out_dir``, all or nothing.
 
     The figures are drawn into a hidden temporary folder and moved into ``out_dir`` together
-    at the end (:func:`~redundant_toc.io.output.staged_folder`): a failure (a full disk, a
+    at the end (:func:`~redundant_toc.output.staged_folder`): a failure (a full disk, a
     folder in the way) or an interruption leaves ``out_dir`` as it was. Texts that quote the
     problem's name are drawn literally (no mathtext).
 

@@ -51,7 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RedundantTocError, UrdfError
-from ..io.output import signals_held, write_atomic
+from ..output import signals_held, write_atomic
 from .plots import SWEEP_SAMPLES, motion_of, path_points, plane_normal
 
 #: the only address the live server binds to

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.output import write_atomic
+from ..output import write_atomic
 from ..timing.phase_plane import VLC_CAP
 from .plots import DPI, _pyplot
 

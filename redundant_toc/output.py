@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError
+from .errors import OutputError
 
 #: the output name that means standard output (where an option allows it)
 STDOUT = "-"

@@ -13,14 +13,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UrdfError
+from .errors import UrdfError
 
 #: the prefix of a robot of the example-robot-data package in ``robot.urdf``
 ROBOT_DATA_PREFIX = "example-robot-data:"
 #: what to install when example-robot-data is missing
 ROBOT_DATA_HINT = "pip install 'redundant_toc[robots]'"
 
-_PACKAGE_DIR = Path(__file__).resolve().parent.parent
+_PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def _data_dir(name: str) -> Path:
