@@ -146,10 +146,11 @@ def test_figure_writer_is_atomic(tmp_path):
 
 def test_html_writer_is_atomic(tmp_path, monkeypatch):
     import redundant_toc.viz.replay as replay
+    import redundant_toc.viz.replay.page as page
 
     target = tmp_path / "replay.html"
     target.write_text("<html>old</html>")
-    monkeypatch.setattr(replay, "_scene_page",
+    monkeypatch.setattr(page, "_scene_page",
                         lambda solution, options: ("<html>" + "x" * 10**6, {}))
     original = Path.write_text
 

@@ -178,7 +178,8 @@ def test_key_frames_and_packing_equal_meshcats_own():
     import umsgpack
     from scipy.spatial.transform import Rotation
 
-    from redundant_toc.viz.replay import RecordingWindow, _animate, _packb
+    from redundant_toc.viz.replay.page import RecordingWindow, _packb
+    from redundant_toc.viz.replay.scene import _animate
 
     vis = meshcat.Visualizer(window=RecordingWindow())
     T = np.tile(np.eye(4), (60, 1, 1))
