@@ -43,19 +43,8 @@ from .assets import (
     VisualAssets,
     visual_assets,
 )
-from .options import (
-    LOCAL_HOST,
-    PARENT_CHECK_S,
-    SERVER_TIMEOUT_S,
-    ReplayOptions,
-    viewer_js_path,
-)
-from .page import (
-    RecordingWindow,
-    export_html,
-    export_replay,
-    scene_html,
-)
+from .options import LOCAL_HOST, PARENT_CHECK_S, SERVER_TIMEOUT_S, ReplayOptions, viewer_js_path
+from .page import RecordingWindow, export_html, export_replay, scene_html
 from .scene import (
     MAX_REPLAY_FRAMES,
     PATH_POINTS,
@@ -66,10 +55,7 @@ from .scene import (
     replay_frame_rate,
     warnings_quiet,
 )
-from .server import (
-    ReplayServer,
-    free_port,
-)
+from .server import ReplayServer, free_port
 
 __all__ = [
     "FOREIGN_ASSET_POLICIES",

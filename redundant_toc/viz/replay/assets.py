@@ -3,7 +3,6 @@ material under the URDF's folder or its package, of an expected type and content
 within the size caps; foreign ones refused or drawn as primitives (:func:`visual_assets`).
 """
 
-
 from __future__ import annotations
 
 import os

@@ -2,7 +2,6 @@
 timeouts, meshcat imported on demand, and the path of meshcat's own viewer script.
 """
 
-
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -2,7 +2,6 @@
 one HTML file that plays offline (:func:`export_html`, :func:`export_replay`).
 """
 
-
 from __future__ import annotations
 
 import base64

@@ -3,7 +3,6 @@ frame rate (:func:`build_scene`), and the cameras framed on what the motion swee
 (:func:`camera_views`).
 """
 
-
 from __future__ import annotations
 
 import contextlib

@@ -3,7 +3,6 @@ connected to it (:class:`ReplayServer`); the bridge it runs (``python -m
 redundant_toc.viz.replay --bridge``).
 """
 
-
 from __future__ import annotations
 
 import contextlib

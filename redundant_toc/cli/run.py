@@ -1,0 +1,143 @@
+"""Running a parsed command: one line and an exit code for every failure, standard output checked."""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import os
+import signal
+import sys
+from collections.abc import Sequence
+
+from ..errors import EXIT_BAD_INPUT, EXIT_INTERNAL, OutputError, RedundantTocError
+from ..progress import set_quiet
+from .parser import build_parser
+from .signals import Terminated, _signals_as_exceptions
+from .text import _os_error, one_line
+
+
+def _error(text: str) -> None:
+    """Print ``text`` as one line on standard error (see :func:`one_line`)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(one_line(text), file=sys.stderr, flush=True)
+
+
+def _drop_stdout() -> None:
+    """Point standard output at /dev/null, so that what it could not take is not retried (with
+    a second message) when the interpreter flushes it at exit."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _flush_stdout() -> None:
+    """Flush standard output.
+
+    Raises:
+        OutputError: it cannot take the output (a full disk, a closed descriptor).
+    """
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except (OSError, ValueError) as exc:
+        _drop_stdout()
+        why = getattr(exc, "strerror", None) or exc
+        raise OutputError(f"cannot write to standard output: {why}") from None
+
+
+class _CheckedStdout:
+    """Standard output whose write errors (a full disk, an I/O error) are
+    :class:`OutputError`s; a reader that closed early (``| head``) stays a BrokenPipeError."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _call(self, method: str, *args):
+        try:
+            return getattr(self._stream, method)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            _drop_stdout()
+            raise OutputError(f"cannot write to standard output: {exc.strerror or exc}") from None
+
+    def write(self, text: str) -> int:
+        return self._call("write", text)
+
+    def flush(self) -> None:
+        self._call("flush")
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _checked_stdout():
+    """Run with :class:`_CheckedStdout` as ``sys.stdout``."""
+    stream = sys.stdout
+    sys.stdout = _CheckedStdout(stream)
+    try:
+        yield
+    finally:
+        sys.stdout = stream
+
+
+def _run(args) -> int:
+    """Run a parsed command; every failure is one line on standard error and an exit code."""
+    try:
+        code = args.run(args)
+        _flush_stdout()
+        return code
+    except RedundantTocError as exc:
+        _error(f"error: {exc}")
+        code = exc.exit_code
+    except KeyboardInterrupt:
+        _error("interrupted")
+        code = 130
+    except Terminated as exc:
+        _error(f"terminated ({signal.Signals(exc.signum).name})")
+        code = 128 + exc.signum
+    except BrokenPipeError:  # output piped into a reader that closed early (| head)
+        sys.stderr.close()
+        return 0
+    except OSError as exc:  # an input or output the operating system refuses: bad input
+        _error(f"error: {_os_error(exc)}")
+        code = EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: one line, and the traceback only when asked (--debug)
+        _error(f"internal error: {type(exc).__name__}: {exc} (please report it with the "
+               f"problem file{'' if getattr(args, 'debug', False) else ' and the output of --debug'})")
+        if getattr(args, "debug", False):
+            import traceback
+
+            with contextlib.suppress(OSError, ValueError):
+                traceback.print_exception(exc, file=sys.stderr)
+        code = EXIT_INTERNAL
+    with contextlib.suppress(OSError, ValueError, OutputError):
+        sys.stdout.flush()
+        return code
+    _drop_stdout()
+    return code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``redundant-toc``; returns the exit code.
+
+    Exit codes: 0 done, 2 bad input (an OS error on an input or output among them), 3
+    infeasible, 4 internal error, 130 interrupted (Ctrl-C), 128 + n after signal n (SIGTERM,
+    SIGHUP).
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    set_quiet(getattr(args, "quiet", False))
+    with _signals_as_exceptions(), _checked_stdout():
+        code = _run(args)
+    # the command is done and its outputs are closed: spare the interpreter's exit a garbage
+    # collection over the objects of the imported libraries
+    gc.freeze()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
