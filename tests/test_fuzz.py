@@ -13,6 +13,7 @@ error below 1e-6 m) or refused by a ``RedundantTocError`` with a one-line messag
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 
 from redundant_toc.testing import fuzz
@@ -50,22 +51,30 @@ def test_hostile_urdfs_end_in_a_result_or_a_refusal(case):
     check(fuzz.run_case(case))
 
 
-@settings(FUZZ, max_examples=130)
-@given(fuzz.valid_odd())
-def test_valid_but_odd_problems_end_in_a_result_or_a_refusal(case):
-    outcome = fuzz.run_case(case)
-    VALID_ODD.append(outcome)
-    check(outcome)
+@pytest.fixture(scope="module")
+def valid_odd():
+    """The outcomes of the 130 derandomized valid-but-odd cases, each checked as it ends (a
+    failing case is shrunk by hypothesis and fails the tests that use this): run once per
+    process that runs a test of them, whatever ran before."""
+    outcomes = []
+
+    @settings(FUZZ, max_examples=130)
+    @given(fuzz.valid_odd())
+    def run(case):
+        outcome = fuzz.run_case(case)
+        check(outcome)
+        outcomes.append(outcome)
+
+    run()
+    return outcomes
 
 
-def test_valid_but_odd_problems_mostly_reach_the_solver():
-    if len(VALID_ODD) < 100:
-        # the cases ran in another worker process, or not at all (test selection): run the same
-        # derandomized cases here, so that this test never passes without them
-        VALID_ODD.clear()
-        test_valid_but_odd_problems_end_in_a_result_or_a_refusal()
-    assert len(VALID_ODD) >= 100
-    solved = sum(o.status == "solved" for o in VALID_ODD)
-    past_validation = sum(o.error_class not in ("ProblemFileError",) for o in VALID_ODD)
-    assert solved >= 0.3 * len(VALID_ODD), f"{solved} of {len(VALID_ODD)} solved"
-    assert past_validation == len(VALID_ODD)  # drawn within the schema: never a file error
+def test_valid_but_odd_problems_end_in_a_result_or_a_refusal(valid_odd):
+    assert len(valid_odd) >= 100  # each was checked as it ended
+
+
+def test_valid_but_odd_problems_mostly_reach_the_solver(valid_odd):
+    solved = sum(o.status == "solved" for o in valid_odd)
+    past_validation = sum(o.error_class not in ("ProblemFileError",) for o in valid_odd)
+    assert solved >= 0.3 * len(valid_odd), f"{solved} of {len(valid_odd)} solved"
+    assert past_validation == len(valid_odd)  # drawn within the schema: never a file error

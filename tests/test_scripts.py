@@ -36,7 +36,8 @@ RUNS = {
     "retiming_results.py": ["--examples", "example2", "panda_line", "--grid-points", "200",
                             "--toppra-grid", "300", "--repeats", "3"],
     "startup.py": ["--runs", "1", "--search-runs", "1"],
-    "durations.py": ["--examples", "example1", "multi_arc", "--json", "{tmp}/d.json"],
+    "durations.py": ["--examples", "example1", "multi_arc", "--json", "{tmp}/d.json",
+                     "--perturb", "1e-15"],
 }
 
 #: scripts that need the robots of example-robot-data (the robots extra)
@@ -54,7 +55,13 @@ def _both_integrators(out: str) -> None:
 
 
 #: what a script's output must show beyond being there
-CHECKS = {"integrator_comparison.py": _both_integrators}
+def _well_conditioned(out: str) -> None:
+    """Example 1's duration barely moves when its start moves by 1e-15 rad (1e-14 measured)."""
+    (row,) = [line for line in out.splitlines() if line.startswith("| example1 |")]
+    assert float(row.split("|")[3]) < 1e-12, row
+
+
+CHECKS = {"integrator_comparison.py": _both_integrators, "durations.py": _well_conditioned}
 
 
 @pytest.mark.parametrize("script", [
