@@ -32,6 +32,9 @@ class RedundantTocError(Exception):
         message: what is wrong, where, and what to change.
         s_m: where along the path it happened (the path parameter s), if it has a place.
         q_rad: the joint angles there, rad, if known.
+        joint: the name of the joint it is about, if one.
+        constraint: the constraint it is about (its ``kind``: ``"torque"``,
+            ``"joint_velocity"``, ...), if one.
         parameters: the names of the arguments the message advises changing, as the library
             calls them (``"method"``, ``"null_space_gain"``): the problem-file and command-line
             layers name their keys and options for them (:meth:`advised`).
@@ -40,10 +43,12 @@ class RedundantTocError(Exception):
     exit_code = EXIT_BAD_INPUT
 
     def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 joint: str | None = None, constraint: str | None = None,
                  parameters: Sequence[str] = ()) -> None:
         super().__init__(message)
         self.s_m = None if s_m is None else float(s_m)
         self.q_rad = None if q_rad is None else tuple(float(x) for x in np.ravel(q_rad))
+        self.joint, self.constraint = joint, constraint
         self.parameters = tuple(parameters)
 
     def advised(self: _E, advice: str) -> _E:
@@ -64,13 +69,11 @@ class LimitsFileError(ProblemFileError):
     robot does not have, or gives a limit that is not a positive number.
 
     Attributes:
-        joint: the joint the error is about, or None.
-        key: the key of that joint's table, or None.
+        key: the key of the joint's table, or None.
     """
 
     def __init__(self, message: str, *, joint: str | None = None, key: str | None = None) -> None:
-        super().__init__(message)
-        self.joint = joint
+        super().__init__(message, joint=joint)
         self.key = key
 
 
@@ -126,9 +129,10 @@ class TorqueInfeasibleError(InfeasibleError):
     """
 
     def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 joint: str | None = None, constraint: str | None = None,
                  failure: str | None = None, row: int | None = None,
                  holding: float | None = None, bounds: tuple[float, float] | None = None) -> None:
-        super().__init__(message, s_m=s_m, q_rad=q_rad)
+        super().__init__(message, s_m=s_m, q_rad=q_rad, joint=joint, constraint=constraint)
         self.failure, self.row, self.holding, self.bounds = failure, row, holding, bounds
 
 

@@ -301,6 +301,25 @@ def test_joint_limit_error(capsys, tmp_path):
             q0="[-0.1, 1.079, 1.89]", length="0.9")
 
 
+@pytest.mark.parametrize("error, fields", [
+    (errors.SingularConfigurationError, {"direction": "[0.8574796, 0.51451797]",
+                                         "length": "0.1138"}),
+    (errors.JointLimitError, {"q0": "[-0.1, 1.079, 1.89]", "length": "0.9"}),
+])
+def test_the_library_fills_the_fields_its_message_names(tmp_path, error, fields):
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.pipeline import solve
+
+    with pytest.raises(error) as caught:
+        solve(load_problem(write_problem(tmp_path, **fields)))
+    e = caught.value
+    message = str(e)
+    assert f"s = {e.s_m:.4f} m" in message and len(e.q_rad) == 3
+    assert f"q = ({', '.join(f'{x:.4f}' for x in e.q_rad)}) rad" in message
+    if error is errors.JointLimitError:
+        assert e.joint == "joint3" and message.startswith("joint3 leaves its range")
+
+
 # --------------------------------------------------------------------------- torque limits
 def gravity_urdf(folder: Path) -> Path:
     """The reference arm with horizontal joint axes (about y): it moves in the vertical x-z

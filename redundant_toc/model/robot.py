@@ -491,7 +491,8 @@ class RobotModel:
         q = np.asarray(q, dtype=float)
         M = self.mass_matrix(q)
         if not np.all(np.isfinite(M)):
-            raise UrdfError(f"URDF {self.urdf_path}: M(q) is not finite at q = {fmt_q(q)}")
+            raise UrdfError(f"URDF {self.urdf_path}: M(q) is not finite at q = {fmt_q(q)}",
+                            q_rad=q)
         values, vectors = np.linalg.eigh(M)
         if values[0] > MASS_MATRIX_RTOL * max(values[-1], 0.0):
             return
@@ -503,7 +504,7 @@ class RobotModel:
             f"q = {fmt_q(q)} (eigenvalues {values[0]:.3g} ... {values[-1]:.3g} kg*m^2; the "
             f"weakest direction is mostly {joint}): a joint motion that moves no mass or inertia "
             f"makes the dynamics singular; check the <inertial> of {link!r} and of the links "
-            f"beyond it"
+            f"beyond it", q_rad=q, joint=joint,
         )
 
     # ----------------------------------------------------------------- sizes and geometry
@@ -554,7 +555,8 @@ class RobotModel:
         if bad.size:
             j = int(bad[0])
             raise UrdfError(f"{source}: {joints.names[j]} would have the empty range "
-                            f"[{joints.lower_rad[j]:.6g}, {joints.upper_rad[j]:.6g}] rad")
+                            f"[{joints.lower_rad[j]:.6g}, {joints.upper_rad[j]:.6g}] rad",
+                            joint=joints.names[j])
         other = copy.copy(self)
         other.joints = joints
         other.joint_limits_table = table

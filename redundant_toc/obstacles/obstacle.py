@@ -171,7 +171,7 @@ def check_placement(chain, task_path, q0, obstacles: Sequence[Obstacle]) -> None
                 f"passes {dist - obs.radius:.4f} m from it{capsule} at s = {s_at:.4f} m "
                 f"(r = {np.round(task_path.position(s_at), 4).tolist()} m), and the tip must "
                 f"follow the path whatever the redundancy resolution (margin "
-                f"{PATH_MARGIN_M:g} m); move the obstacle or the path"
+                f"{PATH_MARGIN_M:g} m); move the obstacle or the path", s_m=s_at,
             )
         gaps = np.linalg.norm(P0 - c, axis=1) - obs.radius
         j = int(np.argmin(gaps))
@@ -180,5 +180,6 @@ def check_placement(chain, task_path, q0, obstacles: Sequence[Obstacle]) -> None
                 f"obstacle {k} ({obs.describe()}) is on top of {names[j]} of the start "
                 f"configuration q0 = {fmt_q(np.asarray(q0))}: {gaps[j]:.4f} m away (margin "
                 f"{JOINT_MARGIN_M:g} m), where the distance s_i has no gradient and "
-                f"[J; grad F] is singular; move the obstacle or change the initial joint angles"
+                f"[J; grad F] is singular; move the obstacle or change the initial joint angles",
+                q_rad=q0, joint=names[j],
             )

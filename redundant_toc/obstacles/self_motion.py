@@ -175,5 +175,5 @@ def refuse_unclearable(bound: SelfMotionBound | None, chain, task_path,
         f"of the arm's self-motion within the joint ranges keeps "
         f"{chain.link_names[int(bound.link[k])]} at least {-bound.best_clearance_m[k]:.4f} m "
         f"inside it (best q = {fmt_q(bound.q_best[k])}); move or shrink the obstacle or change "
-        f"the path"
+        f"the path", s_m=s, q_rad=bound.q_best[k],
     )

@@ -516,6 +516,6 @@ class CallableJointPath(JointPath):
             k, j = (int(i) for i in bad[0])
             raise PathGeometryError(
                 f"fn returned {name} = {a[k, j]} at s = {s[k]:.6g}, joint {j}; q, q' and q'' "
-                f"must be finite on [0, {self._length:g}]"
+                f"must be finite on [0, {self._length:g}]", s_m=s[k],
             )
         return a

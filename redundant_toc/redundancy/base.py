@@ -191,7 +191,7 @@ def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> 
         raise WorkspaceError(
             f"the path leaves the arm's reach at s = {s[k]:.4f} m: the point "
             f"{np.round(task_path.position(s[k]), 4).tolist()} m is {dist[k]:.4f} m from the base, "
-            f"beyond the reach of {reach:.4f} m; shorten the path or move it inward"
+            f"beyond the reach of {reach:.4f} m; shorten the path or move it inward", s_m=s[k],
         )
     if inner > 0.0:
         d_min, s_min = path_distance(task_path, base)
@@ -199,7 +199,8 @@ def check_reach(robot: RobotModel, task_path: TaskPath, samples: int = 2001) -> 
             raise WorkspaceError(
                 f"the path comes within {d_min:.4f} m of the base at s = {s_min:.4f} m (the point "
                 f"{np.round(task_path.position(s_min), 4).tolist()} m), closer than the arm's tip "
-                f"can come ({inner:.4f} m with its joint ranges); move the path away from the base"
+                f"can come ({inner:.4f} m with its joint ranges); move the path away from the base",
+                s_m=s_min,
             )
 
 
@@ -235,7 +236,7 @@ def standard_guards(
         raise SingularConfigurationError(
             f"the joint path comes near a kinematic singularity at s = {s:.4f} m, "
             f"q = {fmt_q(q)}: sigma_min(J) = {sigma_min(q):.3g} m/rad reaches the threshold "
-            f"{threshold:g} m/rad (arm stretched out or folded back); {hint}"
+            f"{threshold:g} m/rad (arm stretched out or folded back); {hint}", s_m=s, q_rad=q,
         )
 
     def refuse_limit(s, q):
@@ -243,7 +244,8 @@ def standard_guards(
         j = int(np.argmin(margins))
         raise JointLimitError(
             f"{names[j]} leaves its range [{np.degrees(lower[j]):.1f}, "
-            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; {hint}"
+            f"{np.degrees(upper[j]):.1f}] deg at s = {s:.4f} m, q = {fmt_q(q)}; {hint}",
+            s_m=s, q_rad=q, joint=names[j],
         )
 
     return [
@@ -351,7 +353,7 @@ def integrate_rates(
                 explain_failure(float(sol.t[-1]), sol.y[:, -1])
             raise SingularConfigurationError(
                 f"the joint path integration failed at s = {sol.t[-1]:.4f} m, "
-                f"q = {fmt_q(sol.y[:, -1])}: {sol.message}"
+                f"q = {fmt_q(sol.y[:, -1])}: {sol.message}", s_m=sol.t[-1], q_rad=sol.y[:, -1],
             )
         pieces.append(sol.sol)
         q_start = sol.y[:, -1]

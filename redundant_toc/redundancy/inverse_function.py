@@ -279,7 +279,8 @@ def resolve_inverse_function(
             f"the augmented Jacobian [J; grad F] becomes singular at s = {s:.4f} m, "
             f"q = {fmt_q(q)}: grad F is nearly normal to the self-motion "
             f"(kappa = {kappa(q):.3g} < {conditioning_threshold:g}), so F cannot be held; "
-            f"change the obstacle's weights, powers or beta (or omit them to have them found)"
+            f"change the obstacle's weights, powers or beta (or omit them to have them found)",
+            s_m=s, q_rad=q,
         )
 
     guards = standard_guards(robot, options) + [

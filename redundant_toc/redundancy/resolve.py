@@ -121,7 +121,7 @@ def check_start_clearance(chain: LinkChain, q0, obstacles: Sequence[Obstacle]) -
         raise ObstacleError(
             f"the arm starts inside obstacle {k + 1} ({obstacles[int(k)].describe()}): "
             f"{chain.link_names[j]} is {-clear[j, k]:.4f} m inside it at q0 = {fmt_q(q0)}; "
-            f"move the obstacle or change the initial joint angles"
+            f"move the obstacle or change the initial joint angles", q_rad=q0,
         )
 
 

@@ -48,7 +48,7 @@ def project(robot, task_path, q: np.ndarray, iterations: int = 30) -> np.ndarray
         q = q + J.T @ np.linalg.solve(J @ J.T, e)
     raise SingularConfigurationError(
         f"no start configuration near q = {fmt_q(q)} puts the tip on the path's start point "
-        f"(Newton residual {np.linalg.norm(e):.3g}); narrow the search"
+        f"(Newton residual {np.linalg.norm(e):.3g}); narrow the search", q_rad=q,
     )
 
 
@@ -174,7 +174,7 @@ class StartManifold:
             raise JointLimitError(
                 f"the start configuration q = {fmt_q(q)} puts {robot.joints.names[i]} at "
                 f"{q[i]:.4f} rad, outside its range [{lower[i]:.4f}, {upper[i]:.4f}] rad",
-                q_rad=q,
+                q_rad=q, joint=robot.joints.names[i],
             )
         return wrapped
 

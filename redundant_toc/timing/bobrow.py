@@ -240,10 +240,12 @@ def _accelerate(plane: PhasePlane, s0: float, sd0: float, options: BobrowOptions
     if run.hits[2] is not None:
         raise SolverError(
             f"the acceleration curve from s = {s0:.4f} m stalls at s = {run.hits[2][1][0]:.4f} m "
-            f"(speed back to zero); the torque limits cannot move the arm along the path"
+            f"(speed back to zero); the torque limits cannot move the arm along the path",
+            s_m=run.hits[2][1][0],
         )
     if not run.finished:
-        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: {run.message}")
+        raise SolverError(f"the acceleration curve from s = {s0:.4f} m did not finish: "
+                          f"{run.message}", s_m=s0)
     if run.hits[0] is not None:
         return run.curve, "end"
     if len(run.hits) > 3 and run.hits[3] is not None:
@@ -307,7 +309,7 @@ def _slide(plane: PhasePlane, s0: float, options: BobrowOptions) -> tuple[Curve 
     run = integrate_slide(plane, s0, (reach_end_ev, leave_ev, stuck_ev, under_mvc_ev), options)
     if not run.finished:
         raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m did not "
-                          f"finish: {run.message}")
+                          f"finish: {run.message}", s_m=s0)
     if run.hits[0] is not None:
         return run.curve, "end"
     if run.hits[1] is not None:
@@ -346,7 +348,8 @@ def _advance(plane: PhasePlane, s0: float, sd0: float, kind: SwitchKind | None, 
         s = curve.s_range[1]
         kind, slide_first = SwitchKind.VELOCITY_LIMIT, True
     raise SolverError(f"the profile switches between the velocity limits and full acceleration "
-                      f"more than 10000 times before s = {s:.4f} m; check the velocity limits")
+                      f"more than 10000 times before s = {s:.4f} m; check the velocity limits",
+                      s_m=s)
 
 
 def vlc_event(plane: PhasePlane, s_start: float, ahead_of: float | None = None) -> VlcEvent:
@@ -464,7 +467,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
             raise SolverError(
                 f"the deceleration curve from (s_f = {s_f:.4f} m, sd = {sd_end:.4g} m/s) never "
                 f"crossed the acceleration profile (it stopped at s = "
-                f"{backward.s_range[0]:.4f} m)"
+                f"{backward.s_range[0]:.4f} m)", s_m=backward.s_range[0],
             )
         s_hit = profile.reach
         if candidates is None:
@@ -495,7 +498,7 @@ def solve_bobrow(plane: PhasePlane, options: BobrowOptions = BobrowOptions(),
                 f"the profile meets the maximum velocity curve at s = {s_hit:.4f} m, "
                 f"sd = {sd_hit:.4f} m/s, and no switch point beyond it lets it continue "
                 f"({len(candidates)} candidates on the MVC); the path may be infeasible or need a "
-                f"finer grid (grid_points)"
+                f"finer grid (grid_points)", s_m=s_hit,
             )
         tried.append((f"deceleration to {point.kind} switch s = {point.s_m:.4f} m", dec))
         profile.cut(s_dec)

@@ -183,7 +183,7 @@ def integrate_curve(plane: PhasePlane, y0: Sequence[float], sign: int, accel: st
             f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
             f"{crawl.y[0]:.4f} m at sd = {crawl.y[1]:.3g} m/s (the phase plane is "
             f"stiff there: typically a huge velocity coefficient k of the torque limits or "
-            f"limits barely above what the path needs); change the limits"
+            f"limits barely above what the path needs); change the limits", s_m=crawl.y[0],
         ) from None
     if sol.t.size < 2:  # failed on the first step: no dense output to build a curve from
         raise SolverError(f"{where} cannot be integrated: {sol.message}; check the torque limits")
@@ -242,11 +242,11 @@ def integrate_slide(plane: PhasePlane, s0: float, events: Sequence[Event], optio
         raise SolverError(
             f"sliding along the velocity limits from s = {s0:.4f} m crawls: "
             f"{options.max_evaluations} evaluations reached only s = {crawl.y[0]:.4f} m; "
-            f"check the velocity limits"
+            f"check the velocity limits", s_m=crawl.y[0],
         ) from None
     if sol.t.size < 2:
         raise SolverError(f"sliding along the velocity limits from s = {s0:.4f} m fails: "
-                          f"{sol.message}")
+                          f"{sol.message}", s_m=s0)
     hits = tuple(
         (float(t[0]), tuple(float(v) for v in y[0])) if t.size else None
         for t, y in zip(sol.t_events, sol.y_events)
@@ -353,7 +353,7 @@ def _run_compiled(plane: PhasePlane, y0: Sequence[float], mode: int, sign: int,
             f"{where} crawls: {options.max_evaluations} evaluations reached only s = "
             f"{ys[-1, 0]:.4f} m at sd = {ys[-1, 1]:.3g} m/s (the phase plane is stiff there: "
             f"typically a huge velocity coefficient k of the torque limits or limits barely "
-            f"above what the path needs); change the limits"
+            f"above what the path needs); change the limits", s_m=ys[-1, 0],
         )
     if hs.shape[0] == 0:
         raise SolverError(f"{where} cannot be integrated: the first step failed; check the "
