@@ -1,6 +1,6 @@
 """Start-up and process costs of the CLI: what a user waits for, beside the floor of the imports.
 
-    python scripts/startup.py [--runs 9] [--search-runs 3]
+    python scripts/startup.py [--runs 9] [--search-runs 3] [--wheel]
 
 Prints, each a median of --runs fresh processes in this one run (so the machine's speed drifts
 alike for all):
@@ -10,7 +10,10 @@ alike for all):
 - the first ``solve`` after the package's bytecode is cleared (``__pycache__`` removed: the
   nearest thing to the first run after an install) against the second;
 - ``redundant-toc optimize example1_search --space null_space --out ...`` with 1 and 2 workers
-  (medians of --search-runs).
+  (medians of --search-runs);
+- with ``--wheel``: the first ``solve`` after ``pip install`` of the package's wheel into a fresh
+  virtual environment (the dependencies from this one's, ``--system-site-packages``) against the
+  run after it, over --runs installs (the wheel is built once, with this environment's Cython).
 
 Times are wall clock (``time.perf_counter`` around ``subprocess.run``), in seconds. The child
 processes run with bytecode caching on (``PYTHONDONTWRITEBYTECODE`` removed from their
@@ -57,10 +60,36 @@ def clear_bytecode() -> None:
         shutil.rmtree(cache, ignore_errors=True)
 
 
+def wheel_runs(work: str, runs: int) -> tuple[list[float], list[float]]:
+    """The first and the second ``solve`` after each of ``runs`` installs of the wheel into a
+    fresh virtual environment, s."""
+    root = Path(work)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+                    "-w", str(root / "wheels"), str(PACKAGE.parent)], check=True, env=ENV)
+    (wheel,) = (root / "wheels").glob("redundant_toc-*.whl")
+    venv = root / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    python, cli = str(venv / "bin" / "python"), str(venv / "bin" / "redundant-toc")
+    first, second = [], []
+    for _ in range(runs):
+        subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", "--force-reinstall",
+                        str(wheel)], check=True, env=ENV)
+        where = subprocess.run(  # found, not imported: the first run is the first import
+            [python, "-c", "import importlib.util as u; print(u.find_spec('redundant_toc').origin)"],
+            cwd=work, capture_output=True, text=True, check=True).stdout
+        if not where.startswith(str(venv)):  # an editable install of this environment shadows it
+            raise SystemExit(f"the virtual environment imports redundant_toc from {where.strip()}")
+        first.append(wall([cli, "solve", "example1", "--quiet"], work))
+        second.append(wall([cli, "solve", "example1", "--quiet"], work))
+    return first, second
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=9)
     parser.add_argument("--search-runs", type=int, default=3)
+    parser.add_argument("--wheel", action="store_true",
+                        help="also time the first run after installing the wheel")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as work:
         solve = CLI + ["solve", "example1", "--quiet"]
@@ -86,6 +115,12 @@ def main() -> None:
                          str(workers), "--out", out, "--quiet"]
             rows.append((f"optimize example1_search --space null_space --workers {workers}",
                          *median_of(cmd, args.search_runs, work)))
+        if args.wheel:
+            first_t, second_t = wheel_runs(work, args.runs)
+            rows.append(("solve example1, first run after pip install of the wheel",
+                         statistics.median(first_t), min(first_t), max(first_t)))
+            rows.append(("solve example1, the run after it", statistics.median(second_t),
+                         min(second_t), max(second_t)))
     print("| command | median (s) | min (s) | max (s) |\n|---|---:|---:|---:|")
     for name, med, lo, hi in rows:
         print(f"| {name} | {med:.3f} | {lo:.3f} | {hi:.3f} |")
