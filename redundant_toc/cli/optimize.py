@@ -68,7 +68,6 @@ def _cmd_optimize(args) -> int:
         no_winner,
         summary,
         verify_winner,
-        winner_toml,
         write_text,
     )
 
@@ -82,7 +81,7 @@ def _cmd_optimize(args) -> int:
         raise no_winner(result)
     verified = verify_winner(result)
     print(format_search(result, verified), file=say)
-    write_text(folder / toml_name, winner_toml(result, verified.problem))
+    write_text(folder / toml_name, _winner_file(result, verified.problem))
     print(f"  wrote             {_text(str(folder / toml_name))} (the winner: redundant-toc "
           f"solve it to reproduce)", file=say)
     print(f"  wrote             {_text(str(folder / csv_name))} ({len(result.evaluations)} "
@@ -99,6 +98,21 @@ def _cmd_optimize(args) -> int:
         print(_wrote(out["trajectory"], f" ({rows} samples at {CONTROLLER_RATE_HZ:g} Hz)"),
               file=say)
     return 0
+
+
+def _winner_file(result, problem) -> str:
+    """The winner's problem file (:func:`~redundant_toc.search.report.winner_toml`), checked to
+    load back.
+
+    Raises:
+        ProblemFileError: the text does not load back as a problem (a bug: it should).
+    """
+    from ..io.problem import problem_from_dict, tomllib
+    from ..search.report import winner_toml
+
+    text = winner_toml(result, problem)
+    problem_from_dict(tomllib.loads(text), result.space.base.source)  # it loads back, or a bug
+    return text
 
 
 def format_search(result, check) -> str:

@@ -26,9 +26,9 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from ..errors import InfeasibleError, RedundantTocError
-from ..io.problem import Problem, problem_from_dict
 from ..output import write_atomic
 from ..pipeline import Solution
+from ..problem import Problem
 from ..resources import ROBOT_DATA_PREFIX, models_dir, resolve_urdf
 from ..simulation import SimulationMode, SimulationResult
 from ..simulation import simulate as run_simulation
@@ -153,11 +153,7 @@ _METHOD_KEYS = {
 
 def winner_toml(result: SearchResult, problem: Problem) -> str:
     """The winner's problem file: the given file's tables with the searched values set, the
-    keys of another redundancy method dropped; checked to load back.
-
-    Raises:
-        RedundantTocError: the text does not load back as a problem (a bug: it should).
-    """
+    keys of another redundancy method dropped (``optimize`` checks that it loads back)."""
     base = result.space.base
     data = tomllib.loads(base.source.read_text(encoding="utf-8")) if base.source else {}
     arm = data.setdefault("robot", {})
@@ -196,9 +192,8 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
             table.update(weights=list(obs.weights), powers=list(obs.powers), beta=list(obs.beta))
     import tomli_w
 
-    text = tomli_w.dumps(data)
-    problem_from_dict(tomllib.loads(text), base.source)  # it loads back, or this is a bug
-    return f"# {data['description']}\n# reproduce it: redundant-toc solve THIS_FILE\n" + text
+    return (f"# {data['description']}\n# reproduce it: redundant-toc solve THIS_FILE\n"
+            + tomli_w.dumps(data))
 
 
 def evaluations_csv(result: SearchResult) -> str:

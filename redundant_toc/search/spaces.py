@@ -30,7 +30,7 @@ from typing import cast
 import numpy as np
 
 from ..errors import ProblemFileError
-from ..io.problem import Problem
+from ..problem import Problem
 from .settings import GAIN_BOUNDS, SearchSettings
 
 
