@@ -28,8 +28,8 @@ import pinocchio as pin
 
 from .constraints.torque import ConstantTorqueLimits, VelocityDependentTorqueLimits
 from .dynamics import dynamics_from_samples
-from .io.problem import Problem
 from .pipeline import Parts, build
+from .problem import Problem
 from .timing.bobrow import solve_bobrow
 from .timing.phase_plane import PhasePlane
 from .timing.result import BobrowOptions

@@ -33,6 +33,9 @@ GAIN_BOUNDS = (0.1, 30.0)
 MAX_BUDGET = 100_000
 #: largest seed (numpy's and cma's seeds are 32-bit)
 MAX_SEED = 2**31 - 2
+#: the keys of the [search] table (the problem-file reader refuses any other)
+TABLE_KEYS = {"space": str, "budget": int, "seed": int, "optimizer": str, "grid_points": int,
+              "control_points": int, "coefficient_bound": float, "clearance_margin": float}
 
 
 @dataclass(frozen=True)
@@ -90,7 +93,8 @@ def _real(table: dict, key: str, where: str, lo: float, hi: float, what: str) ->
 
 
 def search_from_table(table, where: str) -> SearchSettings:
-    """The settings of a problem file's [search] table (its keys already known to be allowed).
+    """The settings of a problem file's [search] table (its keys already checked against
+    :data:`TABLE_KEYS`).
 
     Raises:
         ProblemFileError: a value of the wrong type or out of range, naming the key.
