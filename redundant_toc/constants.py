@@ -1,6 +1,6 @@
 """Defaults and bounds that the package's stages share, each written once.
 
-Units: Hz, grid points, rows.
+Units: Hz, grid points, rows, m (SI for the magnitude bound).
 """
 
 from __future__ import annotations
@@ -8,6 +8,12 @@ from __future__ import annotations
 #: the controller's rate, Hz: motions are checked, resampled, written and streamed at it by
 #: default (a 1 kHz controller: libfranka's, and ros2_control's usual update rate)
 CONTROLLER_RATE_HZ = 1000.0
+
+#: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
+#: it is physical, and its squares would overflow
+MAX_MAGNITUDE = 1e9
+#: shortest task path accepted, m (far below any arm's repeatability; the solver is exact to 1e-9 m)
+MIN_PATH_LENGTH_M = 1e-6
 
 #: phase-plane grid points by default, and the range a problem may ask for
 DEFAULT_GRID_POINTS = 1000

@@ -436,8 +436,8 @@ def inspect_problem(problem, q: Sequence[float] | None = None, note: str | None 
         RedundantTocError: the URDF or the path is refused.
     """
     # imported here: the problem layer and the pipeline sit downstream of the model
-    from .io.problem import JOINT_WAYPOINTS, joint_path_from_spec
     from .pipeline import START_TOLERANCE_M, make_robot, make_task_path
+    from .problem import JOINT_WAYPOINTS, joint_path_from_spec
 
     where = problem.source or "problem"
     robot = make_robot(problem)

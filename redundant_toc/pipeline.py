@@ -14,7 +14,7 @@ from typing import cast
 
 import numpy as np
 
-from .constants import CONTROLLER_RATE_HZ, GRID_POINTS_RANGE
+from .constants import CONTROLLER_RATE_HZ, GRID_POINTS_RANGE, MAX_MAGNITUDE, MIN_PATH_LENGTH_M
 from .constraints.base import Constraint, PathDynamics
 from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .constraints.third_order import JointJerkLimits, TorqueRateLimits
@@ -36,21 +36,13 @@ from .errors import (
     WorkspaceError,
     fmt_q,
 )
-from .io.problem import (
-    JOINT_WAYPOINTS,
-    MAX_MAGNITUDE,
-    MIN_PATH_LENGTH_M,
-    SEGMENTS,
-    SOLVERS,
-    Problem,
-    joint_path_from_spec,
-)
 from .model.robot import RobotModel
 from .obstacles.obstacle import Obstacle
 from .paths.chain import ChainedTaskPath
 from .paths.joint import JointPath, TailJointPath, WaypointJointPath
 from .paths.spatial import BlendedWaypointPath, PosePath
 from .paths.task import ArcPath, LinePath, TaskPath
+from .problem import JOINT_WAYPOINTS, SEGMENTS, SOLVERS, Problem, joint_path_from_spec
 from .redundancy.base import reach_annulus
 from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles

@@ -11,9 +11,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .errors import PathGeometryError, ProblemFileError
+
 if TYPE_CHECKING:
     from .obstacles.obstacle import Obstacle
+    from .paths.joint import WaypointJointPath
     from .search.settings import SearchSettings
+
+#: the path kind that is a joint path already (no task path, no redundancy resolution)
+JOINT_WAYPOINTS = "joint_waypoints"
+#: the path kind that is a chain of [[path.segments]]
+SEGMENTS = "segments"
+#: the time-optimal solvers a problem may name
+SOLVERS = ("bobrow", "slp", "toppra")
 
 
 @dataclass(frozen=True)
@@ -140,3 +150,36 @@ class Problem:
     @property
     def folder(self) -> Path | None:
         return None if self.source is None else self.source.parent
+
+
+def joint_path_from_spec(
+    spec: PathSpec, source: Path | str | None = None
+) -> WaypointJointPath:
+    """The joint path of a kind = "joint_waypoints" [path] table.
+
+    Args:
+        spec: a checked [path] table of kind "joint_waypoints" (:attr:`Problem.path`).
+        source: the problem file (or a "where" text) for messages; None for "problem".
+
+    Returns:
+        The not-a-knot spline through ``spec.waypoints`` over ``spec.parameter`` (shifted to
+        start at 0) or the joint-space chord length, rad.
+
+    Raises:
+        ProblemFileError: ``spec`` is not a joint_waypoints path, or the path refuses the
+            waypoints or parameter (the message names path.waypoints or path.parameter).
+    """
+    where = source if isinstance(source, str) else str(source or "problem")
+    if spec.kind != JOINT_WAYPOINTS or spec.waypoints is None:
+        raise ProblemFileError(
+            f"{where}: path.kind = {spec.kind!r} is a task path; only kind = "
+            f"\"{JOINT_WAYPOINTS}\" (with path.waypoints) is a joint path already"
+        )
+    from .paths.joint import WaypointJointPath
+
+    try:
+        return WaypointJointPath(spec.waypoints, spec.parameter)
+    except PathGeometryError as exc:
+        # WaypointJointPath's messages start with the argument at fault
+        key = "path.parameter" if str(exc).startswith("parameter") else "path.waypoints"
+        raise ProblemFileError(f"{where}: {key}: {exc}") from None

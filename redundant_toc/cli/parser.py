@@ -6,7 +6,7 @@ import argparse
 
 from .. import __version__
 from ..constants import CONTROLLER_RATE_HZ
-from ..io.problem import SOLVERS
+from ..problem import SOLVERS
 from ..search.settings import SPACES
 from .catalog import _cmd_examples, _cmd_inspect
 from .compare import _cmd_compare

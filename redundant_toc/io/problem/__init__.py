@@ -25,24 +25,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ...constants import MAX_MAGNITUDE, MIN_PATH_LENGTH_M
 from ...errors import ProblemFileError
-from ...problem import PathSpec, Problem
+from ...problem import JOINT_WAYPOINTS, SEGMENTS, SOLVERS, PathSpec, Problem, joint_path_from_spec
 from ...search.settings import TABLE_KEYS as SEARCH_KEYS
 from ...search.settings import search_from_table
 from . import limits, path, redundancy, robot, solver
-from .checks import MAX_MAGNITUDE, SHOWN_CHARS, _check_keys, _show, _table, _where
+from .checks import SHOWN_CHARS, _check_keys, _show, _table, _where
 from .limits import LIMIT_KINDS, RATE_LIMIT_TABLES
 from .load import MAX_FILE_BYTES, MAX_NESTING, read_problem_file, resolve_problem_path, tomllib
 from .path import (
     BLENDS,
-    JOINT_WAYPOINTS,
     MAX_ARC_ANGLE_RAD,
     MAX_SEGMENTS,
-    MIN_PATH_LENGTH_M,
     ORIENTATIONS,
     PATH_KINDS,
-    SEGMENTS,
-    joint_path_from_spec,
 )
 from .redundancy import (
     ACCELERATION_FORMS,
@@ -52,7 +49,6 @@ from .redundancy import (
     RESOLUTIONS,
 )
 from .robot import TASKS
-from .solver import SOLVERS
 
 __all__ = [
     "ACCELERATION_FORMS", "BLENDS", "JOINT_WAYPOINTS", "LIMIT_KINDS", "MAX_ARC_ANGLE_RAD",

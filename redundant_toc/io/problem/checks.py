@@ -9,11 +9,8 @@ import difflib
 import math
 from pathlib import Path
 
+from ...constants import MAX_MAGNITUDE
 from ...errors import ProblemFileError
-
-#: every number of a problem file must be within +/- this (in its key's SI unit): nothing beyond
-#: it is physical, and its squares would overflow
-MAX_MAGNITUDE = 1e9
 
 
 def _where(source: Path | None) -> str:

@@ -3,26 +3,21 @@ r"""The [path] table (and [initial]): a line, an arc, a waypoints path, a chain 
 the two ends.
 
 A ``kind = "joint_waypoints"`` path is a joint path given directly: it starts at its first
-waypoint (which [initial] may only repeat), and :func:`joint_path_from_spec` builds it.
+waypoint (which [initial] may only repeat), and :func:`~redundant_toc.problem.joint_path_from_spec`
+builds it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from ...errors import PathGeometryError, ProblemFileError
-from ...problem import PathSpec
-from .checks import _choice, _number, _show, _suggest, _table, _vector, _where
+from ...constants import MIN_PATH_LENGTH_M
+from ...errors import ProblemFileError
+from ...problem import JOINT_WAYPOINTS, SEGMENTS, PathSpec, joint_path_from_spec
+from .checks import _choice, _number, _show, _suggest, _table, _vector
 
-if TYPE_CHECKING:  # imported where used: it loads scipy, which a refused file never needs
-    from ...paths.joint import WaypointJointPath
-
-#: the path kind that is a joint path already (no task path, no redundancy resolution)
-JOINT_WAYPOINTS = "joint_waypoints"
-SEGMENTS = "segments"
 PATH_KINDS = ("line", "arc", "waypoints", JOINT_WAYPOINTS, SEGMENTS)
 #: a chain has at most this many [[path.segments]] tables
 MAX_SEGMENTS = 50
@@ -46,8 +41,6 @@ ORIENTATIONS = ("fixed", "slerp")
 #: the [path] keys of a joint_waypoints path, refused for a line or an arc
 _JOINT_PATH_KEYS = ("waypoints", "parameter")
 BLENDS = ("circular", "clothoid")
-#: shortest task path accepted, m (far below any arm's repeatability; the solver is exact to 1e-9 m)
-MIN_PATH_LENGTH_M = 1e-6
 #: an arc turns at most once around its centre, rad
 MAX_ARC_ANGLE_RAD = 2.0 * math.pi
 
@@ -372,36 +365,3 @@ def _waypoint_start(data: dict, where: str, first: tuple[float, ...]) -> tuple[f
                 f"starts at its first waypoint: remove [initial] or make it equal"
             )
     return first
-
-
-def joint_path_from_spec(
-    spec: PathSpec, source: Path | str | None = None
-) -> WaypointJointPath:
-    """The joint path of a kind = "joint_waypoints" [path] table.
-
-    Args:
-        spec: a checked [path] table of kind "joint_waypoints" (:attr:`Problem.path`).
-        source: the problem file (or a "where" text) for messages; None for "problem".
-
-    Returns:
-        The not-a-knot spline through ``spec.waypoints`` over ``spec.parameter`` (shifted to
-        start at 0) or the joint-space chord length, rad.
-
-    Raises:
-        ProblemFileError: ``spec`` is not a joint_waypoints path, or the path refuses the
-            waypoints or parameter (the message names path.waypoints or path.parameter).
-    """
-    where = source if isinstance(source, str) else _where(source)
-    if spec.kind != JOINT_WAYPOINTS or spec.waypoints is None:
-        raise ProblemFileError(
-            f"{where}: path.kind = {_show(spec.kind)} is a task path; only kind = "
-            f"\"{JOINT_WAYPOINTS}\" (with path.waypoints) is a joint path already"
-        )
-    from ...paths.joint import WaypointJointPath
-
-    try:
-        return WaypointJointPath(spec.waypoints, spec.parameter)
-    except PathGeometryError as exc:
-        # WaypointJointPath's messages start with the argument at fault
-        key = "path.parameter" if str(exc).startswith("parameter") else "path.waypoints"
-        raise ProblemFileError(f"{where}: {key}: {exc}") from None

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from ...constants import GRID_POINTS_RANGE
+from ...constants import DEFAULT_GRID_POINTS, GRID_POINTS_RANGE
 from ...errors import ProblemFileError
+from ...problem import SOLVERS
 from .checks import _choice, _show, _table
-
-SOLVERS = ("bobrow", "slp", "toppra")
 
 SCHEMA = {"solver": {"method": str, "grid_points": int}}
 
@@ -15,7 +14,7 @@ def solver_fields(data: dict, where: str) -> dict:
     """The :class:`~redundant_toc.problem.Problem` fields of [solver]."""
     stab = _table(SCHEMA, data, "solver", where, required=False)
     solver = _choice(stab.get("method", "bobrow"), where, "solver.method", SOLVERS)
-    grid = stab.get("grid_points", 1000)
+    grid = stab.get("grid_points", DEFAULT_GRID_POINTS)
     if isinstance(grid, bool) or not isinstance(grid, int):
         raise ProblemFileError(f"{where}: solver.grid_points must be an integer; got {_show(grid)}")
     lo, hi = GRID_POINTS_RANGE
