@@ -21,7 +21,6 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import dataclass, replace
-from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -70,12 +69,11 @@ class SolverRun:
 
 
 def constant_parts(parts: Parts) -> Parts:
-    """The same parts with constant limits +/-T (T of the problem's limits)."""
-    limits = parts.limits
-    if isinstance(limits, ConstantTorqueLimits):
-        return parts
-    # build() makes constant or velocity-dependent limits (callable ones have no T)
-    return replace(parts, limits=ConstantTorqueLimits(cast(VelocityDependentTorqueLimits, limits).T))
+    """The same parts with each velocity-dependent torque limit replaced by constant +/-T (its T);
+    every other constraint as it is."""
+    return replace(parts, constraints=tuple(
+        ConstantTorqueLimits(c.T) if isinstance(c, VelocityDependentTorqueLimits) else c
+        for c in parts.constraints))
 
 
 def _median_time(fn, repeats: int):

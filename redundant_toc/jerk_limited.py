@@ -34,12 +34,14 @@ from .constraints.base import (
     ThirdOrderRows,
     VelocityRows,
     first_order,
+    of_type,
     second_order,
     stack_rows,
     stack_third_rows,
     stack_velocity_rows,
     third_order,
 )
+from .constraints.third_order import TorqueRateLimits
 from .dynamics import compute_path_dynamics
 from .errors import ConstraintError, PathGeometryError, SolverError, fmt_q
 from .model.robot import RobotModel
@@ -216,7 +218,7 @@ def jerk_limited_profile(robot: RobotModel, path: JointPath, constraints: Sequen
     from .solver import check_holding
 
     settings = settings or ThirdOrderOptions()
-    rates = any(c.kind == "torque_rate" for c in third_order(constraints))
+    rates = bool(of_type(constraints, TorqueRateLimits))
     switch_points = sorted({float(sw.s_m) for sw in lower.switches})
     samples = _upper_samples(lower)
     _, sdd_scale, end_sdd = _upper_bound(samples, np.zeros(1))

@@ -15,13 +15,14 @@ from typing import cast
 import numpy as np
 
 from .constants import CONTROLLER_RATE_HZ, GRID_POINTS_RANGE
-from .constraints.base import Constraint, PathDynamics
+from .constraints.base import Constraint, interval_ratio, of_type
 from .constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from .constraints.third_order import JointJerkLimits, TorqueRateLimits
 from .constraints.torque import (
     ConstantTorqueLimits,
     TorqueLimits,
     VelocityDependentTorqueLimits,
+    torque_bounds,
 )
 from .errors import (
     BoundarySpeedError,
@@ -56,9 +57,7 @@ from .redundancy.pseudoinverse import ResolutionOptions, resolve_pseudoinverse
 from .redundancy.resolve import AvoidanceResult, resolve_with_obstacles
 from .resources import resolve_urdf
 from .solver import TimeOptimalResult, check_rate, time_optimal
-from .timing.chained import ChainedProfile
-from .timing.result import BobrowOptions, PhasePlaneSolution
-from .timing.toppra_adapter import ToppraResult
+from .timing.result import BobrowOptions
 from .trajectory import Trajectory, TrajectorySample
 
 #: an explicit path start farther than this from fk(q0) is refused, in m
@@ -74,7 +73,9 @@ class Parts:
         problem: the problem.
         robot: the arm.
         task_path: r(s), starting at fk(q0); None for a joint-waypoint path.
-        limits: the torque limits.
+        constraints: every constraint of the problem, what the solver is given
+            (:func:`make_constraints`): the torque limits, the joint-velocity limits (when
+            given), then the acceleration, jerk and torque-rate limits.
         joint_path: q(s) of the redundancy resolution.
         start_offset_m: |stated start - fk(q0)| in m, or None when no start was stated.
         resolve_time_s: wall time of the redundancy resolution, s.
@@ -82,8 +83,6 @@ class Parts:
             inverse-kinematic function that were used (found ones included).
         resolution_method: "pseudoinverse", "inverse_function" or "null_space".
         avoidance: clearance and chosen constants (None without obstacles).
-        velocity_limits: the joint-velocity limits, or None.
-        rate_limits: the acceleration, jerk and torque-rate limits (:func:`make_rate_limits`).
         load_time_s: wall time of loading the robot, s.
         build_time_s: wall time of the whole :func:`build` (robot, path, checks, resolution), s.
     """
@@ -91,24 +90,15 @@ class Parts:
     problem: Problem
     robot: RobotModel
     task_path: TaskPath | None
-    limits: TorqueLimits
+    constraints: tuple[Constraint, ...]
     joint_path: JointPath
     start_offset_m: float | None
     resolve_time_s: float
     obstacles: tuple[Obstacle, ...] = ()
     resolution_method: str = "pseudoinverse"
     avoidance: AvoidanceResult | None = None
-    velocity_limits: JointVelocityLimits | None = None
     load_time_s: float = 0.0
-    rate_limits: tuple[Constraint, ...] = ()
     build_time_s: float = 0.0
-
-    @property
-    def constraints(self) -> tuple[Constraint, ...]:
-        """Every constraint of the problem: the torque limits, the velocity limits, then the
-        acceleration, jerk and torque-rate limits."""
-        extra = () if self.velocity_limits is None else (self.velocity_limits,)
-        return (self.limits, *extra, *self.rate_limits)
 
 
 def make_limits(problem: Problem, robot: RobotModel) -> TorqueLimits:
@@ -162,8 +152,15 @@ def make_velocity_limits(problem: Problem, robot: RobotModel) -> JointVelocityLi
     return limits
 
 
-def _velocity_and_rate_limits(problem: Problem, robot: RobotModel):
-    """The velocity limits ([velocity_limits], else the limits file's) and the rate limits."""
+def make_constraints(problem: Problem, robot: RobotModel) -> tuple[Constraint, ...]:
+    """Every constraint of the problem: the torque limits (:func:`make_limits`), the
+    joint-velocity limits ([velocity_limits], else the limits file's; none without either),
+    then the acceleration, jerk and torque-rate limits (:func:`make_rate_limits`).
+
+    Raises:
+        ProblemFileError: a table's limits are refused.
+    """
+    torque = make_limits(problem, robot)
     from_file, rate_limits = make_rate_limits(problem, robot)
     velocity = make_velocity_limits(problem, robot)
     if problem.velocity_limits == "urdf" and from_file is not None:
@@ -174,7 +171,7 @@ def _velocity_and_rate_limits(problem: Problem, robot: RobotModel):
         if name in robot.joints.names)
     if velocity is None and gives:   # a file that gives velocities applies them
         velocity = from_file
-    return velocity, rate_limits
+    return (torque, *(() if velocity is None else (velocity,)), *rate_limits)
 
 
 def make_robot(problem: Problem) -> RobotModel:
@@ -208,6 +205,12 @@ def make_robot(problem: Problem) -> RobotModel:
     return robot.with_joint_limits(joints, str(problem.joint_limits), table)
 
 
+#: the limits beyond torque and velocity: their problem-file tables and report fields are named
+#: ``<name>_limits``
+RATE_LIMITS = (("acceleration", JointAccelerationLimits), ("jerk", JointJerkLimits),
+               ("torque_rate", TorqueRateLimits))
+
+
 def make_rate_limits(problem: Problem, robot: RobotModel
                      ) -> tuple[JointVelocityLimits | None, tuple[Constraint, ...]]:
     """The limits beyond torque: the joint-velocity limits of a limits file (the file's over
@@ -219,20 +222,18 @@ def make_rate_limits(problem: Problem, robot: RobotModel
         ProblemFileError: a table's limits are not one per joint.
     """
     where = problem.source or "problem"
-    from_file: dict[str, Constraint] = {}
+    from_file: list[Constraint] = []
     if robot.joint_limits_table is not None:
         from .constraints.limit_set import load_joint_limits
 
-        for c in load_joint_limits(robot.joint_limits_table, robot,
-                                   problem.apply_scaling_factors):
-            from_file[c.kind] = c
-    out = []
-    for key, cls in (("acceleration_limits", JointAccelerationLimits),
-                     ("jerk_limits", JointJerkLimits), ("torque_rate_limits", TorqueRateLimits)):
+        from_file = load_joint_limits(robot.joint_limits_table, robot,
+                                      problem.apply_scaling_factors)
+    out: list[Constraint] = []
+    for name, cls in RATE_LIMITS:
+        key = f"{name}_limits"
         values = getattr(problem, key)
         if values is None:
-            if cls.kind in from_file:
-                out.append(from_file[cls.kind])
+            out += of_type(from_file, cls)   # the file gives at most one of each
             continue
         if len(values) != robot.nq:
             raise ProblemFileError(
@@ -242,8 +243,7 @@ def make_rate_limits(problem: Problem, robot: RobotModel
             out.append(cls(values))
         except ConstraintError as exc:
             raise ProblemFileError(f"{where}: {key}.limits: {exc}") from None
-    # the "joint_velocity" kind is a JointVelocityLimits
-    return cast("JointVelocityLimits | None", from_file.get("joint_velocity")), tuple(out)
+    return next(iter(of_type(from_file, JointVelocityLimits)), None), tuple(out)
 
 
 def make_task_path(problem: Problem, start: np.ndarray,
@@ -386,8 +386,7 @@ def build(problem: Problem, robot: RobotModel | None = None,
         return replace(_build_joint_path(problem, robot), load_time_s=load_time,
                        build_time_s=time.perf_counter() - t_load)
     q0, task_path, offset = task_path_of(problem, robot)
-    limits = make_limits(problem, robot)
-    velocity_limits, rate_limits = _velocity_and_rate_limits(problem, robot)
+    constraints = make_constraints(problem, robot)
     options = replace(ResolutionOptions(), **problem.resolution)
     t0 = time.perf_counter()
     avoidance = None
@@ -405,13 +404,11 @@ def build(problem: Problem, robot: RobotModel | None = None,
             raise
         raise exc.advised(resolution_keys(exc.parameters)) from None
     return Parts(
-        problem, robot, task_path, limits, joint_path, offset, time.perf_counter() - t0,
+        problem, robot, task_path, constraints, joint_path, offset, time.perf_counter() - t0,
         obstacles=() if avoidance is None else avoidance.obstacles,
         resolution_method=problem.resolution_method,
         avoidance=avoidance,
-        velocity_limits=velocity_limits,
         load_time_s=load_time,
-        rate_limits=rate_limits,
         build_time_s=time.perf_counter() - t_load,
     )
 
@@ -451,13 +448,8 @@ def _build_joint_path(problem: Problem, robot: RobotModel) -> Parts:
             f"(q = {fmt_q(q[k])}) between waypoints; add a waypoint there or move the waypoints "
             f"away from the joint limit"
         )
-    velocity_limits, rate_limits = _velocity_and_rate_limits(problem, robot)
-    return Parts(
-        problem, robot, None, make_limits(problem, robot), joint_path, None,
-        time.perf_counter() - t0, resolution_method="none",
-        velocity_limits=velocity_limits,
-        rate_limits=rate_limits,
-    )
+    return Parts(problem, robot, None, make_constraints(problem, robot), joint_path, None,
+                 time.perf_counter() - t0, resolution_method="none")
 
 
 @dataclass(frozen=True)
@@ -466,24 +458,19 @@ class Solution:
 
     Attributes:
         parts: what :func:`build` made.
-        solver: "bobrow" or "toppra".
-        grid_points: grid size used.
-        dynamics: path coefficients on the grid (None for toppra, which evaluates its own).
-        profile: the phase-plane solution (bobrow) or toppra's result.
-        trajectory: the trajectory.
-        solve_time_s: wall time of path dynamics plus the time-optimal solve, s.
+        result: the time-optimal motion: its solver, grid, path dynamics, profile, trajectory
+            and wall times (:class:`~redundant_toc.solver.TimeOptimalResult`).
         report: the measured summary.
     """
 
     parts: Parts
-    solver: str
-    grid_points: int
-    dynamics: PathDynamics | None
-    profile: PhasePlaneSolution | ToppraResult | ChainedProfile
-    trajectory: Trajectory
-    solve_time_s: float
+    result: TimeOptimalResult
     report: Report
-    result: TimeOptimalResult | None = None
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The trajectory, ``result.trajectory`` (sample it at any t)."""
+        return self.result.trajectory
 
 
 @dataclass(frozen=True)
@@ -601,14 +588,13 @@ def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySamp
     bound, the controller's view and the limits file."""
     out: dict = {}
     cc = result.controller
-    for c in parts.rate_limits:
-        name = {"joint_acceleration": "acceleration", "joint_jerk": "jerk",
-                "torque_rate": "torque_rate"}[c.kind]
-        out[f"{name}_limits"] = c.describe()
-        exact = sample.max_ratio(c.kind) if c.kind in sample.ratios else 0.0
-        seen = cc.ratios.get(c.kind, 0.0) if cc is not None else 0.0
-        out[f"max_{name}_ratio"] = float(np.fmax(exact, seen)) if np.isfinite(
-            [exact, seen]).all() else float("nan")   # NaN is reported, and refused below
+    for name, cls in RATE_LIMITS:
+        for c in of_type(parts.constraints, cls):   # a problem gives at most one of each
+            out[f"{name}_limits"] = c.describe()
+            exact = sample.max_ratio(c.kind) if c.kind in sample.ratios else 0.0
+            seen = cc.ratios.get(c.kind, 0.0) if cc is not None else 0.0
+            out[f"max_{name}_ratio"] = float(np.fmax(exact, seen)) if np.isfinite(
+                [exact, seen]).all() else float("nan")   # NaN is reported, and refused below
     if result.lower_bound_s is not None:
         out["second_order_bound_s"] = result.lower_bound_s
     if cc is not None:
@@ -626,6 +612,11 @@ def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySamp
         out["limits_file"] = str(table.source)
         out["scaling_factors"] = describe_scaling(table, parts.problem.apply_scaling_factors)
     return out
+
+
+def _describe(constraints: Sequence[Constraint]) -> str:
+    """The constraints' one-line descriptions, joined by "; " ("" for none)."""
+    return "; ".join(c.describe() for c in constraints)
 
 
 def load_compiled() -> None:
@@ -739,11 +730,13 @@ def _rest_of(parts: Parts, s: float, sd: float) -> tuple[Parts, float]:
 
 def holding_torque_ratio(parts: Parts, sample: TrajectorySample) -> float:
     r"""The holding torque's share of the torque budget: the largest over the samples and joints
-    of |g_i(q) - mid_i| / half-width_i of the torque bounds at rest (for limits +/-T_i:
-    |g_i(q)| / T_i); 0 for an arm on which gravity exerts no torque."""
+    of |g_i(q) - mid_i| / half-width_i of the torque bounds at rest that every torque limit
+    allows (for limits +/-T_i: |g_i(q)| / T_i); 0 for an arm on which gravity exerts no
+    torque."""
     q = np.atleast_2d(sample.q)
     g = np.array([parts.robot.gravity(qi) for qi in q])
-    return float(np.max(parts.limits.torque_ratio(q, np.zeros_like(q), g)))
+    torque = of_type(parts.constraints, TorqueLimits)
+    return float(np.max(interval_ratio(g, *torque_bounds(torque, q, np.zeros_like(q)))))
 
 
 def solve(
@@ -789,9 +782,8 @@ def solve(
     sd_start, sd_end = problem.path.start_speed, problem.path.end_speed
     if from_state is not None:
         parts, sd_start = _rest_of(parts, *from_state)
-    robot, path, limits = parts.robot, parts.joint_path, parts.limits
-    dynamics = None
-    grid_used = grid_points
+    robot, path = parts.robot, parts.joint_path
+    velocity = of_type(parts.constraints, JointVelocityLimits)
     compiled_load = 0.0
     if solver == "bobrow":  # timed apart: loading the compiled core is a per-process cost
         t_load = time.perf_counter()
@@ -822,8 +814,6 @@ def solve(
             f"{exc} (torque_limits.limits)", s_m=exc.s_m, q_rad=exc.q_rad, failure=exc.failure,
             row=exc.row, holding=exc.holding, bounds=exc.bounds,
         ) from None
-    solve_time = result.solve_time_s
-    dynamics, profile, grid_used = result.dynamics, result.profile, result.grid_points
     trajectory = result.trajectory
     rate = check_rate(trajectory.duration_s, CONTROLLER_RATE_HZ)
     sample = result.check  # already resampled at this rate by the solver's check
@@ -840,13 +830,13 @@ def solve(
     report = Report(
         name=problem.name,
         solver=result.solver,
-        grid_points=grid_used,
-        torque_limits=limits.describe(),
+        grid_points=result.grid_points,
+        torque_limits=_describe(of_type(parts.constraints, TorqueLimits)),
         duration_s=trajectory.duration_s,
         switches=[
             {"s_m": sw.s_m + offset, "t_s": sw.t_s, "sd_m_per_s": sw.sd_m_per_s,
              "kind": sw.kind.value}
-            for sw in profile.switches   # s on the whole path (the rest's starts at offset)
+            for sw in result.profile.switches   # s on the whole path (the rest's starts at offset)
         ],
         start_point_m=robot.fk(path.q_start).tolist(),
         stated_start_m=(None if problem.path.start is None or from_state is not None
@@ -865,12 +855,10 @@ def solve(
                                                         "max_task_error_m", float("nan")))),
         max_torque_ratio=ratio,
         min_bang_bang_ratio=bang,
-        max_velocity_ratio=(sample.max_ratio("joint_velocity")
-                            if parts.velocity_limits is not None else None),
-        velocity_limits=(None if parts.velocity_limits is None
-                         else parts.velocity_limits.describe()),
+        max_velocity_ratio=sample.max_ratio("joint_velocity") if velocity else None,
+        velocity_limits=_describe(velocity) or None,
         path_parameter_unit="m" if parts.task_path is not None else "rad",
-        solve_time_s=solve_time,
+        solve_time_s=result.solve_time_s,
         resolve_time_s=parts.resolve_time_s,
         load_time_s=parts.load_time_s,
         compiled_load_time_s=compiled_load,
@@ -894,5 +882,4 @@ def solve(
             f"the solution of {problem.name!r} has non-finite {', '.join(bad)}; this should not "
             f"happen: please report the problem file"
         )
-    return Solution(parts, solver, grid_used, dynamics, profile, trajectory, solve_time, report,
-                    result)
+    return Solution(parts, result, report)

@@ -24,18 +24,18 @@ integrator (scipy's DOP853 by default, tight tolerances) is accurate. Within a p
 always evaluated on that piece's own side of the switch (the left limit at the piece's end).
 
 **Torque saturation.** The physical arm cannot exceed its torque limits, so the commanded torque
-(plan, plus the feedback correction) is clipped at the bounds of the trajectory's torque
-constraint evaluated at the *simulated* state, ``trajectory.torque_limits.bounds(q, qd)`` (they
-depend on qd for velocity-dependent limits). Open loop the command is the plan's torque, within
-its bounds by construction (up to the plan's check tolerance, 0.1 % of the half-width), so the
-clipping changes it by at most that much. Each run reports how long it saturated (the command
-beyond a bound by more than :data:`SATURATION_RTOL` of the half-width, measured on the recorded
-samples) and the largest excess of the unsaturated command over a bound, per joint. A
-time-optimal plan keeps some joint at a bound at every instant, so it leaves no margin for a
-correction in that direction: from a perturbed start that joint saturates for most of the motion
-and the computed-torque feedback, deprived of the correction it asks for, can end farther from the
-path than open loop. ``SimulationOptions(saturate=False)`` shows what the law does with unlimited
-torque.
+(plan, plus the feedback correction) is clipped at the bounds that every torque constraint of the
+trajectory allows at the *simulated* state (the tightest of them,
+:func:`~.constraints.torque.torque_bounds`; they depend on qd for velocity-dependent limits). Open
+loop the command is the plan's torque, within its bounds by construction (up to the plan's check
+tolerance, 0.1 % of the half-width), so the clipping changes it by at most that much. Each run
+reports how long it saturated (the command beyond a bound by more than :data:`SATURATION_RTOL` of
+the half-width, measured on the recorded samples) and the largest excess of the unsaturated command
+over a bound, per joint. A time-optimal plan keeps some joint at a bound at every instant, so it
+leaves no margin for a correction in that direction: from a perturbed start that joint saturates
+for most of the motion and the computed-torque feedback, deprived of the correction it asks for,
+can end farther from the path than open loop. ``SimulationOptions(saturate=False)`` shows what the
+law does with unlimited torque.
 
 **Bounded work.** The cost is about half a millisecond per right-hand-side evaluation (the plan is
 sampled at every one), and feedback needs about a thousand (a slow motion) to six thousand (the
@@ -58,6 +58,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .constants import CONTROLLER_RATE_HZ
+from .constraints.base import of_type
+from .constraints.torque import TorqueLimits, torque_bounds
 from .errors import OptionError, SolverError
 from .trajectory import Trajectory
 
@@ -277,9 +279,10 @@ class TorqueLaw:
 
     The command (:meth:`command`) is open loop the plan's torque, ``trajectory.sample(t).tau``;
     with feedback the computed-torque term M(q)(K_p e + K_d e') is added. The applied torque
-    (:meth:`torque`) is the command clipped at the torque bounds at the simulated (q, qd). The
-    integrator calls :meth:`torque` and the recorded result :meth:`commands` (the same law on
-    many samples at once), so what the result reports is what drove the arm.
+    (:meth:`torque`) is the command clipped at the torque bounds at the simulated (q, qd), the
+    tightest that all of the trajectory's torque constraints allow. The integrator calls
+    :meth:`torque` and the recorded result :meth:`commands` (the same law on many samples at
+    once), so what the result reports is what drove the arm.
 
     Args:
         trajectory: the plan.
@@ -296,8 +299,8 @@ class TorqueLaw:
         self.robot = trajectory.robot
         self.mode = SimulationMode(mode)
         self.gains = gains
-        self.limits = trajectory.torque_limits
-        self.saturate = saturate and self.limits is not None
+        self.limits = of_type(trajectory.constraints, TorqueLimits)
+        self.saturate = saturate and bool(self.limits)
 
     def command(
         self, t: float, q: np.ndarray, qd: np.ndarray, t_cap: float | None = None
@@ -320,9 +323,7 @@ class TorqueLaw:
         tau = self.command(t, q, qd, t_cap)
         if not self.saturate:
             return tau
-        assert self.limits is not None  # saturate needs them (__init__)
-        lo, hi = self.limits.bounds(q, qd)
-        return np.clip(tau, lo, hi)
+        return np.clip(tau, *torque_bounds(self.limits, q, qd))
 
     def commands(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray):
         """The law on K samples at once (the plan after a switch at a switch time).
@@ -338,12 +339,9 @@ class TorqueLaw:
         """
         plan = self.trajectory.sample(t)
         command = self._law(plan.tau, plan.q, plan.qd, q, qd)
-        if self.limits is None:
+        if not self.limits:
             return plan, command, None, None
-        lo, hi = self.limits.bounds(q, qd)
-        shape = command.shape
-        return plan, command, np.array(np.broadcast_to(lo, shape)), np.array(
-            np.broadcast_to(hi, shape))
+        return (plan, command, *torque_bounds(self.limits, q, qd))
 
     def _law(self, tau_plan, q_plan, qd_plan, q, qd) -> np.ndarray:
         """(K, n) command from the plan's tau, q, qd and the simulated q, qd, all (K, n)."""

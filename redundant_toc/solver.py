@@ -23,7 +23,8 @@ from .constants import (
     MAX_CONTROLLER_ROWS,
     MAX_GRID_POINTS,
 )
-from .constraints.base import Constraint, PathDynamics, third_order
+from .constraints.base import Constraint, PathDynamics, of_type, third_order
+from .constraints.torque import TorqueLimits
 from .dynamics import compute_path_dynamics, path_grid
 from .errors import (
     ConstraintError,
@@ -395,17 +396,15 @@ def check_holding(robot: RobotModel, constraints, s: np.ndarray, q: np.ndarray,
     whether the motion cannot start or cannot stop).
 
     Args:
-        robot: the arm (for the joint names).   constraints: the constraints; the torque
-            limits among them are checked.
+        robot: the arm (for the joint names).   constraints: the constraints; each of the
+            torque limits (:class:`~redundant_toc.TorqueLimits`) among them is checked.
         s: (N,) grid, m.   q: (N, n) joint angles on it, rad.   c: (N, n) holding torques, N*m.
 
     Raises:
         TorqueInfeasibleError: naming the joint, s (the first grid point where it happens), q,
             the holding torque and the bounds (``failure="hold"``).
     """
-    for con in constraints:
-        if getattr(con, "kind", None) != "torque":
-            continue
+    for con in of_type(constraints, TorqueLimits):
         lo, hi = con.bounds(q, np.zeros_like(q))
         lo, hi = np.broadcast_to(lo, c.shape), np.broadcast_to(hi, c.shape)
         excess = np.maximum(lo - c, c - hi)  # > 0: gravity alone is outside the bounds

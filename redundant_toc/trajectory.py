@@ -15,8 +15,8 @@ from typing import Protocol
 import numpy as np
 
 from .constants import CONTROLLER_RATE_HZ
-from .constraints.base import Constraint
-from .constraints.torque import TorqueLimits
+from .constraints.base import Constraint, of_type
+from .constraints.torque import TorqueLimits, torque_bounds
 from .dynamics import compute_path_dynamics
 from .model.robot import RobotModel
 from .paths.joint import JointPath
@@ -47,8 +47,9 @@ class TrajectorySample:
         tau: (K, n) joint torques, N*m.
         ratios: for each constraint (by kind), (K, m) how close the trajectory comes to its
             bounds: |value - mid| / half-width, 1 at a bound.
-        tau_min, tau_max: (K, n) torque bounds at (q, qd) of the (first) torque constraint, N*m;
-            None without one.
+        tau_min, tau_max: (K, n) torque bounds at (q, qd) that every torque constraint allows
+            (the tightest, :func:`~redundant_toc.constraints.torque.torque_bounds`), N*m; None
+            without one.
         sddd: (K,) path jerk, per s^3; qddd: (K, n) joint jerks q' sddd + 3 q'' sd sdd +
             q''' sd^3, rad/s^3; tau_rate: (K, n) d tau / dt from Pinocchio's RNEA derivatives,
             N*m/s. None for a profile without a bounded third derivative (bang-bang).
@@ -120,11 +121,6 @@ class Trajectory:
         self.profile = profile
 
     @property
-    def torque_limits(self) -> TorqueLimits | None:
-        """The first torque constraint, or None."""
-        return next((c for c in self.constraints if isinstance(c, TorqueLimits)), None)
-
-    @property
     def duration_s(self) -> float:
         return float(self.profile.duration_s)
 
@@ -149,21 +145,17 @@ class Trajectory:
             qddd = (dq * sddd[:, None] + 3.0 * ddq * (sd * sdd)[:, None]
                     + dddq * (sd ** 3)[:, None])
             tau_rate = self.robot.torque_rate_many(q, qd, qdd, qddd)
-        sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {}, sddd=sddd, qddd=qddd,
-                                  tau_rate=tau_rate)
+        torque = of_type(self.constraints, TorqueLimits)
+        lo, hi = torque_bounds(torque, q, qd) if torque else (None, None)
+        sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {}, lo, hi, sddd=sddd,
+                                  qddd=qddd, tau_rate=tau_rate)
         dyn = None
         if any(type(c).ratio is Constraint.ratio for c in self.constraints):
             dyn = compute_path_dynamics(self.robot, self.path, s)  # exact rows at the samples
         for c in self.constraints:
             key = c.kind if c.kind not in sample.ratios else f"{c.kind}_{len(sample.ratios) + 1}"
             sample.ratios[key] = np.asarray(c.ratio(sample, dyn), dtype=float)
-        torque = self.torque_limits
-        if torque is None:
-            return sample
-        lo, hi = torque.bounds(q, qd)
-        return TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, sample.ratios,
-                                np.array(lo, dtype=float), np.array(hi, dtype=float),
-                                sddd=sddd, qddd=qddd, tau_rate=tau_rate)
+        return sample
 
     def resample(self, rate_hz: float = CONTROLLER_RATE_HZ) -> TrajectorySample:
         """The trajectory on a uniform time grid at ``rate_hz`` (end point included)."""

@@ -30,7 +30,8 @@ def ours(parts, n: int, integrator: str) -> tuple[float, float]:
     t0 = time.perf_counter()
     dyn = compute_path_dynamics(parts.robot, parts.joint_path,
                                 np.linspace(0.0, parts.joint_path.length, n))
-    d = solve_bobrow(PhasePlane(parts.limits.rows(dyn)), BobrowOptions(integrator=integrator)).duration_s
+    d = solve_bobrow(PhasePlane.from_constraints(parts.constraints, dyn),
+                     BobrowOptions(integrator=integrator)).duration_s
     return d, time.perf_counter() - t0
 
 
@@ -55,7 +56,7 @@ def main(argv=None) -> None:
             for integrator in args.integrators:
                 d, t = ours(parts, n, integrator)
                 cells += [f"{abs(d - ref) / ref:.1e}", f"{t * 1e3:.1f}"]
-            res = solve_toppra(parts.robot, parts.joint_path, parts.limits, n)
+            res = solve_toppra(parts.robot, parts.joint_path, parts.constraints, n)
             cells += [f"{abs(res.duration_s - ref) / ref:.1e}", f"{res.solve_time_s * 1e3:.1f}"]
             print(f"| {n} | " + " | ".join(cells) + " |")
 

@@ -32,7 +32,7 @@ def main(argv=None) -> None:
                 print(path)
         finally:
             plt.close(fig)
-        kinds = ", ".join(sw.kind.value for sw in solution.profile.switches)
+        kinds = ", ".join(sw.kind.value for sw in solution.result.profile.switches)
         print(f"  {solution.report.name}: t_f = {solution.report.duration_s:.6f} s, switches: {kinds}")
 
 

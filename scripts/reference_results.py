@@ -37,7 +37,7 @@ def main(argv=None) -> None:
             cells = []
             for n in args.toppra_grids:
                 if kind == "constant":
-                    run = solve_toppra(kparts.robot, kparts.joint_path, kparts.limits, n)
+                    run = solve_toppra(kparts.robot, kparts.joint_path, kparts.constraints, n)
                     cells.append(f"{run.duration_s:.6f}")
                 else:
                     cells.append("n/a")

@@ -64,7 +64,7 @@ def chain_parts(n: int, folder: Path, base: Parts) -> Parts:
     line = LinePath(robot.fk(q0), [0.0, -1.0], 0.3)
     path = resolve_pseudoinverse(robot, line, q0)
     limits = ConstantTorqueLimits(robot.joints.effort_nm)
-    return Parts(base.problem, robot, line, limits, path, None, 0.0)
+    return Parts(base.problem, robot, line, (limits,), path, None, 0.0)
 
 
 def main(argv=None) -> None:

@@ -64,8 +64,8 @@ def variant(name: str, limits: Path, torque_rate: bool = True):
     problem = replace(problem, joint_limits=limits, path=path)
     parts = build(problem)
     if not torque_rate:
-        parts = replace(parts, rate_limits=tuple(c for c in parts.rate_limits
-                                                 if c.kind != "torque_rate"))
+        parts = replace(parts, constraints=tuple(c for c in parts.constraints
+                                                 if not isinstance(c, rt.TorqueRateLimits)))
     return problem, parts
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 
 import redundant_toc as rt
+from redundant_toc.constraints.base import of_type
 from redundant_toc.pipeline import build
 
 
@@ -26,7 +27,8 @@ def main(argv=None) -> int:
     for name in args.examples:
         parts = build(rt.load_problem(name))
         for label, constraints in ((f"{name}", parts.constraints),
-                                   (f"{name}, torque only", (parts.limits,))):
+                                   (f"{name}, torque only",
+                                    of_type(parts.constraints, rt.TorqueLimits))):
             ours = rt.time_optimal(parts.robot, parts.joint_path, constraints, args.grid_points)
             peers = [rt.time_optimal(parts.robot, parts.joint_path, constraints, n,
                                      solver="toppra").duration_s for n in args.toppra_grids]

@@ -28,9 +28,8 @@ def parts():
 
 
 def duration(part, n, limits=None):
-    limits = limits or part.limits
     dyn = compute_path_dynamics(part.robot, part.joint_path, np.linspace(0.0, part.joint_path.length, n))
-    return solve_bobrow(PhasePlane(limits.rows(dyn)))
+    return solve_bobrow(PhasePlane.from_constraints(part.constraints if limits is None else [limits], dyn))
 
 
 @pytest.mark.parametrize("name", MULTI)
@@ -38,7 +37,7 @@ def test_multiple_switching_examples_agree_with_toppra(parts, name):
     part = constant_parts(parts[name])
     ours = duration(part, 1000)
     assert len(ours.switches) >= 3
-    theirs = solve_toppra(part.robot, part.joint_path, part.limits, 3000)
+    theirs = solve_toppra(part.robot, part.joint_path, part.constraints, 3000)
     assert abs(ours.duration_s - theirs.duration_s) / theirs.duration_s < 3e-3
 
 
@@ -63,8 +62,8 @@ def test_switch_kinds_are_reported(parts, name):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_velocity_dependent_limits_hold_at_1khz(parts, name):
     part = parts[name]
-    assert part.limits.form == "velocity_dependent"
-    result = solve_time_optimal(part.robot, part.joint_path, part.limits, 1000)
+    assert [c.form for c in part.constraints] == ["velocity_dependent"]
+    result = solve_time_optimal(part.robot, part.joint_path, part.constraints, 1000)
     ratio = result.check.torque_ratio
     assert ratio.max() <= 1.001
     assert ratio.max(axis=1).min() >= 0.999  # bang-bang through every switch
@@ -81,7 +80,7 @@ def test_200_and_2000_grid_points_agree(parts, name):
 @pytest.mark.parametrize("name", ["example1", "multi_line"])
 def test_output_respects_the_bounds_whatever_the_grid(parts, name, grid):
     part = parts[name]
-    result = solve_time_optimal(part.robot, part.joint_path, part.limits, grid)
+    result = solve_time_optimal(part.robot, part.joint_path, part.constraints, grid)
     assert result.check.torque_ratio.max() <= 1.001
     assert result.grid_points >= grid
 

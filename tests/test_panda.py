@@ -78,7 +78,7 @@ def test_the_task_path_is_tracked(solved, name):
 def test_gravity_is_part_of_the_torque_budget(solved, name):
     """c(s) = g(q(s)) != 0; its share of the budget, max |c_i| / effort_i, is reported."""
     sol = solved[name]
-    robot, dyn = sol.parts.robot, sol.dynamics
+    robot, dyn = sol.parts.robot, sol.result.dynamics
     share_on_grid = float(np.max(np.abs(dyn.c) / robot.joints.effort_nm))
     assert 0.2 < sol.report.holding_torque_ratio < 0.6
     assert sol.report.holding_torque_ratio == pytest.approx(share_on_grid, rel=0.02)

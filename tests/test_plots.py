@@ -160,7 +160,7 @@ def test_phase_plane_zooms_on_the_switch_points(plt, velocity_solution):
     from redundant_toc.viz.plots import ZOOM_HALF_WIDTH, phase_plane_figure
 
     sol = velocity_solution
-    switches = sol.profile.switches
+    switches = sol.result.profile.switches
     assert len(switches) == 2  # onto the velocity limit, then the crossing
     fig = phase_plane_figure(plt, sol)
     try:
@@ -169,7 +169,7 @@ def test_phase_plane_zooms_on_the_switch_points(plt, velocity_solution):
         assert "velocity-limit curve (VLC)" in labels
         windows = _zoom_windows(fig)
         assert len(windows) == 2  # the two switches are 0.34 m apart: one zoom each
-        length = sol.profile.plane.length
+        length = sol.result.profile.plane.length
         top = overview.get_ylim()[1]
         for sw, ((x0, x1), (y0, y1)) in zip(sorted(switches, key=lambda w: w.s_m), windows):
             assert x0 <= sw.s_m <= x1 and y0 <= sw.sd_m_per_s <= y1
@@ -191,7 +191,7 @@ def test_phase_plane_zooms_cover_every_switch(plt):
     try:
         windows = _zoom_windows(fig)
         assert 1 < len(windows) <= MAX_ZOOMS
-        for sw in sol.profile.switches:
+        for sw in sol.result.profile.switches:
             assert any(x0 <= sw.s_m <= x1 and y0 <= sw.sd_m_per_s <= y1
                        for (x0, x1), (y0, y1) in windows), sw
         # no MVC-high panel any more: every zoom is lower than the overview
@@ -205,11 +205,12 @@ def test_phase_plane_without_switches_has_no_zoom(plt, velocity_solution):
 
     from redundant_toc.viz.plots import phase_plane_figure
 
-    profile = velocity_solution.profile
+    profile = velocity_solution.result.profile
     bare = SimpleNamespace(duration_s=profile.duration_s, plane=profile.plane,
                            curves=profile.curves, switches=(), sample=profile.sample)
     fig = phase_plane_figure(plt, SimpleNamespace(
-        profile=bare, parts=velocity_solution.parts, solver="bobrow", grid_points=300))
+        parts=velocity_solution.parts,
+        result=SimpleNamespace(profile=bare, solver="bobrow", grid_points=300)))
     try:
         assert len(fig.axes) == 1
     finally:
@@ -228,7 +229,8 @@ def test_torques_figure_without_torque_bounds(plt, velocity_solution):
     others = [c for c in traj.constraints if not isinstance(c, TorqueLimits)]
     bare = Trajectory(traj.robot, traj.path, others, traj.profile)
     assert bare.sample([0.0]).tau_min is None
-    fig = torques_figure(plt, SimpleNamespace(trajectory=bare, parts=velocity_solution.parts))
+    fig = torques_figure(plt, SimpleNamespace(result=SimpleNamespace(trajectory=bare),
+                                              parts=velocity_solution.parts))
     try:
         assert len(fig.axes) == traj.robot.nq
         assert not any(ax.collections for ax in fig.axes)  # no fill_between band

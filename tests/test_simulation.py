@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from redundant_toc.cli import main
+from redundant_toc.constraints.base import of_type
+from redundant_toc.constraints.torque import ConstantTorqueLimits, TorqueLimits
 from redundant_toc.errors import OptionError
 from redundant_toc.pipeline import solve
 from redundant_toc.simulation import (
@@ -23,6 +25,7 @@ from redundant_toc.simulation import (
     simulate_solution,
     switch_times,
 )
+from redundant_toc.trajectory import Trajectory
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -78,7 +81,8 @@ def test_open_loop_torques_are_the_plans(solutions, reports, name):
     plan = traj.sample(run.t)
     np.testing.assert_allclose(run.tau_commanded, plan.tau, rtol=1e-14, atol=1e-12)
     np.testing.assert_allclose(run.q_plan, plan.q, rtol=0, atol=0)
-    lo, hi = traj.torque_limits.bounds(run.q, run.qd)
+    (limits,) = of_type(traj.constraints, TorqueLimits)
+    lo, hi = limits.bounds(run.q, run.qd)
     np.testing.assert_allclose(run.tau, np.clip(plan.tau, lo, hi), rtol=1e-14, atol=1e-12)
     assert np.all(np.abs(run.tau - plan.tau) <= SATURATION_RTOL * 0.5 * (hi - lo))
     assert run.saturation.saturated_time_s == 0.0
@@ -96,6 +100,25 @@ def test_integrator_sees_each_side_of_the_switch(solutions):
     np.testing.assert_allclose(after, traj.sample(t_sw + 1e-9).tau[0], atol=1e-5)
     # bang-bang: joint 1 goes from one bound to the other (about 100 N*m)
     assert abs(after[0] - before[0]) > 90.0
+
+
+def test_every_torque_limit_saturates_the_command(solutions):
+    """With a second, tighter torque limit the command is clipped at the tightest bounds of
+    both, and the sampled bounds are those too (each limit's own bounds, recomputed here)."""
+    traj = solutions["example1"].trajectory
+    (given,) = of_type(traj.constraints, TorqueLimits)
+    tight = ConstantTorqueLimits([20.0, 300.0, 1.0])   # joints 1 and 3 below example1's T
+    both = Trajectory(traj.robot, traj.path, [given, tight], traj.profile)
+    law = TorqueLaw(both, SimulationMode.OPEN_LOOP, FeedbackGains())
+    t = 0.3 * traj.duration_s
+    plan = both.sample(t)
+    lo = np.maximum(given.bounds(plan.q, plan.qd)[0], tight.bounds(plan.q, plan.qd)[0])
+    hi = np.minimum(given.bounds(plan.q, plan.qd)[1], tight.bounds(plan.q, plan.qd)[1])
+    np.testing.assert_array_equal(plan.tau_min, lo)
+    np.testing.assert_array_equal(plan.tau_max, hi)
+    applied = law.torque(t, plan.q[0], plan.qd[0])
+    np.testing.assert_array_equal(applied, np.clip(plan.tau[0], lo[0], hi[0]))
+    assert abs(applied[0]) <= 20.0 and abs(applied[2]) <= 1.0 < abs(plan.tau[0, 2])
 
 
 def test_simulation_matches_the_plan_at_random_times(solutions, reports, robot):
@@ -138,7 +161,8 @@ def test_perturbed_torques_never_exceed_the_limits(solutions, perturbed_example2
     """The torque that drove the arm is within the bounds at the simulated (q, qd), recomputed
     here from the trajectory's torque constraint."""
     run = getattr(perturbed_example2, mode)
-    lo, hi = solutions["example2"].trajectory.torque_limits.bounds(run.q, run.qd)
+    (limits,) = of_type(solutions["example2"].trajectory.constraints, TorqueLimits)
+    lo, hi = limits.bounds(run.q, run.qd)
     assert np.all(run.tau >= lo - 1e-12) and np.all(run.tau <= hi + 1e-12)
     np.testing.assert_allclose(run.tau_min, lo, rtol=0, atol=0)
     np.testing.assert_allclose(run.tau_max, hi, rtol=0, atol=0)

@@ -149,8 +149,8 @@ def test_durations_against_the_second_order_bound(franka_line, moveit_line):
     # without the torque-rate limit (libfranka's jerk alone): within 3 % of the bound
     problem = load_problem("panda_line_franka")
     parts = build(problem)
-    parts = replace(parts, rate_limits=tuple(c for c in parts.rate_limits
-                                             if c.kind != "torque_rate"))
+    parts = replace(parts, constraints=tuple(c for c in parts.constraints
+                                             if not isinstance(c, rt.TorqueRateLimits)))
     jerk_only = solve(problem, parts=parts).report
     assert 1.0 <= jerk_only.duration_s / jerk_only.second_order_bound_s <= 1.03
     assert moveit_line.report.duration_s / moveit_line.report.second_order_bound_s <= 1.06

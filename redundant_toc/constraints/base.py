@@ -28,9 +28,9 @@ s; rows in the constraint's own unit (N*m for torque, rad/s for joint velocity).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -288,6 +288,15 @@ def interval_ratio(value: npt.ArrayLike, lo: npt.ArrayLike, hi: npt.ArrayLike) -
     v, l_, h = (np.asarray(x, dtype=float) for x in (value, lo, hi))
     out: np.ndarray = np.abs(v - 0.5 * (l_ + h)) / (0.5 * (h - l_))
     return out
+
+
+C = TypeVar("C", bound=Constraint)
+
+
+def of_type(constraints: Iterable[Constraint], cls: type[C]) -> list[C]:
+    """The constraints that are a ``cls`` (its subclasses included), in list order: how a stage
+    finds every constraint of the kind it handles (all the torque limits, ...)."""
+    return [c for c in constraints if isinstance(c, cls)]
 
 
 def second_order(constraints: Sequence[Constraint]) -> list[Constraint]:

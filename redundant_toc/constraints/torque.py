@@ -17,7 +17,7 @@ Shapes: q, qd (N, n) or (n,); returned bounds have the same leading shape. Torqu
 from __future__ import annotations
 
 from abc import abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -217,6 +217,18 @@ class CallableTorqueLimits(TorqueLimits):
 
     def describe(self) -> str:
         return f"callable ({self.name})"
+
+
+def torque_bounds(limits: Iterable[TorqueLimits], q: np.ndarray, qd: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The torque bounds that every one of ``limits`` allows at joint angles q (rad) and rates qd
+    (rad/s): the largest tau_min and the smallest tau_max, N*m, shaped like qd (-inf, inf
+    without any limits)."""
+    lo, hi = np.full(np.shape(qd), -np.inf), np.full(np.shape(qd), np.inf)
+    for c in limits:
+        c_lo, c_hi = c.bounds(q, qd)
+        lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
+    return lo, hi
 
 
 def _fmt(v: np.ndarray) -> str:

@@ -448,10 +448,10 @@ def _check_solution(solution) -> str | None:
         return f"non-finite {bad}"
     if not solution.report.duration_s > 0.0:
         return f"duration {solution.report.duration_s}"
-    if solution.solver == "bobrow" and solution.report.max_torque_ratio > 1.001 + 1e-9:
+    if solution.result.solver == "bobrow" and solution.report.max_torque_ratio > 1.001 + 1e-9:
         return f"torque ratio {solution.report.max_torque_ratio}"
     velocity = solution.report.max_velocity_ratio
-    if solution.solver == "bobrow" and velocity is not None and velocity > 1.001 + 1e-9:
+    if solution.result.solver == "bobrow" and velocity is not None and velocity > 1.001 + 1e-9:
         return f"velocity ratio {velocity}"
     path_error = solution.report.max_path_error_m  # None on a joint-waypoint path
     if path_error is not None and path_error > 1e-6:

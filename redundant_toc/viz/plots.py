@@ -37,8 +37,10 @@ from typing import Any
 
 import numpy as np
 
+from ..constraints.base import of_type
 from ..constraints.joint_limits import JointAccelerationLimits, JointVelocityLimits
 from ..constraints.third_order import JointJerkLimits, TorqueRateLimits
+from ..constraints.torque import TorqueLimits
 from ..errors import RedundantTocError
 from ..output import staged_folder, write_atomic
 from ..timing.phase_plane import VLC_CAP
@@ -150,7 +152,7 @@ def motion_of(subject, task_path=None, name: str | None = None) -> Motion:
     """The :class:`Motion` of a solved problem, a time-optimal result or a trajectory.
 
     Args:
-        subject: a pipeline ``Solution`` (or anything with its ``parts``), a
+        subject: a pipeline ``Solution`` (or anything with its ``parts`` and ``result``), a
             ``TimeOptimalResult`` (anything with a ``trajectory``), a ``Trajectory``, or a
             Motion.
         task_path: the task path r(s) the trajectory follows (m; s in m), when ``subject`` does
@@ -165,17 +167,17 @@ def motion_of(subject, task_path=None, name: str | None = None) -> Motion:
     if isinstance(subject, Motion):
         motion = subject
     elif getattr(subject, "parts", None) is not None:  # a Solution of the pipeline
-        parts = subject.parts
-        trajectory = getattr(subject, "trajectory", None)
+        parts, result = subject.parts, getattr(subject, "result", None)
+        trajectory = getattr(result, "trajectory", None)
         report = getattr(subject, "report", None)
         path = parts.task_path
         joint_path = _first(getattr(parts, "joint_path", None), getattr(trajectory, "path", None))
         motion = Motion(
             name=parts.problem.name, robot=parts.robot, trajectory=trajectory, task_path=path,
             obstacles=tuple(getattr(parts, "obstacles", ())),
-            profile=_first(getattr(subject, "profile", None), getattr(trajectory, "profile", None)),
-            solver=getattr(subject, "solver", None),
-            grid_points=getattr(subject, "grid_points", None),
+            profile=_first(getattr(result, "profile", None), getattr(trajectory, "profile", None)),
+            solver=getattr(result, "solver", None),
+            grid_points=getattr(result, "grid_points", None),
             s_unit=_first(getattr(report, "path_parameter_unit", None),
                           "m" if path is not None else "rad"),
             path_text=(path.describe() if path is not None
@@ -635,11 +637,6 @@ def _legend_below(fig, axes, ncol: int, fontsize: float = 8) -> None:
     fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=fontsize)
 
 
-def _constraint_of(traj, cls):
-    """The first constraint of type ``cls`` of the trajectory, or None."""
-    return next((c for c in traj.constraints if isinstance(c, cls)), None)
-
-
 #: colour of a limit that several joints share (a joint's colour would name one of them)
 _SHARED_LIMIT_COLOR = "0.3"
 
@@ -673,9 +670,8 @@ def joints_figure(plt, solution):
         style = {"color": _color(j), "ls": _linestyle(j), "lw": 1.6, "label": names[j]}
         axes[0].plot(sample.t, sample.q[:, j], **style)
         axes[1].plot(sample.t, sample.qd[:, j], **style)
-    velocity = _constraint_of(traj, JointVelocityLimits)
-    if velocity is not None:
-        _limit_lines(axes[1], velocity.limits, "velocity limits")
+    for k, velocity in enumerate(of_type(traj.constraints, JointVelocityLimits)):
+        _limit_lines(axes[1], velocity.limits, None if k else "velocity limits")
     many = robot.nq > SINGLE_COLUMN_JOINTS
     for ax in axes:
         _switch_lines(ax, traj.switches)
@@ -693,19 +689,22 @@ def joints_figure(plt, solution):
 
 
 def torques_figure(plt, solution):
-    """Each joint's torque between its bounds tau_min(q, qd), tau_max(q, qd) (if any); the
-    panels in columns for an arm of more than :data:`SINGLE_COLUMN_JOINTS` joints."""
+    """Each joint's torque between the bounds tau_min(q, qd), tau_max(q, qd) of each torque
+    constraint (if any); the panels in columns for an arm of more than
+    :data:`SINGLE_COLUMN_JOINTS` joints."""
     motion = motion_of(solution)
     traj, robot = motion.trajectory, motion.robot
     sample = traj.resample(CURVE_RATE_HZ)
     fig = _figure(plt, "torques")
     many = robot.nq > SINGLE_COLUMN_JOINTS
     _, axes, bottoms = _joint_axes(fig, robot.nq)
+    limits = of_type(traj.constraints, TorqueLimits)
+    bounds = [c.bounds(sample.q, sample.qd) for c in limits]   # no torque constraint: no band
     for j, ax in enumerate(axes):
         c = _color(j)
-        if sample.tau_min is not None:  # no torque constraint: no band
-            _bounds_band(ax, sample.t, sample.tau_min[:, j], sample.tau_max[:, j], c,
-                         "bounds τ_min(q, q̇), τ_max(q, q̇)" if j == 0 else None)
+        for k, (lo, hi) in enumerate(bounds):
+            _bounds_band(ax, sample.t, lo[:, j], hi[:, j], c,
+                         "bounds τ_min(q, q̇), τ_max(q, q̇)" if j == k == 0 else None)
         ax.plot(sample.t, sample.tau[:, j], ls=_linestyle(j), color=c, lw=1.8,
                 label=("planned torque" if many else
                        f"planned torque τ{j + 1} ({robot.joints.names[j]})")
@@ -721,9 +720,8 @@ def torques_figure(plt, solution):
             ax.set_ylabel(f"τ{j + 1} (N·m)")
     for ax in bottoms:
         ax.set_xlabel("time t (s)", fontsize=8 if many else None)
-    limits = traj.torque_limits
     fig.suptitle(f"{motion.name}: joint torques"
-                 + (f" and their bounds\n{limits.describe()}" if limits is not None
+                 + (" and their bounds\n" + "; ".join(c.describe() for c in limits) if limits
                     else "\nno torque constraint"), fontsize=10)
     _legend_below(fig, axes, ncol=3)
     return fig
@@ -736,22 +734,21 @@ def _rate_panel(ax, sample, values: np.ndarray, names, limits, what: str) -> Non
     Args:
         values: (K, n) the quantity at ``sample.t``.
         names: the n joint names (the curves' labels).
-        limits: the constraint bounding it (with ``limits`` (n,), ``kind``, ``describe()``), or
-            None.
+        limits: the constraints bounding it (each with ``limits`` (n,), ``ratio``,
+            ``describe()``), perhaps none.
         what: the quantity, for the legend and the title ("acceleration", "jerk", ...).
     """
     for j in range(values.shape[1]):
         ax.plot(sample.t, values[:, j], color=_color(j), ls=_linestyle(j), lw=1.6,
                 label=names[j])
-    if limits is None:
+    if not limits:
         ax.set_title(f"no {what} limit", fontsize=8, pad=2)
         return
-    _limit_lines(ax, limits.limits, f"{what} limits")
-    peak = sample.ratios.get(limits.kind)
-    text = limits.describe()
-    if peak is not None and peak.size:
-        text += f"; peak {float(peak.max()):.3f} of the limit"
-    ax.set_title(text, fontsize=8, pad=2)
+    for k, c in enumerate(limits):
+        _limit_lines(ax, c.limits, None if k else f"{what} limits")
+    peak = max(float(np.max(c.ratio(sample, None), initial=0.0)) for c in limits)
+    ax.set_title("; ".join(c.describe() for c in limits)
+                 + f"; peak {peak:.3f} of the limit", fontsize=8, pad=2)
 
 
 def rates_figure(plt, solution):
@@ -773,12 +770,12 @@ def rates_figure(plt, solution):
     names = robot.joints.names
     fig = _figure(plt, "rates")
     third_order = sample.qddd is not None and sample.tau_rate is not None
-    panels = [(sample.qdd, _constraint_of(traj, JointAccelerationLimits), "acceleration",
+    panels = [(sample.qdd, of_type(traj.constraints, JointAccelerationLimits), "acceleration",
                "joint acceleration q̈ (rad/s²)")]
     if third_order:
-        panels += [(sample.qddd, _constraint_of(traj, JointJerkLimits), "jerk",
+        panels += [(sample.qddd, of_type(traj.constraints, JointJerkLimits), "jerk",
                     "joint jerk d³q/dt³ (rad/s³)"),
-                   (sample.tau_rate, _constraint_of(traj, TorqueRateLimits), "torque-rate",
+                   (sample.tau_rate, of_type(traj.constraints, TorqueRateLimits), "torque-rate",
                     "torque rate τ̇ (N·m/s)")]
         axes = list(fig.subplots(3, 1, sharex=True))
         note = None
