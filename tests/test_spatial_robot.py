@@ -267,6 +267,9 @@ def test_holding_torque_beyond_a_limit_inside_the_path_is_refused(panda):
     assert 0.0 < info.value.s_m < path.length
     with pytest.raises(TorqueInfeasibleError, match="panda_joint2 needs"):
         rt.time_optimal(panda, path, [rt.ConstantTorqueLimits(limits)], 300, solver="toppra")
+    both = [rt.ConstantTorqueLimits(panda.joints.effort_nm), rt.ConstantTorqueLimits(limits)]
+    with pytest.raises(TorqueInfeasibleError, match="panda_joint2 needs"):  # each one is checked
+        rt.time_optimal(panda, path, both, 300)
 
 
 # ----------------------------------------------------------------------- method refusals
