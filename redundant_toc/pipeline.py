@@ -292,7 +292,7 @@ def check_joint_ranges(where, robot: RobotModel, q0: np.ndarray) -> None:
                 f"{where}: initial.joint_angles[{i}] = {q:.6g} rad ({np.degrees(q):.6g} deg) is "
                 f"outside the range of {robot.joints.names[i]}, [{lo:.6g}, {hi:.6g}] rad "
                 f"([{np.degrees(lo):.1f}, {np.degrees(hi):.1f}] deg, from the URDF); give an "
-                f"angle inside it"
+                f"angle inside it", joint=robot.joints.names[i],
             )
 
 
@@ -427,7 +427,7 @@ def _build_joint_path(problem: Problem, robot: RobotModel) -> Parts:
             raise ProblemFileError(
                 f"{where}: path.waypoints[{k}][{i}] = {w[i]:.6g} rad is outside the range of "
                 f"{robot.joints.names[i]}, [{lower[i]:.6g}, {upper[i]:.6g}] rad (from the URDF); "
-                f"give a waypoint inside it"
+                f"give a waypoint inside it", joint=robot.joints.names[i],
             )
     s = np.linspace(0.0, joint_path.length, RANGE_CHECK_POINTS)
     q = joint_path.q(s)
@@ -438,7 +438,7 @@ def _build_joint_path(problem: Problem, robot: RobotModel) -> Parts:
             f"{where}: the spline through path.waypoints leaves the range of "
             f"{robot.joints.names[i]} ([{lower[i]:.6g}, {upper[i]:.6g}] rad) at s = {s[k]:.4f} rad "
             f"(q = {fmt_q(q[k])}) between waypoints; add a waypoint there or move the waypoints "
-            f"away from the joint limit"
+            f"away from the joint limit", s_m=s[k], q_rad=q[k], joint=robot.joints.names[i],
         )
     return Parts(problem, robot, None, make_constraints(problem, robot), joint_path, None,
                  time.perf_counter() - t0, resolution_method="none")

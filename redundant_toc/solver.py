@@ -419,8 +419,8 @@ def check_holding(robot: RobotModel, constraints, s: np.ndarray, q: np.ndarray,
             f"there (gravity), outside its limits [{lo[k, j]:.4g}, {hi[k, j]:.4g}] N*m, so the "
             f"arm could neither be held nor stopped there; raise the torque limits or move the "
             f"path",
-            s_m=float(s[k]), q_rad=q[k], failure="hold", row=j, holding=float(c[k, j]),
-            bounds=(float(lo[k, j]), float(hi[k, j])),
+            s_m=float(s[k]), q_rad=q[k], joint=robot.joints.names[j], constraint=con.kind,
+            failure="hold", row=j, holding=float(c[k, j]), bounds=(float(lo[k, j]), float(hi[k, j])),
         )
 
 

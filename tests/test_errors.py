@@ -320,6 +320,32 @@ def test_the_library_fills_the_fields_its_message_names(tmp_path, error, fields)
         assert e.joint == "joint3" and message.startswith("joint3 leaves its range")
 
 
+def test_every_raise_that_names_s_q_or_a_joint_fills_its_field():
+    """A library error whose message states s (``s = {...}``), q (``q = {...}``) or a joint
+    (``names[j]``) carries it as ``s_m``, ``q_rad`` or ``joint`` too (read from the source: a
+    raise written without them fails here)."""
+    import ast
+
+    missing, named = [], 0
+    for path in sorted(Path(errors.__file__).parent.rglob("*.py")):
+        if {"cli", "testing"} & set(path.parts):
+            continue  # the edge words its own messages; the test generators raise nothing
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id.endswith("Error")):
+                continue
+            text = "".join(ast.unparse(a) for a in node.args)
+            needs = [field for field, pattern in (("s_m", r"\bs = \{"), ("q_rad", r"\bq = \{"),
+                                                  ("joint", r"(?<!link_)names\["))
+                     if re.search(pattern, text)]
+            named += bool(needs)
+            given = {k.arg for k in node.keywords}
+            missing += [f"{path.name}:{node.lineno} {field}" for field in needs
+                        if field not in given]
+    assert named >= 40, named  # the audit sees the raises
+    assert not missing, missing
+
+
 # --------------------------------------------------------------------------- torque limits
 def gravity_urdf(folder: Path) -> Path:
     """The reference arm with horizontal joint axes (about y): it moves in the vertical x-z

@@ -81,3 +81,66 @@ def test_a_solve_compiles_nothing_and_imports_no_jit():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
+
+
+def _unit_imports() -> dict[str, set[str]]:
+    """The imports between the package's units (its subpackages and top-level modules: ``io``,
+    ``search``, ``pipeline``, ...) that run when a module is imported: module level, outside
+    ``if TYPE_CHECKING:``, read from the source."""
+    import ast
+
+    root = Path(__file__).resolve().parent.parent / "redundant_toc"
+    edges: dict[str, set[str]] = {}
+
+    def targets(node, package: list[str]) -> list[str]:
+        if isinstance(node, ast.Import):
+            return [a.name for a in node.names]
+        base = package[: len(package) - node.level + 1] if node.level else []
+        module = ".".join(base + ([node.module] if node.module else []))
+        return [module] if node.module else [f"{module}.{a.name}" for a in node.names]
+
+    def walk(body, unit: str, package: list[str]) -> None:
+        for node in body:
+            if isinstance(node, ast.If):
+                if "TYPE_CHECKING" not in ast.unparse(node.test):
+                    walk(node.body, unit, package)
+                walk(node.orelse, unit, package)
+            elif isinstance(node, ast.Try):
+                for block in (node.body, node.orelse, node.finalbody,
+                              *(h.body for h in node.handlers)):
+                    walk(block, unit, package)
+            elif isinstance(node, (ast.Import, ast.ImportFrom)):
+                for name in targets(node, package):
+                    parts = name.split(".")
+                    if parts[0] == "redundant_toc" and len(parts) > 1 and parts[1] != unit:
+                        edges.setdefault(unit, set()).add(parts[1])
+
+    for path in root.rglob("*.py"):
+        parts = ["redundant_toc", *path.relative_to(root).with_suffix("").parts]
+        package = parts[:-1]  # what a relative import starts from
+        if len(parts) < 3 and parts[-1] == "__init__":
+            continue  # the package's own __init__ names every unit (lazily)
+        walk(ast.parse(path.read_text(encoding="utf-8")).body, parts[1], package)
+    return edges
+
+
+def test_the_units_import_each_other_one_way():
+    """No import circle between the package's units; the problem-file parser (``io``) is at the
+    edge: neither the search nor the pipeline imports it."""
+    edges = _unit_imports()
+    assert {"timing", "constraints", "paths"} <= edges["pipeline"]  # the graph sees the imports
+    for unit in ("search", "pipeline", "solver", "timing", "constraints"):
+        assert "io" not in edges.get(unit, set()), unit
+    state: dict[str, int] = {}
+
+    def visit(unit: str, trail: list[str]) -> None:
+        state[unit] = 1
+        for other in sorted(edges.get(unit, ())):
+            assert state.get(other) != 1, " -> ".join([*trail, unit, other])
+            if other not in state:
+                visit(other, [*trail, unit])
+        state[unit] = 2
+
+    for unit in sorted(edges):
+        if unit not in state:
+            visit(unit, [])
