@@ -45,8 +45,9 @@ class TrajectorySample:
         t: (K,) s.   s, sd, sdd: (K,) m, m/s, m/s^2.
         q, qd, qdd: (K, n) rad, rad/s, rad/s^2.
         tau: (K, n) joint torques, N*m.
-        ratios: for each constraint (by kind), (K, m) how close the trajectory comes to its
-            bounds: |value - mid| / half-width, 1 at a bound.
+        ratios: for each kind of constraint, (K, m) how close the trajectory comes to its
+            bounds: |value - mid| / half-width, 1 at a bound (several constraints of a kind: the
+            larger of their ratios, row by row; their rows side by side if their m differ).
         tau_min, tau_max: (K, n) torque bounds at (q, qd) that every torque constraint allows
             (the tightest, :func:`~redundant_toc.constraints.torque.torque_bounds`), N*m; None
             without one.
@@ -152,9 +153,11 @@ class Trajectory:
         dyn = None
         if any(type(c).ratio is Constraint.ratio for c in self.constraints):
             dyn = compute_path_dynamics(self.robot, self.path, s)  # exact rows at the samples
-        for c in self.constraints:
-            key = c.kind if c.kind not in sample.ratios else f"{c.kind}_{len(sample.ratios) + 1}"
-            sample.ratios[key] = np.asarray(c.ratio(sample, dyn), dtype=float)
+        for c in self.constraints:   # several of a kind: the larger ratio, as the stream has it
+            ratio = np.asarray(c.ratio(sample, dyn), dtype=float)
+            seen = sample.ratios.get(c.kind)
+            sample.ratios[c.kind] = (ratio if seen is None else np.maximum(seen, ratio)
+                                     if seen.shape == ratio.shape else np.hstack([seen, ratio]))
         return sample
 
     def resample(self, rate_hz: float = CONTROLLER_RATE_HZ) -> TrajectorySample:

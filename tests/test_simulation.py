@@ -119,6 +119,10 @@ def test_every_torque_limit_saturates_the_command(solutions):
     applied = law.torque(t, plan.q[0], plan.qd[0])
     np.testing.assert_array_equal(applied, np.clip(plan.tau[0], lo[0], hi[0]))
     assert abs(applied[0]) <= 20.0 and abs(applied[2]) <= 1.0 < abs(plan.tau[0, 2])
+    # the torque ratio is the larger of both limits' own, and the check reads the tighter one
+    np.testing.assert_array_equal(plan.ratios["torque"], np.maximum(
+        given.torque_ratio(plan.q, plan.qd, plan.tau), tight.torque_ratio(plan.q, plan.qd, plan.tau)))
+    assert list(plan.ratios) == ["torque"] and plan.max_ratio("torque") > 1.0
 
 
 def test_simulation_matches_the_plan_at_random_times(solutions, reports, robot):
