@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     parser.add_argument("--kinds", nargs="+", default=kinds, choices=kinds,
                         help="kinds of cases (default all four, mixed)")
     parser.add_argument("--bound-s", type=float, default=BOUND_S,
-                        help=f"a case taking longer fails (default {BOUND_S:g} s)")
+                        help=f"a case taking longer (CPU time) fails (default {BOUND_S:g} s)")
     parser.add_argument("--json", metavar="OUT.json", help="write the counts and failures")
     args = parser.parse_args(argv)
     strategies = {"perturbed": perturbed(), "valid_odd": valid_odd(), "toml_text": toml_text(),

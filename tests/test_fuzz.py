@@ -8,7 +8,8 @@ drawn from scratch (most reach the solver), and garbled TOML text read from a fi
 goes through ``problem_from_dict`` (or ``load_problem``) and ``pipeline.solve`` on a 50-200 point
 grid; it must end solved (finite report, positive duration, torque ratio within 1.001, path
 error below 1e-6 m) or refused by a ``RedundantTocError`` with a one-line message, within
-``BOUND_S`` = 30 s. The examples are derandomized (the same cases on every run).
+``BOUND_S`` = 30 s of CPU time (a loaded machine slows every case alike; the bound is about
+runaway cases, not speed). The examples are derandomized (the same cases on every run).
 """
 
 from __future__ import annotations

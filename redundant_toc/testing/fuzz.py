@@ -50,7 +50,9 @@ from ..io.problem import load_problem, problem_from_dict
 from ..pipeline import solve
 from ..resources import examples_dir, models_dir
 
-#: a case must end within this, s (tests assert it; a case still running at HANG_S is stopped)
+#: a case must end within this, s of CPU time (tests assert it; a case still running after HANG_S
+#: s of CPU time is stopped). CPU time, not wall time: a loaded machine slows every case alike,
+#: and the bound is about runaway cases (a crawl, a loop), not speed
 BOUND_S = 30.0
 HANG_S = 90
 
@@ -423,7 +425,7 @@ class Case:
 @dataclass(frozen=True)
 class Outcome:
     """How a case ended: ``"solved"``, ``"refused"`` or ``"failed"``, with the error class name,
-    the message (or what failed), and the wall time in s."""
+    the message (or what failed), and the CPU time it took in s."""
 
     case: Case
     status: str
@@ -464,14 +466,14 @@ def _check_solution(solution) -> str | None:
 
 
 def run_case(case: Case, hang_s: int = HANG_S) -> Outcome:
-    """Load and solve one case, and classify how it ended."""
-    use_alarm = hasattr(signal, "SIGALRM")
-    previous = signal.signal(signal.SIGALRM, _on_alarm) if use_alarm else None
-    t0 = time.perf_counter()
+    """Load and solve one case, and classify how it ended (``Outcome.seconds``: CPU time)."""
+    use_alarm = hasattr(signal, "SIGPROF")
+    previous = signal.signal(signal.SIGPROF, _on_alarm) if use_alarm else None
+    t0 = time.process_time()
     status, cls, message = "solved", "", ""
     try:
-        if use_alarm:
-            signal.alarm(hang_s)
+        if use_alarm:   # after hang_s s of the process's CPU time
+            signal.setitimer(signal.ITIMER_PROF, hang_s)
         if case.text is not None:
             with tempfile.TemporaryDirectory() as folder:
                 path = Path(folder) / "fuzz.toml"
@@ -492,13 +494,13 @@ def run_case(case: Case, hang_s: int = HANG_S) -> Outcome:
         if "\n" in message or not message.strip():
             status, message = "failed", f"message is not one line: {message!r}"
     except _Hang:
-        status, cls, message = "failed", "Hang", f"still running after {hang_s} s"
+        status, cls, message = "failed", "Hang", f"still running after {hang_s} s of CPU time"
     except Exception as exc:  # noqa: BLE001 - that is what the fuzzing looks for
         tb = traceback.extract_tb(exc.__traceback__)[-1]
         status, cls = "failed", type(exc).__name__
         message = f"{exc} (at {Path(tb.filename).name}:{tb.lineno})"
     finally:
         if use_alarm:
-            signal.alarm(0)
-            signal.signal(signal.SIGALRM, previous)
-    return Outcome(case, status, cls, message, time.perf_counter() - t0)
+            signal.setitimer(signal.ITIMER_PROF, 0)
+            signal.signal(signal.SIGPROF, previous)
+    return Outcome(case, status, cls, message, time.process_time() - t0)
