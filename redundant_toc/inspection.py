@@ -402,7 +402,7 @@ def inspect_robot(
     r, J, _ = robot.kinematics(q_arr)
     sigma = np.linalg.svd(J, compute_uv=False)
     return Inspection(
-        robot=robot.name, urdf=str(robot.urdf_path), tip_frame=robot.tip_frame,
+        robot=robot.name, urdf=str(robot.urdf_path or robot.source), tip_frame=robot.tip_frame,
         task_axes=tuple(_AXIS_NAMES[a] for a in robot.task_axes),
         joints=tuple(joints), links=tuple(links),
         total_mass_kg=float(sum(model.inertias[j].mass for j in range(1, model.njoints))),

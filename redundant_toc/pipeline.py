@@ -167,7 +167,8 @@ def make_constraints(problem: Problem, robot: RobotModel) -> tuple[Constraint, .
 
 
 def make_robot(problem: Problem) -> RobotModel:
-    """The problem's arm: its URDF, tip frame, task and locked joints; with [robot] joint_limits,
+    """The problem's arm: its URDF (or xacro, with its package folders and xacro arguments),
+    tip frame, task and locked joints; with [robot] joint_limits,
     the limits file's joint ranges, effort and velocity limits over the URDF's (the file is read
     once here and kept as the robot's ``joint_limits_table``).
 
@@ -180,6 +181,7 @@ def make_robot(problem: Problem) -> RobotModel:
         resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
         None if pose else problem.task_axes, task="pose" if pose else None,
         locked_joints=problem.locked_joints, link_radii=problem.link_radii,
+        package_dirs=problem.package_dirs, xacro_args=problem.xacro_args or None,
     )
     if problem.joint_limits is None:
         return robot

@@ -86,6 +86,10 @@ class Problem:
         source: the file it was read from, or None.
         urdf: shipped model name, ``example-robot-data:NAME`` or URDF path (resolved against the
             file's folder).
+        package_dirs: folders holding the packages of the URDF's ``package://`` URIs ([robot]
+            package_dirs, resolved against the file's folder; ``--package-dir``), searched
+            before ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH``.
+        xacro_args: the arguments of a xacro ``urdf``, name -> value (text).
         tip_frame: end-effector frame name.
         task_axes: world axes of the task's position, e.g. (0, 1) for planar x-y.
         task: "position" or "pose" (position and orientation; task_axes are then x, y, z).
@@ -125,6 +129,8 @@ class Problem:
     joint_angles: tuple[float, ...]
     source: Path | None = None
     urdf: str = "three_link_planar"
+    package_dirs: tuple[Path, ...] = ()
+    xacro_args: dict = field(default_factory=dict)
     tip_frame: str = "tip"
     task_axes: tuple[int, ...] = (0, 1)
     task: str = "position"

@@ -28,15 +28,23 @@ def collision_capsule_radii(robot) -> np.ndarray:
         UrdfError: the collision geometry cannot be loaded, or has a type without a bound.
     """
     model = robot.model
-    try:
-        with captured_stderr_fd():
-            geom = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.GeometryType.COLLISION,
-                                         package_dirs=[str(Path(d)) for d in robot.package_dirs])
-    except Exception as exc:
-        raise UrdfError(
-            f"URDF {robot.urdf_path}: its collision geometry cannot be loaded ({exc}); give "
-            f"link_radii as numbers (m, one per link)"
-        ) from None
+    if robot.urdf_xml is None:  # a pin.Model: its collision model, if one was given
+        if robot.collision_model is None:
+            raise UrdfError(
+                f"{robot.source}: link_radii = \"collision\" needs the arm's collision geometry; "
+                f"give collision_model= with the pin.Model, or link_radii as numbers (m)")
+        geom = robot.collision_model
+    else:
+        try:
+            with captured_stderr_fd():
+                geom = pin.buildGeomFromUrdfString(
+                    model, robot.urdf_xml, pin.GeometryType.COLLISION,
+                    package_dirs=[str(Path(d)) for d in robot.package_dirs])
+        except Exception as exc:
+            raise UrdfError(
+                f"{robot.source}: its collision geometry cannot be loaded ({exc}); give "
+                f"link_radii as numbers (m, one per link)"
+            ) from None
     tip = model.frames[robot.tip_id]
     chain = [int(j) for j in model.supports[tip.parentJoint] if j > 0]
     radii = np.zeros(len(chain))

@@ -30,16 +30,15 @@ import contextlib
 import copy
 import functools
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from pinocchio.robot_wrapper import RobotWrapper
 
 from ..errors import UrdfError, fmt_q
-from ..resources import package_dirs, resolve_urdf
-from .native_output import captured_stderr_fd
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -115,36 +114,53 @@ class JointInfo:
 
 
 def validate_urdf(path: Path) -> None:
-    """Parse and validate a URDF: strict XML, the link inertias (:func:`check_link_inertias`),
-    then yourdfpy's parser and validation.
+    """Parse and validate a URDF file: strict XML, the link inertias
+    (:func:`check_link_inertias`), then yourdfpy's parser and validation.
 
     Raises:
-        UrdfError: the file does not parse as URDF, has an impossible link inertia, or fails
-            yourdfpy's validation.
+        UrdfError: the file cannot be read, does not parse as URDF, has an impossible link
+            inertia, or fails yourdfpy's validation.
     """
-    import xml.etree.ElementTree as ElementTree
-
-    try:  # strict XML first: yourdfpy's parser silently recovers from broken markup
-        ElementTree.parse(str(path))
-    except ElementTree.ParseError as exc:
-        raise UrdfError(f"URDF {path} does not parse as XML: {exc}; fix the markup") from None
+    try:
+        data = Path(path).read_bytes()
     except OSError as exc:
         raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
-    check_link_inertias(path)  # before yourdfpy, whose messages do not name the link
-    key = _validation_key(path)
+    validate_urdf_xml(data, f"URDF {path}")
+
+
+def validate_urdf_xml(data: bytes | str, where: str) -> None:
+    """:func:`validate_urdf` of URDF text; ``where`` starts every message (``"URDF file.urdf"``).
+
+    Raises:
+        UrdfError: as :func:`validate_urdf`.
+    """
+    import io
+    import xml.etree.ElementTree as ElementTree
+
+    data = data.encode("utf-8") if isinstance(data, str) else data
+    try:  # strict XML first: yourdfpy's parser silently recovers from broken markup
+        root = ElementTree.fromstring(data)
+    except ElementTree.ParseError as exc:
+        raise UrdfError(f"{where} does not parse as XML: {exc}; fix the markup") from None
+    if root.tag != "robot" or not root.get("name"):
+        raise UrdfError(f"{where}: its root element is <{root.tag}> without a name, not "
+                        f"<robot name=\"...\">; it is not a robot description")
+    _check_link_inertias(root, where)  # before yourdfpy, whose messages do not name the link
+    key = _validation_key(data)
     if key is not None and key in _validated_keys():
-        return  # this very file content passed yourdfpy's validation before
+        return  # this very content passed yourdfpy's validation before
     import yourdfpy  # imported here: only loading needs it (and it takes 0.6 s to import)
 
     try:
         urdf = yourdfpy.URDF.load(
-            str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
+            io.BytesIO(data), build_scene_graph=False, load_meshes=False,
+            build_collision_scene_graph=False,
         )
     except Exception as exc:  # yourdfpy raises lxml, ValueError, KeyError, ... on bad files
-        raise UrdfError(f"URDF {path} does not parse: {type(exc).__name__}: {exc}") from None
+        raise UrdfError(f"{where} does not parse: {type(exc).__name__}: {exc}") from None
     if not urdf.validate():
         raise UrdfError(
-            f"URDF {path} fails validation (yourdfpy); check that every joint names existing "
+            f"{where} fails validation (yourdfpy); check that every joint names existing "
             f"parent/child links and that the links form one tree"
         )
     if key is not None:
@@ -160,15 +176,15 @@ def _cache_file() -> Path:
     return Path(root) / "validated_urdfs.txt"
 
 
-def _validation_key(path: Path) -> str | None:
-    """sha256 of the URDF's bytes with yourdfpy's version: a file is validated once per content."""
+def _validation_key(data: bytes) -> str | None:
+    """sha256 of the URDF's bytes with yourdfpy's version: a URDF is validated once per
+    content."""
     import hashlib
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        data = Path(path).read_bytes()
         tool = version("yourdfpy")
-    except (OSError, PackageNotFoundError):
+    except PackageNotFoundError:
         return None
     return f"{hashlib.sha256(data).hexdigest()} yourdfpy-{tool}"
 
@@ -224,13 +240,17 @@ def check_link_inertias(path: Path) -> None:
     """
     from xml.etree import ElementTree
 
-    root = ElementTree.parse(str(path)).getroot()
+    _check_link_inertias(ElementTree.parse(str(path)).getroot(), f"URDF {path}")
+
+
+def _check_link_inertias(root, source: str) -> None:
+    """:func:`check_link_inertias` of a parsed URDF; ``source`` starts the messages."""
     for link in root.iter("link"):
         name = link.get("name", "?")
         inertial = link.find("inertial")
         if inertial is None:
             continue
-        where = f"URDF {path}: link {name!r}"
+        where = f"{source}: link {name!r}"
         mass_el = inertial.find("mass")
         if mass_el is None:
             raise UrdfError(f"{where} has an <inertial> without <mass>; add <mass value=...> (kg)")
@@ -260,11 +280,11 @@ def check_link_inertias(path: Path) -> None:
             )
 
 
-def _joint_children(path: Path) -> dict[str, str]:
+def _joint_children(xml: str) -> dict[str, str]:
     """The child link of every URDF joint, by joint name."""
     from xml.etree import ElementTree
 
-    root = ElementTree.parse(str(path)).getroot()
+    root = ElementTree.fromstring(xml)
     out = {}
     for joint in root.iter("joint"):
         child = joint.find("child")
@@ -282,11 +302,16 @@ def _index(rows: list[int]):
 
 
 class RobotModel:
-    """A fixed-base serial arm loaded from a URDF, with its task-space kinematics.
+    """A fixed-base serial arm loaded from a URDF (or a Pinocchio model), with its task-space
+    kinematics.
 
     Args:
-        urdf: a shipped model name (``"three_link_planar"``), a robot of example-robot-data
-            (``"example-robot-data:panda"``, the ``robots`` extra) or a path to a URDF file.
+        urdf: where the arm comes from (:func:`~redundant_toc.model.sources.load_source`): a
+            shipped model name (``"three_link_planar"``), a robot of example-robot-data by its
+            loader name or file stem (``"example-robot-data:ur5"``, the ``robots`` extra), a
+            path to a URDF file or to a xacro file (``.xacro``, the ``robots`` extra), URDF
+            text (a string starting with ``<``), a ``pin.Model`` or a
+            ``pinocchio.RobotWrapper``.
         tip_frame: name of the end-effector frame (a link or joint of the URDF).
         task_axes: world axes (0 = x, 1 = y, 2 = z) that a position task constrains (default
             (0, 1) when ``task`` is not given either).
@@ -298,17 +323,30 @@ class RobotModel:
             clearance is measured from: None (0, the segments themselves), numbers (one per
             link of the chain), or "collision" (the capsules enclosing the URDF's collision
             geometry, :func:`~redundant_toc.model.collision.collision_capsule_radii`).
+        package_dirs: folders holding the packages that ``package://`` URIs name (or the
+            packages themselves), searched after the URDF's own folder and package and before
+            ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH`` (:func:`~redundant_toc.resources.
+            find_package`).
+        xacro_args: a xacro file's arguments, name -> value.
+        visual_model, collision_model: the geometry models (``pin.GeometryModel``) of a ``pin.Model`` (a
+            RobotWrapper's are taken from it).
 
     Attributes:
-        urdf_path: the URDF file.   package_dirs: folders that ``package://`` URIs resolve
-            against (:func:`~redundant_toc.resources.package_dirs`).
+        source: what the arm was made from, as messages name it (``"URDF arm.urdf"``,
+            ``"xacro arm.urdf.xacro"``, ``"URDF string"``, ``"pin.Model 'arm'"``).
+        urdf_path: the URDF file, or None when the arm is not one (a string, a xacro, a model).
+        urdf_xml: the URDF text, or None for a ``pin.Model``.
+        package_dirs: every folder that ``package://`` URIs resolve against
+            (:func:`~redundant_toc.resources.package_dirs`).
+        visual_model, collision_model: the geometry models given with a ``pin.Model``, or None.
         full_model: the model of every URDF joint.   model: the arm (``full_model`` with the
             locked joints fixed).   locked_joints: {name: value held}.
         task: "position" or "pose".   task_axes: the position axes.
         link_radii: (n,) capsule radii of the links, m, or None (0).
 
     Raises:
-        UrdfError: the URDF is missing, malformed, has no ``tip_frame``, has joints that are
+        UrdfError: the URDF is missing, malformed, a xacro that does not expand, has no
+            ``tip_frame``, has joints that are
             not single-degree-of-freedom (revolute/prismatic) ones once the locked joints are
             fixed, names an unknown locked joint, or describes an arm no physical one can be
             (:meth:`check_physical`); an unknown task.
@@ -316,44 +354,41 @@ class RobotModel:
 
     def __init__(
         self,
-        urdf: str | Path = "three_link_planar",
+        urdf: str | Path | pin.Model | RobotWrapper = "three_link_planar",
         tip_frame: str = "tip",
         task_axes: Sequence[int] | None = None,
         *,
         task: str | None = None,
         locked_joints: Sequence[str] | dict = (),
         link_radii: str | Sequence[float] | None = None,
+        package_dirs: Sequence[str | Path] = (),
+        xacro_args: Mapping[str, object] | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        collision_model: pin.GeometryModel | None = None,
     ) -> None:
-        self.urdf_path = resolve_urdf(urdf)
-        self.package_dirs = package_dirs(self.urdf_path)
-        validate_urdf(self.urdf_path)
-        # urdfdom prints its own complaints on fd 2 (C++ std::cerr): fold them into our message
-        build_error = None
-        with captured_stderr_fd() as printed:
-            try:
-                self.full_model = pin.buildModelFromUrdf(str(self.urdf_path))
-            except Exception as exc:
-                build_error = str(exc)
-        said = _urdfdom_errors(printed)
-        if build_error is not None:
-            raise UrdfError(
-                f"Pinocchio cannot build {self.urdf_path}: {build_error}"
-                + (f" (urdfdom: {said})" if said else "")
-            )
-        if said:  # built, but urdfdom dropped something it could not parse
-            raise UrdfError(f"URDF {self.urdf_path}: urdfdom cannot read all of it: {said}")
+        from .sources import load_source
+
+        source = load_source(urdf, package_dirs_given=package_dirs, xacro_args=xacro_args,
+                             visual_model=visual_model, collision_model=collision_model)
+        self.source = source.where
+        self.urdf_path = source.urdf_path
+        self.urdf_xml = source.urdf_xml
+        self.package_dirs = list(source.package_dirs)
+        self.visual_model = source.visual_model
+        self.collision_model = source.collision_model
+        self.full_model = source.model
         self.model, self.locked_joints = self._reduce(locked_joints)
         if self.model.nq != self.model.nv:
             raise UrdfError(
-                f"{self.urdf_path}: only revolute/prismatic joints are supported "
+                f"{self.source}: only revolute/prismatic joints are supported "
                 f"(nq={self.model.nq}, nv={self.model.nv}); lock the others (robot.locked_joints)"
             )
         if self.model.nq == 0:
-            raise UrdfError(f"{self.urdf_path} has no actuated joints")
+            raise UrdfError(f"{self.source} has no actuated joints")
         if not self.model.existFrame(tip_frame):
             names = [f.name for f in self.model.frames]
             raise UrdfError(
-                f"{self.urdf_path} has no frame {tip_frame!r}; frames are {', '.join(names)}"
+                f"{self.source} has no frame {tip_frame!r}; frames are {', '.join(names)}"
             )
         self.task, axes = task_from_spec(task, task_axes)
         self.data = self.model.createData()
@@ -419,7 +454,7 @@ class RobotModel:
         for name, value in given.items():
             if not isinstance(name, str) or not full.existJointName(name) or name == "universe":
                 raise UrdfError(
-                    f"URDF {self.urdf_path} has no joint {name!r} to lock; its joints are "
+                    f"{self.source} has no joint {name!r} to lock; its joints are "
                     f"{', '.join(movable)}"
                 )
             j = full.getJointId(name)
@@ -441,8 +476,19 @@ class RobotModel:
         try:
             reduced = pin.buildReducedModel(full, sorted(ids), q_ref)
         except Exception as exc:  # Pinocchio refuses, e.g., every joint locked
-            raise UrdfError(f"URDF {self.urdf_path}: cannot lock {list(given)}: {exc}") from None
+            raise UrdfError(f"{self.source}: cannot lock {list(given)}: {exc}") from None
         return reduced, held
+
+    def _children(self) -> dict[str, str]:
+        """The child link of every joint, by joint name: the URDF's, or for a ``pin.Model`` the
+        first body frame of each joint."""
+        if self.urdf_xml is not None:
+            return _joint_children(self.urdf_xml)
+        out: dict[str, str] = {}
+        for frame in self.full_model.frames:
+            if frame.type == pin.FrameType.BODY and frame.parentJoint > 0:
+                out.setdefault(self.full_model.names[frame.parentJoint], frame.name)
+        return out
 
     def check_physical(self) -> None:
         r"""Refuse an arm whose dynamics no physical arm has, naming the link.
@@ -457,14 +503,14 @@ class RobotModel:
         Raises:
             UrdfError: a massless moving body, or M(q) not positive definite somewhere.
         """
-        children = _joint_children(self.urdf_path)
+        children = self._children()
         for j in range(1, self.model.njoints):
             mass = float(self.model.inertias[j].mass)
             joint = self.model.names[j]
             if not mass > 0.0:
                 link = children.get(joint, "?")
                 raise UrdfError(
-                    f"URDF {self.urdf_path}: link {link!r}, moved by {joint}, has no mass "
+                    f"{self.source}: link {link!r}, moved by {joint}, has no mass "
                     f"({mass:g} kg with the links fixed to it); every link a joint moves needs "
                     f"a mass > 0 kg: give it an <inertial> with a positive <mass>"
                 )
@@ -491,16 +537,16 @@ class RobotModel:
         q = np.asarray(q, dtype=float)
         M = self.mass_matrix(q)
         if not np.all(np.isfinite(M)):
-            raise UrdfError(f"URDF {self.urdf_path}: M(q) is not finite at q = {fmt_q(q)}",
+            raise UrdfError(f"{self.source}: M(q) is not finite at q = {fmt_q(q)}",
                             q_rad=q)
         values, vectors = np.linalg.eigh(M)
         if values[0] > MASS_MATRIX_RTOL * max(values[-1], 0.0):
             return
         k = int(np.argmax(np.abs(vectors[:, 0])))
         joint = self.joints.names[k]
-        link = _joint_children(self.urdf_path).get(joint, "?")
+        link = self._children().get(joint, "?")
         raise UrdfError(
-            f"URDF {self.urdf_path}: the joint-space inertia M(q) is not positive definite at "
+            f"{self.source}: the joint-space inertia M(q) is not positive definite at "
             f"q = {fmt_q(q)} (eigenvalues {values[0]:.3g} ... {values[-1]:.3g} kg*m^2; the "
             f"weakest direction is mostly {joint}): a joint motion that moves no mass or inertia "
             f"makes the dynamics singular; check the <inertial> of {link!r} and of the links "
@@ -527,7 +573,15 @@ class RobotModel:
     def cache_key(self) -> tuple:
         """What identifies this arm and task (URDF file and its mtime, tip, task, locked joints,
         and the joint limits when a limits file overrode them)."""
-        return (str(self.urdf_path), self.urdf_path.stat().st_mtime_ns, self.tip_frame,
+        if self.urdf_path is not None:
+            made_from: tuple = (str(self.urdf_path), self.urdf_path.stat().st_mtime_ns)
+        elif self.urdf_xml is not None:
+            import hashlib
+
+            made_from = (self.source, hashlib.sha256(self.urdf_xml.encode()).hexdigest())
+        else:  # a pin.Model: this very object (a copy made at loading, never modified)
+            made_from = (self.source, id(self.full_model))
+        return (*made_from, self.tip_frame,
                 self.task, tuple(self.task_axes), tuple(sorted(self.locked_joints.items())),
                 getattr(self, "limits_key", ()))
 

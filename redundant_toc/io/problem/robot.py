@@ -1,5 +1,6 @@
-"""The [robot] table: the model, its tip frame, the task (a position on some axes, or a pose),
-locked joints, the links' radii and a joint-limits file.
+"""The [robot] table: the model (a URDF or xacro file, its package folders and xacro
+arguments), its tip frame, the task (a position on some axes, or a pose), locked joints, the
+links' radii and a joint-limits file.
 """
 
 from __future__ import annotations
@@ -8,7 +9,7 @@ import difflib
 from pathlib import Path
 
 from ...errors import ProblemFileError
-from ...resources import resolve_limits
+from ...resources import XACRO_SUFFIX, resolve_limits
 from .checks import _show, _table, _vector
 
 #: robot.task values besides axis letters
@@ -16,7 +17,8 @@ TASKS = ("position", "pose")
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 SCHEMA = {
-    "robot": {"urdf": str, "tip_frame": str, "task_axes": str, "task": str,
+    "robot": {"urdf": str, "package_dirs": list, "xacro_args": dict, "tip_frame": str,
+              "task_axes": str, "task": str,
               "locked_joints": list, "link_radii": (str, list), "joint_limits": str,
               "apply_scaling_factors": bool},
 }
@@ -50,7 +52,10 @@ def robot_fields(data: dict, where: str, source: Path | None) -> dict:
             f"{where}: robot.apply_scaling_factors applies the scaling factors of a limits file; "
             f"set robot.joint_limits")
     link_radii = _link_radii(robot, where)
-    return {"urdf": urdf, "tip_frame": tip, "task": task, "task_axes": task_axes,
+    folder = None if source is None else source.parent
+    return {"urdf": urdf, "package_dirs": _package_dirs(robot, where, folder),
+            "xacro_args": _xacro_args(robot, where, urdf), "tip_frame": tip, "task": task,
+            "task_axes": task_axes,
             "locked_joints": locked, "link_radii": link_radii, "joint_limits": joint_limits,
             "apply_scaling_factors": scaling}
 
@@ -146,3 +151,46 @@ def _link_radii(robot: dict, where: str):
     if any(x < 0.0 for x in radii):
         raise ProblemFileError(f"{where}: robot.link_radii must be >= 0 m; got {_show(raw)}")
     return radii
+
+
+def _package_dirs(robot: dict, where: str, folder: Path | None) -> tuple[Path, ...]:
+    """robot.package_dirs: folders holding the packages of ``package://`` URIs (or the packages
+    themselves), resolved against ``folder`` (the problem file's); whether they exist is for the
+    lookup to say.
+
+    Raises:
+        ProblemFileError: not a list of non-empty strings.
+    """
+    raw = robot.get("package_dirs", [])
+    if not isinstance(raw, list) or not all(isinstance(x, str) and x.strip() and "\x00" not in x
+                                            for x in raw):
+        raise ProblemFileError(
+            f"{where}: robot.package_dirs must be a list of folders holding the URDF's "
+            f"packages, e.g. [\"../ros_ws/src\"]; got {_show(raw)}")
+    out = []
+    for text in raw:
+        path = Path(text).expanduser()
+        out.append(path if path.is_absolute() or folder is None else folder / path)
+    return tuple(out)
+
+
+def _xacro_args(robot: dict, where: str, urdf: str) -> dict[str, str]:
+    """robot.xacro_args: the xacro file's arguments, name -> value (a string, number or
+    boolean, given to xacro as text).
+
+    Raises:
+        ProblemFileError: not a table of such values, or given for a robot.urdf that is not a
+            xacro file.
+    """
+    raw = robot.get("xacro_args", {})
+    if not isinstance(raw, dict) or not all(
+            isinstance(v, (str, int, float, bool)) for v in raw.values()):
+        raise ProblemFileError(
+            f"{where}: robot.xacro_args must be a table of argument values, e.g. "
+            f"{{ prefix = \"left_\", use_gripper = true }}; got {_show(raw)}")
+    if raw and not urdf.endswith(XACRO_SUFFIX):
+        raise ProblemFileError(
+            f"{where}: robot.xacro_args are the arguments of a xacro file; robot.urdf = "
+            f"{_show(urdf)} is not one (it does not end in {XACRO_SUFFIX})")
+    return {str(k): (("true" if v else "false") if isinstance(v, bool) else str(v))
+            for k, v in raw.items()}
