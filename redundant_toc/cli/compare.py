@@ -14,7 +14,7 @@ def _cmd_compare(args) -> int:
     if not 1 <= args.repeats <= 1000:
         raise OptionError(f"--repeats must be in [1, 1000]; got {args.repeats}")
     problem, out = _checked_problem(args.problem, lambda inputs, _: _file_options(
-        args, inputs, [("json", "--json", True)]))
+        args, inputs, [("json", "--json", True)]), args.package_dir)
     from ..compare import compare
 
     result = compare(problem, args.bobrow_grid, args.toppra_grid, args.repeats)

@@ -58,7 +58,7 @@ def _cmd_optimize(args) -> int:
         return out
 
     with make_executor(args.workers, args.scheduler) as executor:  # a Dask address: checked now
-        problem, out = _checked_problem(args.problem, check)
+        problem, out = _checked_problem(args.problem, check, args.package_dir)
         from ..search.optimize import optimize
 
         settings = replace(problem.search or SearchSettings(), **given)

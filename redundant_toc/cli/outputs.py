@@ -24,8 +24,9 @@ def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Path | None]]:
     return found
 
 
-def _checked_problem(problem_arg, check: Callable):
-    """Read a problem file with the run's outputs checked first.
+def _checked_problem(problem_arg, check: Callable, package_dirs=None):
+    """Read a problem file with the run's outputs checked first; ``package_dirs``
+    (``--package-dir``) go before the file's [robot] package_dirs.
 
     ``check(inputs, problem)`` checks the output options and returns what it checked; it runs
     before the file is read (``problem`` None: the target against the problem file) and again
@@ -42,6 +43,11 @@ def _checked_problem(problem_arg, check: Callable):
     path = resolve_problem_path(problem_arg)
     check(_inputs(path), None)  # a bad output path costs nothing: the file is not even read
     problem = load_problem(path)
+    if package_dirs:
+        from dataclasses import replace
+
+        given = tuple(Path(d).expanduser().absolute() for d in package_dirs)
+        problem = replace(problem, package_dirs=given + problem.package_dirs)
     return problem, check(_inputs(path, problem), problem)
 
 
@@ -87,7 +93,8 @@ def _solve_for(args, check: Callable | None = None):
         (solution, what ``check`` returned).
     """
     _grid("--grid-points", args.grid_points)
-    problem, out = _checked_problem(args.problem, check or (lambda inputs, problem: None))
+    problem, out = _checked_problem(args.problem, check or (lambda inputs, problem: None),
+                                    args.package_dir)
     from ..pipeline import solve
 
     return solve(problem, grid_points=args.grid_points), out

@@ -29,6 +29,12 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--debug", action="store_true",
                         help="on an internal error (exit 4), print its traceback after the "
                              "one-line message")
+    # every command that reads a problem file takes --package-dir (the URDF's package:// URIs)
+    robot = argparse.ArgumentParser(add_help=False)
+    robot.add_argument("--package-dir", action="append", metavar="DIR",
+                       help="a folder holding the packages of the URDF's package:// URIs (or a "
+                       "package itself), searched before [robot] package_dirs, ROS_PACKAGE_PATH "
+                       "and AMENT_PREFIX_PATH; may be repeated")
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", parents=[common],
         help="solve the reference example 1, check it against toppra, simulate it, write the "
@@ -38,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="output folder for the figures and the replay "
                       f"(default ./{DEMO_OUTPUT_DIR})")
     demo.set_defaults(run=_cmd_demo)
-    solve = sub.add_parser("solve", parents=[common], help="solve a problem file")
+    solve = sub.add_parser("solve", parents=[common, robot], help="solve a problem file")
     solve.add_argument("problem", help="problem file (TOML) or a shipped example name")
     solve.add_argument("--json", metavar="OUT.json", help="write the summary as JSON")
     solve.add_argument("--solver", choices=SOLVERS, help="override [solver] method")
@@ -55,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--from-sd", type=float, metavar="SD",
                        help="the path speed at --from-s (path units per second)")
     solve.set_defaults(run=_cmd_solve)
-    stop = sub.add_parser("stop", parents=[common], help="the fastest stop along the path from "
+    stop = sub.add_parser("stop", parents=[common, robot], help="the fastest stop along the path from "
                           "the state of the planned motion at a time (a controlled stop that "
                           "keeps to the path)")
     stop.add_argument("problem", help="problem file (TOML) or a shipped example name")
@@ -66,15 +72,17 @@ def build_parser() -> argparse.ArgumentParser:
                       "plane beside the planned profile (.png, .svg or .pdf)")
     stop.add_argument("--grid-points", type=int, help="override [solver] grid_points")
     stop.set_defaults(run=_cmd_stop)
-    comp = sub.add_parser("compare", parents=[common], help="time ours against toppra on the same joint path")
+    comp = sub.add_parser("compare", parents=[common, robot],
+                          help="time ours against toppra on the same joint path")
     comp.add_argument("problem", help="problem file (TOML) or a shipped example name")
     comp.add_argument("--json", metavar="OUT.json", help="write the comparison as JSON")
     comp.add_argument("--bobrow-grid", type=int, default=200, help="our grid size (default 200)")
     comp.add_argument("--toppra-grid", type=int, default=2000, help="toppra's grid (default 2000)")
     comp.add_argument("--repeats", type=int, default=5, help="repeats per solver (default 5)")
     comp.set_defaults(run=_cmd_compare)
-    sim = sub.add_parser("simulate", parents=[common], help="drive a simulated arm with the planned torques "
-                         "(open loop and with feedback, clipped at the torque limits) and "
+    sim = sub.add_parser("simulate", parents=[common, robot],
+                         help="drive a simulated arm with the planned torques (open loop and "
+                         "with feedback, clipped at the torque limits) and "
                          "measure how it follows the plan; motions up to 120 s")
     sim.add_argument("problem", help="problem file (TOML) or a shipped example name")
     sim.add_argument("--json", metavar="OUT.json", help="write the measured numbers (errors, "
@@ -87,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
                      help="start every joint this far from q0, rad (default 0)")
     sim.set_defaults(run=_cmd_simulate)
-    plot = sub.add_parser("plot", parents=[common],
+    plot = sub.add_parser("plot", parents=[common, robot],
                           help="write the strobe, phase plane, joint, torque and rate figures "
                           "(PNG and SVG)")
     plot.add_argument("problem", help="problem file (TOML) or a shipped example name")
@@ -96,8 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--no-simulation", action="store_true",
                       help="skip the simulation and its tracking figure")
     plot.set_defaults(run=_cmd_plot)
-    rep = sub.add_parser("replay", parents=[common], help="replay the motion in meshcat: a live viewer on "
-                         "127.0.0.1 or a standalone HTML file")
+    rep = sub.add_parser("replay", parents=[common, robot],
+                         help="replay the motion in meshcat: a live viewer on 127.0.0.1 or a "
+                         "standalone HTML file")
     rep.add_argument("problem", help="problem file (TOML) or a shipped example name")
     rep.add_argument("--serve", action="store_true", help="start a live viewer on 127.0.0.1")
     rep.add_argument("--html", metavar="FILE.html", help="write a standalone HTML replay")
@@ -110,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a visual mesh or texture outside the model's own folder or package: "
                      "refuse the replay (default) or draw that link's primitive geometry instead")
     rep.set_defaults(run=_cmd_replay)
-    opt = sub.add_parser("optimize", parents=[common], help="search the redundancy resolution "
+    opt = sub.add_parser("optimize", parents=[common, robot], help="search the redundancy resolution "
                          "for the shortest time-optimal motion")
     opt.add_argument("problem", help="problem file (TOML) or a shipped example name")
     opt.add_argument("--space", choices=SPACES,

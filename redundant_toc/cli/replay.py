@@ -25,11 +25,12 @@ def _cmd_replay(args) -> int:
     def check(inputs, problem):
         files = _file_options(args, inputs, [("html", "--html", False)])
         # the model's meshes and textures are checked before the solve, not after it
-        from ..resources import resolve_urdf
+        from ..resources import XACRO_SUFFIX, resolve_urdf
         from ..viz.replay import visual_assets
 
-        if problem is not None:  # the second call, once the problem file is read
-            visual_assets(resolve_urdf(problem.urdf, problem.folder), args.foreign_assets)
+        if problem is not None and not problem.urdf.endswith(XACRO_SUFFIX):  # once it is read
+            visual_assets(resolve_urdf(problem.urdf, problem.folder), args.foreign_assets,
+                          problem.package_dirs)
         return files
 
     solution, out = _solve_for(args, check)

@@ -23,7 +23,8 @@ def _cmd_solve(args) -> int:
     elif args.rate is not None:
         raise OptionError("--rate applies only with --trajectory OUT.csv|OUT.npz")
     problem, out = _checked_problem(args.problem, lambda inputs, _: _file_options(
-        args, inputs, [("json", "--json", True), ("trajectory", "--trajectory", False)]))
+        args, inputs, [("json", "--json", True), ("trajectory", "--trajectory", False)]),
+        args.package_dir)
     from ..pipeline import solve
 
     solution = solve(problem, solver=args.solver, grid_points=args.grid_points,
@@ -61,7 +62,8 @@ def _cmd_stop(args) -> int:
         raise OptionError(f"--plot writes a figure: give OUT.png, OUT.svg or OUT.pdf; got "
                           f"{_text(args.plot)}")
     problem, out = _checked_problem(args.problem, lambda inputs, _: _file_options(
-        args, inputs, [("json", "--json", True), ("plot", "--plot", False)]))
+        args, inputs, [("json", "--json", True), ("plot", "--plot", False)]),
+        args.package_dir)
     solution = solve(problem, solver="bobrow", grid_points=args.grid_points)
     result = solution.result
     assert result is not None  # solve always sets it

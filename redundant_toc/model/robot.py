@@ -338,6 +338,7 @@ class RobotModel:
         urdf_xml: the URDF text, or None for a ``pin.Model``.
         package_dirs: every folder that ``package://`` URIs resolve against
             (:func:`~redundant_toc.resources.package_dirs`).
+        given_package_dirs: the ``package_dirs`` argument, as paths.
         visual_model, collision_model: the geometry models given with a ``pin.Model``, or None.
         full_model: the model of every URDF joint.   model: the arm (``full_model`` with the
             locked joints fixed).   locked_joints: {name: value held}.
@@ -374,6 +375,7 @@ class RobotModel:
         self.urdf_path = source.urdf_path
         self.urdf_xml = source.urdf_xml
         self.package_dirs = list(source.package_dirs)
+        self.given_package_dirs = tuple(Path(d).expanduser() for d in package_dirs)
         self.visual_model = source.visual_model
         self.collision_model = source.collision_model
         self.full_model = source.model

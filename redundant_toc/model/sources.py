@@ -137,8 +137,10 @@ def _from_xml(xml: str, where: str, path: Path | None,
     said = _urdfdom_errors(printed)
     shown = where.removeprefix("URDF ")
     if build_error is not None:
-        raise UrdfError(f"Pinocchio cannot build {shown}: {build_error}"
-                        + (f" (urdfdom: {said})" if said else ""))
+        why = (f"{where} does not contain a valid URDF model (Pinocchio)"
+               if "does not contain a valid URDF model" in build_error  # Pinocchio's "XML stream"
+               else f"Pinocchio cannot build {shown}: {build_error}")
+        raise UrdfError(why + (f" (urdfdom: {said})" if said else ""))
     if said:  # built, but urdfdom dropped something it could not parse
         raise UrdfError(f"{where}: urdfdom cannot read all of it: {said}")
     return RobotSource(model, where, xml, path, dirs)

@@ -160,6 +160,8 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
     resolved = resolve_urdf(problem.urdf, base.folder)
     if not problem.urdf.startswith(ROBOT_DATA_PREFIX) and resolved.parent != models_dir():
         arm["urdf"] = str(resolved.resolve())  # a file: the winner file may live elsewhere
+    if problem.package_dirs:  # absolute, as the URDF's
+        arm["package_dirs"] = [str(Path(d).resolve()) for d in problem.package_dirs]
     data["name"] = f"{base.name} (optimized)"
     best, given = result.best, result.baseline
     assert best is not None  # the winner's problem is the best candidate's

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import os
 import stat
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
 from ...errors import RedundantTocError, UrdfError
+from ...resources import find_package, missing_package
 
 # ------------------------------------------------------------------------------------ assets
 #: mesh files a replay embeds (what Pinocchio's meshcat visualizer draws), by suffix
@@ -89,11 +91,14 @@ def _inside(path: Path, roots: list[Path]) -> Path:
     return real
 
 
-def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Path]) -> Path:
+def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Path],
+                       package_dirs: Sequence[Path] = ()) -> Path:
     """The file a URDF mesh (or OBJ ``mtllib``) reference names, resolved and under ``roots``.
 
-    ``package://name/rest`` is ``urdf_dir/name/rest``, or ``A/rest`` for the nearest folder A
-    above the URDF that is named ``name`` and holds a ``package.xml`` (A, or in a collection of
+    ``package://name/rest`` is ``urdf_dir/name/rest``, ``A/rest`` for the nearest folder A
+    above the URDF that is named ``name`` and holds a ``package.xml``, or ``name/rest`` in one
+    of ``package_dirs``, ``ROS_PACKAGE_PATH`` or ``AMENT_PREFIX_PATH``
+    (:func:`~redundant_toc.resources.find_package`) (A, or in a collection of
     robots the URDF's robot folder ``A/robots/<robot>`` (:func:`_own_part`), is then added to
     ``roots``: it is one of the model's package roots); a plain or ``file://`` path is taken
     relative to ``base_dir``. Every other URI scheme is refused.
@@ -101,18 +106,14 @@ def _resolve_reference(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Pat
     text = ref.strip()
     if text.startswith("package://"):
         name, _, rest = text[len("package://"):].partition("/")
-        above = [f for f in (urdf_dir, *urdf_dir.parents)
-                 if f.name == name and (f / "package.xml").is_file()]
-        found = [r for r in [urdf_dir / name, *above[:1]]
-                 if name and rest and os.path.lexists(r / rest)]
-        if not found:
-            raise _ForeignAsset(
-                f"package {name!r} is not found (neither a folder {name}/ beside the URDF nor a "
-                f"folder {name}/ above it holding a package.xml)"
-            )
+        package = find_package(name, rest, urdf_dir, package_dirs)
+        if package is None:
+            raise _ForeignAsset(missing_package(name))
+        # one above the (resolved) URDF folder or one given, resolved: a symlink is its target
+        found = [package if package == urdf_dir / name else package.resolve()]
         own = _own_part(found[0], urdf_dir)
         if found[0] != urdf_dir / name and own not in roots:
-            roots.append(own)  # an ancestor of the (resolved) URDF folder: no symlink
+            roots.append(own)
         return _inside(found[0] / rest, roots)
     if "://" in text:
         if not text.startswith("file://"):
@@ -204,9 +205,9 @@ def _obj_materials(path: Path) -> list[str]:
 
 
 def _mesh_and_dependents(ref: str, base_dir: Path, urdf_dir: Path, roots: list[Path],
-                         seen: dict[Path, int]) -> Path:
+                         seen: dict[Path, int], package_dirs: Sequence[Path] = ()) -> Path:
     """Check one mesh reference and the textures or material libraries it names."""
-    mesh = _resolve_reference(ref, base_dir, urdf_dir, roots)
+    mesh = _resolve_reference(ref, base_dir, urdf_dir, roots, package_dirs)
     seen.setdefault(mesh, _check_asset_file(mesh, MESH_SUFFIXES))
     suffix = mesh.suffix.lower()
     if suffix == ".dae":
@@ -219,7 +220,7 @@ def _mesh_and_dependents(ref: str, base_dir: Path, urdf_dir: Path, roots: list[P
     elif suffix == ".obj":
         for lib in _obj_materials(mesh):
             try:
-                material = _resolve_reference(lib, mesh.parent, urdf_dir, roots)
+                material = _resolve_reference(lib, mesh.parent, urdf_dir, roots, package_dirs)
                 seen.setdefault(material, _check_asset_file(material, MATERIAL_SUFFIXES))
             except _ForeignAsset as exc:
                 raise _ForeignAsset(f"its material library {lib!r}: {exc}") from None
@@ -238,7 +239,8 @@ def _primitive_for(link) -> ElementTree.Element:
     return ElementTree.Element("sphere", radius=f"{PLACEHOLDER_RADIUS_M:g}")
 
 
-def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> VisualAssets:
+def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse",
+                  package_dirs: Sequence[str | Path] = ()) -> VisualAssets:
     r"""Check every file the replay of this URDF would read, before anything reads it.
 
     A replay is shared: it must carry the model's own meshes and nothing else. A visual mesh
@@ -262,6 +264,8 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> Visu
         urdf_path: the URDF file.
         foreign_assets: ``"refuse"``, or ``"primitive"`` to draw a refused mesh as the link's
             collision primitive (or a :data:`PLACEHOLDER_RADIUS_M` sphere).
+        package_dirs: folders holding the packages of ``package://`` URIs (``[robot]
+            package_dirs``, ``--package-dir``); a package found there is one of the model's.
 
     Raises:
         UrdfError: naming the link and the file, and why; also a total above the cap.
@@ -289,7 +293,8 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> Visu
                 continue
             ref = mesh.get("filename", "")
             try:
-                path = _mesh_and_dependents(ref, urdf_dir, urdf_dir, roots, seen)
+                path = _mesh_and_dependents(ref, urdf_dir, urdf_dir, roots, seen,
+                                            [Path(d) for d in package_dirs])
             except _ForeignAsset as exc:
                 if foreign_assets == "refuse":
                     raise UrdfError(

@@ -52,7 +52,10 @@ class _Scene:
         from ...model.native_output import captured_stderr_fd
 
         self.robot = robot
-        self.assets = visual_assets(robot.urdf_path, foreign_assets)
+        if robot.urdf_path is None:
+            raise UrdfError(f"{robot.source}: a replay draws the visual meshes of a URDF file; "
+                            f"write the URDF to a file and give its path")
+        self.assets = visual_assets(robot.urdf_path, foreign_assets, robot.given_package_dirs)
         error = None
         with captured_stderr_fd() as printed:  # urdfdom and the mesh loader print on fd 2
             try:
