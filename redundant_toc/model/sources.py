@@ -137,7 +137,7 @@ def _from_xml(xml: str, where: str, path: Path | None,
     said = _urdfdom_errors(printed)
     shown = where.removeprefix("URDF ")
     if build_error is not None:
-        why = (f"{where} does not contain a valid URDF model (Pinocchio)"
+        why = (f"{where} does not contain a valid URDF model."
                if "does not contain a valid URDF model" in build_error  # Pinocchio's "XML stream"
                else f"Pinocchio cannot build {shown}: {build_error}")
         raise UrdfError(why + (f" (urdfdom: {said})" if said else ""))
