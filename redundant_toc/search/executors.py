@@ -8,7 +8,6 @@ fixed seed the result does not depend on the number of workers or on the cluster
 
 from __future__ import annotations
 
-import multiprocessing
 import re
 import signal
 from abc import ABC, abstractmethod
@@ -16,6 +15,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 from ..errors import OptionError
+from ..subprocesses import IsolatedSpawnContext
 
 #: the scheduler address a Dask client takes: tcp://host:port (or tls://)
 _ADDRESS = re.compile(r"^(tcp|tls)://[A-Za-z0-9_.\-\[\]:]+:\d{1,5}$")
@@ -69,15 +69,17 @@ def _worker_start() -> None:
 class ProcessExecutor(Executor):
     """A local pool of ``workers`` processes (concurrent.futures, started with "spawn": a fresh
     interpreter per worker, safe whatever threads this process runs; a script that makes one
-    runs it under ``if __name__ == "__main__":``). The workers ignore Ctrl-C: the parent gets it
-    and shuts the pool down."""
+    runs it under ``if __name__ == "__main__":``). The workers are isolated from the working
+    folder (:class:`~redundant_toc.subprocesses.IsolatedSpawnContext`: a module planted there
+    is never imported). The workers ignore Ctrl-C: the parent gets it and shuts the pool
+    down."""
 
     kind = "processes"
 
     def __init__(self, workers: int) -> None:
         self.workers = int(workers)
         self._pool = ProcessPoolExecutor(self.workers,
-                                         mp_context=multiprocessing.get_context("spawn"),
+                                         mp_context=IsolatedSpawnContext(),
                                          initializer=_worker_start)
 
     def map(self, fn, items):

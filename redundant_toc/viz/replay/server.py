@@ -11,11 +11,11 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 import time
 
 from ...errors import RedundantTocError
 from ...output import signals_held
+from ...subprocesses import python_module_command
 from .options import LOCAL_HOST, PARENT_CHECK_S, SERVER_TIMEOUT_S, ReplayOptions, _meshcat
 from .scene import build_scene
 
@@ -50,7 +50,8 @@ class ReplayServer:
         meshcat = _meshcat()
         import zmq
 
-        args = [sys.executable, "-u", "-m", "redundant_toc.viz.replay", "--bridge"]
+        # isolated: a tornado.py or zmq.py in the working folder is never imported
+        args = python_module_command("redundant_toc.viz.replay", "--bridge", unbuffered=True)
         if port is not None:
             args += ["--port", str(int(port))]
         if zmq_port is not None:
