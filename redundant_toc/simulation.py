@@ -183,7 +183,8 @@ class SimulationResult:
             trajectory has no torque constraint (then nothing is clipped).
         q_plan: (K, n) planned joint angles, rad.
         task_point_m: (K, m) simulated end-effector position fk(q), m.
-        planned_point_m: (K, m) planned task point r(s(t)), m.
+        planned_point_m: (K, m) planned task point r(s(t)), m (fk(q_plan(t)) for a joint path,
+            which has no task path).
         max_joint_error_rad: max over t and joints of |q - q_plan|, rad.
         max_path_deviation_m: max over t of |fk(q(t)) - r(s(t))|, m.
         final_position_error_m: |fk(q(t_f)) - r(s_f)|, m.
@@ -420,7 +421,8 @@ def simulate(
 
     Args:
         trajectory: the plan (robot, joint path and timing).
-        task_path: r(s), the path the end effector should follow.
+        task_path: r(s), the path the end effector should follow; None for a joint path (the
+            tip is then measured against fk of the planned q).
         mode: "open_loop" or "feedback".
         options: integrator, tolerances, output rate, gains.
 
@@ -501,7 +503,12 @@ def simulate(
     plan, command, lo, hi = law.commands(t, q, qd)
     tau = np.clip(command, lo, hi) if law.saturate else command
     task = robot.fk_many(q)
-    planned = task_path.position(plan.s)
+    if task_path is None:  # a joint path: the tip is measured against the plan's own tip
+        planned = robot.fk_many(plan.q)
+        planned_end = planned[-1]
+    else:
+        planned = task_path.position(plan.s)
+        planned_end = task_path.position(np.array([task_path.length]))[0]
     deviation = np.linalg.norm(task - planned, axis=1)
     return SimulationResult(
         mode=mode,
@@ -518,9 +525,7 @@ def simulate(
         planned_point_m=planned,
         max_joint_error_rad=float(np.abs(q - plan.q).max()),
         max_path_deviation_m=float(deviation.max()),
-        final_position_error_m=float(
-            np.linalg.norm(task[-1] - task_path.position(np.array([task_path.length]))[0])
-        ),
+        final_position_error_m=float(np.linalg.norm(task[-1] - planned_end)),
         final_speed_rad_s=float(np.abs(qd[-1]).max()),
         max_feedback_torque_nm=float(np.abs(command - plan.tau).max()),
         evaluations=calls,
