@@ -29,6 +29,7 @@ from . import resources
 from .errors import OptionError, ProblemFileError
 from .model.link_chain import _child_link
 from .model.robot import RobotModel
+from .user_path import expand_user
 
 #: a point counts as in reach up to this far outside the annulus, m (fk at full stretch rounds)
 REACH_TOLERANCE_M = 1e-9
@@ -283,7 +284,7 @@ def resolve_target(text: str) -> tuple[str, Path, str | None]:
     """
     if text.startswith(resources.ROBOT_DATA_PREFIX):  # example-robot-data:NAME
         return "robot", resources.resolve_urdf(text), None
-    path = Path(text).expanduser()
+    path = expand_user(text)
     if path.is_file():
         return ("robot" if _is_urdf_file(path) else "problem"), path, None
     bare = "/" not in text

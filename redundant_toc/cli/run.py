@@ -84,6 +84,19 @@ def _checked_stdout():
         sys.stdout = stream
 
 
+def _escape_unencodable() -> None:
+    """Make standard output and standard error write what their encoding cannot take as
+    backslash escapes (``Gr\\xf6\\xdfe``) instead of failing: under ``LANG=C`` without
+    Python's UTF-8 mode (or ``PYTHONIOENCODING=ascii``) a problem's name or a path that is not
+    ASCII would otherwise end the command with a UnicodeEncodeError. Everything the command line
+    prints goes through these two streams."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)  # a TextIOWrapper's (not a test's)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
+
+
 def _run(args) -> int:
     """Run a parsed command; every failure is one line on standard error and an exit code."""
     try:
@@ -128,6 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     infeasible, 4 internal error, 130 interrupted (Ctrl-C), 128 + n after signal n (SIGTERM,
     SIGHUP).
     """
+    _escape_unencodable()
     parser = build_parser()
     args = parser.parse_args(argv)
     set_quiet(getattr(args, "quiet", False))

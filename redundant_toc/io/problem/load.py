@@ -16,6 +16,7 @@ else:  # pragma: no cover
 
 from ...errors import ProblemFileError
 from ...resources import examples_dir
+from ...user_path import expand_user
 from .checks import _show
 
 
@@ -46,7 +47,7 @@ def resolve_problem_path(name_or_path: str | Path) -> Path:
     from ...output import file_kind
 
     text = str(name_or_path)
-    path = Path(text).expanduser()
+    path = expand_user(text)
     st = _stat_input(path, text) if text else None
     if st is not None and stat.S_ISREG(st.st_mode):
         return path
