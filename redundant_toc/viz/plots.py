@@ -27,9 +27,11 @@ panels in columns and one legend below them.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import os
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -283,6 +285,10 @@ def _joint_axes(fig, n: int, top: bool = False, top_ratio: float = 1.6):
 
 
 def _pyplot():
+    """matplotlib's pyplot with the Agg backend: the figures are files, whatever backend the
+    environment names (``MPLBACKEND``, which matplotlib checks when it is imported: a bad one
+    would fail the import)."""
+    given = os.environ.pop("MPLBACKEND", None)
     try:
         import matplotlib
     except ImportError:
@@ -290,10 +296,23 @@ def _pyplot():
             "plots need matplotlib; install it with: pip install 'redundant_toc[plots]' "
             "(or pip install matplotlib)"
         ) from None
-    matplotlib.use("Agg")
+    finally:
+        if given is not None:
+            os.environ["MPLBACKEND"] = given
+    matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
     return plt
+
+
+@contextlib.contextmanager
+def figure_style(plt) -> Iterator[None]:
+    """Draw (and save) the package's figures with matplotlib's default settings: a
+    ``matplotlibrc`` in the working folder or the user's (``text.usetex: True``, which needs a
+    LaTeX installation, other fonts or sizes) does not reach them, and the caller's settings
+    are back afterwards."""
+    with plt.style.context("default"), plt.rc_context({"text.usetex": False}):
+        yield
 
 
 def file_prefix(problem) -> str:
@@ -988,7 +1007,7 @@ def plot_solution(
     parts = getattr(solution, "parts", None)
     prefix = prefix or (file_prefix(parts.problem) if parts is not None else _slug(motion.name))
     written: list[Path] = []
-    with staged_folder(out_dir) as stage:
+    with staged_folder(out_dir) as stage, figure_style(plt):
         for name, make in _figure_makers(plt, motion, simulation):
             fig = make()
             try:

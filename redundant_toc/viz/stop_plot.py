@@ -13,7 +13,7 @@ import numpy as np
 
 from ..output import write_atomic
 from ..timing.phase_plane import VLC_CAP
-from .plots import DPI, _pyplot
+from .plots import DPI, _pyplot, figure_style
 
 #: samples of each curve
 SAMPLES = 800
@@ -86,13 +86,14 @@ def plot_stop(stop, target, name: str = "", unit: str = "m") -> Path:
     """
     plt = _pyplot()
     target = Path(target)
-    fig = stop_figure(plt, stop, name, unit)
-    try:
-        from .plots import _literal_text
+    with figure_style(plt):
+        fig = stop_figure(plt, stop, name, unit)
+        try:
+            from .plots import _literal_text
 
-        _literal_text(fig, [name])
-        fmt = target.suffix.lstrip(".").lower() or "png"
-        write_atomic(target, lambda tmp: fig.savefig(tmp, format=fmt, dpi=DPI))
-    finally:
-        plt.close(fig)
+            _literal_text(fig, [name])
+            fmt = target.suffix.lstrip(".").lower() or "png"
+            write_atomic(target, lambda tmp: fig.savefig(tmp, format=fmt, dpi=DPI))
+        finally:
+            plt.close(fig)
     return target
