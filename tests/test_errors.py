@@ -231,7 +231,7 @@ def test_obstacle_spec_error_weights_per_link(capsys, tmp_path):
         (["compare", "example1", "--repeats", "0"], r"--repeats must be in \[1, 1000\]; got 0"),
         (["compare", "example1", "--toppra-grid", "1"], r"--toppra-grid must be in \[10, 200000\]"),
         (["simulate", "example1", "--natural-frequency", "nan"],
-         r"--natural-frequency and --damping must be positive and finite; got nan"),
+         r"--natural-frequency must be positive, finite and at most 10000 rad/s; got nan"),
         (["simulate", "example1", "--perturb", "inf"], r"--perturb must be within \+/-pi rad"),
         (["replay", "example1", "--html", "x.html", "--fps", "0"], r"--fps must be positive"),
         (["replay", "example1"], r"replay needs --serve \(live viewer\) or --html FILE"),

@@ -18,6 +18,8 @@ from .text import _os_error, one_line
 
 def _error(text: str) -> None:
     """Print ``text`` as one line on standard error (see :func:`one_line`)."""
+    if sys.stderr is None:  # closed when the command started (2>&-): nowhere to say it
+        return
     with contextlib.suppress(OSError, ValueError):
         print(one_line(text), file=sys.stderr, flush=True)
 
@@ -75,8 +77,11 @@ class _CheckedStdout:
 
 @contextlib.contextmanager
 def _checked_stdout():
-    """Run with :class:`_CheckedStdout` as ``sys.stdout``."""
+    """Run with :class:`_CheckedStdout` as ``sys.stdout`` (left None if it is closed)."""
     stream = sys.stdout
+    if stream is None:
+        yield
+        return
     sys.stdout = _CheckedStdout(stream)
     try:
         yield
@@ -100,6 +105,9 @@ def _escape_unencodable() -> None:
 def _run(args) -> int:
     """Run a parsed command; every failure is one line on standard error and an exit code."""
     try:
+        if sys.stdout is None:  # closed when the command started (>&-): Python set it to None
+            raise OutputError("cannot write to standard output: it is closed; redirect it to a "
+                              "file or to /dev/null")
         code = args.run(args)
         _flush_stdout()
         return code
@@ -127,7 +135,7 @@ def _run(args) -> int:
             with contextlib.suppress(OSError, ValueError):
                 traceback.print_exception(exc, file=sys.stderr)
         code = EXIT_INTERNAL
-    with contextlib.suppress(OSError, ValueError, OutputError):
+    with contextlib.suppress(OSError, ValueError, OutputError, AttributeError):
         sys.stdout.flush()
         return code
     _drop_stdout()

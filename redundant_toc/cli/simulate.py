@@ -115,15 +115,23 @@ def format_simulation(report) -> str:
     return "\n".join(lines)
 
 
+#: largest --natural-frequency, rad/s: K_p = omega_n^2 must stay a float, and a faster loop
+#: needs steps of 1/omega_n that no simulation budget covers
+MAX_NATURAL_FREQUENCY_RAD_S = 1e4
+#: largest --damping (zeta)
+MAX_DAMPING_RATIO = 1e3
+
+
 def _simulation_options(args):
     from ..simulation import FeedbackGains, SimulationOptions
 
-    for value in (args.natural_frequency, args.damping):
-        if not (math.isfinite(value) and value > 0.0):
-            raise OptionError(
-                f"--natural-frequency and --damping must be positive and finite; got "
-                f"{args.natural_frequency} rad/s and {args.damping}"
-            )
+    for option, value, top, unit in (
+        ("--natural-frequency", args.natural_frequency, MAX_NATURAL_FREQUENCY_RAD_S, " rad/s"),
+        ("--damping", args.damping, MAX_DAMPING_RATIO, ""),
+    ):
+        if not (math.isfinite(value) and 0.0 < value <= top):
+            raise OptionError(f"{option} must be positive, finite and at most {top:g}{unit}; "
+                              f"got {value:g}")
     if not (math.isfinite(args.perturb) and abs(args.perturb) <= math.pi):
         raise OptionError(f"--perturb must be within +/-pi rad; got {args.perturb}")
     offset = (args.perturb,) if args.perturb else ()
