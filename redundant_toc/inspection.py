@@ -19,7 +19,7 @@ robot's ``task_axes``), m; sigma_min(J) the smallest singular value of the task 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -584,34 +584,42 @@ def _range(joint: JointFigures) -> tuple[str, str]:
 POINT_DIGITS = 6
 
 
-def format_inspection(fig: Inspection) -> str:
-    """The figures as a fixed-width table, a unit on every number."""
+def format_inspection(fig: Inspection, text: Callable[[str], str] = str) -> str:
+    """The figures as a fixed-width table, a unit on every number.
+
+    Args:
+        fig: the figures.
+        text: how a name from the input (the problem's, the URDF's robot, joint, link and frame
+            names, the paths) is shown; the command line passes its escaping (one printable
+            line: no terminal escapes, no line breaks), so that a URDF cannot forge lines.
+    """
     p = POINT_DIGITS
     lines = []
     if fig.path is not None:
-        lines.append(f"{fig.path.problem}: {fig.path.source}")
-        lines.append(f"  robot             {fig.robot} ({fig.urdf})")
+        lines.append(f"{text(fig.path.problem)}: {text(fig.path.source)}")
+        lines.append(f"  robot             {text(fig.robot)} ({text(fig.urdf)})")
     else:
-        lines.append(f"{fig.robot}: {fig.urdf}")
+        lines.append(f"{text(fig.robot)}: {text(fig.urdf)}")
     if fig.note:
-        lines.append(f"  note              {fig.note}")
-    lines.append(f"  tip frame         {fig.tip_frame} (task axes {', '.join(fig.task_axes)})")
+        lines.append(f"  note              {text(fig.note)}")
+    lines.append(f"  tip frame         {text(fig.tip_frame)} (task axes {', '.join(fig.task_axes)})")
     lines.append(f"  joints            {len(fig.joints)}")
     rows = [["joint", "type", "axis", "range", "", "effort", "velocity", "q", ""]]
     for j in fig.joints:
         native, deg = _range(j)
         rows.append([
-            j.name, j.kind, j.axis, native, deg, f"{j.effort:g} {j.effort_unit}",
+            text(j.name), text(j.kind), j.axis, native, deg, f"{j.effort:g} {j.effort_unit}",
             f"{j.velocity:g} {j.velocity_unit}", f"{j.q:.4f} {j.position_unit}",
             "" if j.in_range else "OUTSIDE the range",
         ])
     lines += _table(rows, right={5, 6, 7})
     lines.append(
-        f"  links             {len(fig.links)} (the chain from the base to {fig.tip_frame})")
+        f"  links             {len(fig.links)} (the chain from the base to "
+        f"{text(fig.tip_frame)})")
     if fig.links:
         rows = [["link", "from", "to", "length", "mass"]]
-        rows += [[k.name, k.joint, k.to, f"{k.length_m:.4f} m", f"{k.mass_kg:.3f} kg"]
-                 for k in fig.links]
+        rows += [[text(k.name), text(k.joint), text(k.to), f"{k.length_m:.4f} m",
+                  f"{k.mass_kg:.3f} kg"] for k in fig.links]
         rows.append(["total", "", "", f"{sum(k.length_m for k in fig.links):.4f} m",
                      f"{fig.total_mass_kg:.3f} kg"])
         lines += _table(rows, right={3, 4})

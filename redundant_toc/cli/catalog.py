@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from ..output import write_json
+from ..output import check_output_file, write_json
 from ..resources import examples_dir
+from .outputs import _summary_stream, _wrote
+from .text import _text
 
 
 def _cmd_examples(args) -> int:
@@ -28,12 +30,26 @@ def _description(path) -> str:
 
 
 def _cmd_inspect(args) -> int:
+    from pathlib import Path
+
     from ..inspection import format_inspection, inspect_target, parse_angles
 
+    def checked(inputs):
+        return None if args.json is None else check_output_file(args.json, "--json", inputs,
+                                                                 stdout=True)
+
+    checked([])  # a bad output path costs nothing
     q = None if args.q is None else parse_angles(args.q)
     figures = inspect_target(args.target, q)
-    print(format_inspection(figures))
-    if args.json:
-        write_json(args.json, figures.to_dict())
-        print(f"  wrote             {args.json}")
+    # the inspected files are inputs: --json must not overwrite them
+    inputs = [("the URDF", Path(figures.urdf))]
+    if figures.path is not None:
+        inputs.append(("the problem file", Path(figures.path.source)))
+    target = checked(inputs)
+    say = _summary_stream(target)  # standard error when the JSON goes to standard output
+    print(format_inspection(figures, text=_text), file=say)
+    if target is not None:
+        write_json(target.path or "-", figures.to_dict())
+        if not target.is_stdout:
+            print(_wrote(target), file=say)
     return 0
