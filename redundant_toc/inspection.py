@@ -29,6 +29,7 @@ from . import resources
 from .errors import OptionError, ProblemFileError
 from .model.link_chain import _child_link
 from .model.robot import RobotModel
+from .model.urdf_text import check_urdf_encoding
 from .user_path import expand_user
 
 #: a point counts as in reach up to this far outside the annulus, m (fk at full stretch rounds)
@@ -511,6 +512,7 @@ def _bare_robot(path: Path) -> tuple[RobotModel, str | None]:
 
     from .model.native_output import captured_stderr_fd
 
+    check_urdf_encoding(path)
     try:
         with captured_stderr_fd():
             frames = [f.name for f in pin.buildModelFromUrdf(str(path)).frames]

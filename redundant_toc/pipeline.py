@@ -38,6 +38,7 @@ from .errors import (
     fmt_q,
 )
 from .model.robot import RobotModel
+from .model.urdf_text import check_urdf_encoding
 from .obstacles.obstacle import Obstacle
 from .paths.chain import ChainedTaskPath
 from .paths.joint import JointPath, TailJointPath, WaypointJointPath
@@ -176,8 +177,10 @@ def make_robot(problem: Problem) -> RobotModel:
         LimitsFileError: the limits file is refused.
     """
     pose = problem.task == "pose"  # a position task is named by its axes alone
+    urdf = resolve_urdf(problem.urdf, problem.folder)
+    check_urdf_encoding(urdf)
     robot = RobotModel(
-        resolve_urdf(problem.urdf, problem.folder), problem.tip_frame,
+        urdf, problem.tip_frame,
         None if pose else problem.task_axes, task="pose" if pose else None,
         locked_joints=problem.locked_joints, link_radii=problem.link_radii,
     )

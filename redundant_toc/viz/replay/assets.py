@@ -277,7 +277,10 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse") -> Visu
     package = _package_root(urdf_dir)
     if package is not None and package != urdf_dir:
         roots.append(package)
-    tree = ElementTree.parse(str(urdf_path))
+    try:  # an external entity (<!ENTITY e SYSTEM "...">) is refused by the parser, unread
+        tree = ElementTree.parse(str(urdf_path))
+    except ElementTree.ParseError as exc:
+        raise UrdfError(f"URDF {urdf_path} does not parse as XML: {exc}; fix the markup") from None
     seen: dict[Path, int] = {}
     replaced = []
     for link in tree.getroot().iter("link"):
