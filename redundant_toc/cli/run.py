@@ -18,6 +18,8 @@ from .text import _os_error, one_line
 
 def _error(text: str) -> None:
     """Print ``text`` as one line on standard error (see :func:`one_line`)."""
+    if sys.stderr is None:  # closed when the command started (2>&-): nowhere to say it
+        return
     with contextlib.suppress(OSError, ValueError):
         print(one_line(text), file=sys.stderr, flush=True)
 
@@ -75,8 +77,11 @@ class _CheckedStdout:
 
 @contextlib.contextmanager
 def _checked_stdout():
-    """Run with :class:`_CheckedStdout` as ``sys.stdout``."""
+    """Run with :class:`_CheckedStdout` as ``sys.stdout`` (left None if it is closed)."""
     stream = sys.stdout
+    if stream is None:
+        yield
+        return
     sys.stdout = _CheckedStdout(stream)
     try:
         yield
@@ -84,9 +89,25 @@ def _checked_stdout():
         sys.stdout = stream
 
 
+def _escape_unencodable() -> None:
+    """Make standard output and standard error write what their encoding cannot take as
+    backslash escapes (``Gr\\xf6\\xdfe``) instead of failing: under ``LANG=C`` without
+    Python's UTF-8 mode (or ``PYTHONIOENCODING=ascii``) a problem's name or a path that is not
+    ASCII would otherwise end the command with a UnicodeEncodeError. Everything the command line
+    prints goes through these two streams."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)  # a TextIOWrapper's (not a test's)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
+
+
 def _run(args) -> int:
     """Run a parsed command; every failure is one line on standard error and an exit code."""
     try:
+        if sys.stdout is None:  # closed when the command started (>&-): Python set it to None
+            raise OutputError("cannot write to standard output: it is closed; redirect it to a "
+                              "file or to /dev/null")
         code = args.run(args)
         _flush_stdout()
         return code
@@ -114,7 +135,7 @@ def _run(args) -> int:
             with contextlib.suppress(OSError, ValueError):
                 traceback.print_exception(exc, file=sys.stderr)
         code = EXIT_INTERNAL
-    with contextlib.suppress(OSError, ValueError, OutputError):
+    with contextlib.suppress(OSError, ValueError, OutputError, AttributeError):
         sys.stdout.flush()
         return code
     _drop_stdout()
@@ -128,6 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     infeasible, 4 internal error, 130 interrupted (Ctrl-C), 128 + n after signal n (SIGTERM,
     SIGHUP).
     """
+    _escape_unencodable()
     parser = build_parser()
     args = parser.parse_args(argv)
     set_quiet(getattr(args, "quiet", False))
