@@ -38,7 +38,6 @@ from .errors import (
     fmt_q,
 )
 from .model.robot import RobotModel
-from .model.urdf_text import check_urdf_encoding
 from .obstacles.obstacle import Obstacle
 from .paths.chain import ChainedTaskPath
 from .paths.joint import JointPath, TailJointPath, WaypointJointPath
@@ -179,7 +178,6 @@ def make_robot(problem: Problem) -> RobotModel:
     """
     pose = problem.task == "pose"  # a position task is named by its axes alone
     urdf = resolve_urdf(problem.urdf, problem.folder)
-    check_urdf_encoding(urdf)
     robot = RobotModel(
         urdf, problem.tip_frame,
         None if pose else problem.task_axes, task="pose" if pose else None,

@@ -22,6 +22,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from .errors import UrdfError
+from .user_path import expand_user
 
 #: the prefix of a robot of the example-robot-data package in ``robot.urdf``
 ROBOT_DATA_PREFIX = "example-robot-data:"
@@ -128,7 +129,7 @@ def resolve_urdf(name_or_path: str | Path, relative_to: Path | None = None) -> P
     shipped = models_dir() / f"{text}.urdf"
     if "/" not in text and not text.endswith(".urdf") and shipped.is_file():
         return shipped
-    path = Path(text).expanduser()
+    path = expand_user(text)
     if not path.is_absolute() and relative_to is not None:
         path = relative_to / path
     if path.is_file():
@@ -152,7 +153,7 @@ def resolve_limits(name_or_path: str | Path, relative_to: Path | None = None) ->
     shipped = models_dir() / "limits" / f"{text}.yaml"
     if "/" not in text and "." not in text and shipped.is_file():
         return shipped
-    path = Path(text).expanduser()
+    path = expand_user(text)
     if not path.is_absolute() and relative_to is not None:
         path = relative_to / path
     return path
@@ -253,7 +254,7 @@ def robot_data_urdf(name: str) -> Path:
 
 
 def _path_variable(variable: str) -> list[Path]:
-    return [Path(p).expanduser() for p in os.environ.get(variable, "").split(os.pathsep) if p]
+    return [expand_user(p) for p in os.environ.get(variable, "").split(os.pathsep) if p]
 
 
 def _holders(folders: Iterable[str | Path]) -> list[Path]:
@@ -261,7 +262,7 @@ def _holders(folders: Iterable[str | Path]) -> list[Path]:
     folder above it when it is a package itself (``package_dirs = ["/src/my_robot"]``)."""
     out = []
     for given in folders:
-        folder = Path(given).expanduser()
+        folder = expand_user(given)
         out.append(folder)
         if (folder / "package.xml").is_file():
             out.append(folder.parent)
@@ -288,7 +289,7 @@ def find_package(name: str, rest: str, urdf_dir: Path,
              if f.name == name and (f / "package.xml").is_file()]
     candidates = [urdf_dir / name, *above[:1]]
     candidates += [d / name for d in package_search_dirs(given)]
-    candidates += [Path(d).expanduser() for d in given if Path(d).expanduser().name == name]
+    candidates += [expand_user(d) for d in given if expand_user(d).name == name]
     return next((c for c in candidates if os.path.lexists(c / rest)), None)
 
 

@@ -314,7 +314,7 @@ class TorqueLaw:
             t_cap: the plan is sampled at min(t, t_cap): the integrator of a piece that ends at
                 a switch passes the time just before it, so it never sees the next piece's torque.
         """
-        plan = self.trajectory.sample(t if t_cap is None else min(t, t_cap))
+        plan = self.trajectory.sample(t if t_cap is None else min(t, t_cap), measure=False)
         return self._law(plan.tau, plan.q, plan.qd, q[None, :], qd[None, :])[0]
 
     def torque(

@@ -129,11 +129,18 @@ class Trajectory:
     def switches(self) -> Sequence[Switch]:
         return self.profile.switches
 
-    def sample(self, t) -> TrajectorySample:
-        """The trajectory at times t (K,) in s (clipped to [0, duration])."""
+    def sample(self, t, *, measure: bool = True) -> TrajectorySample:
+        """The trajectory at times t (K,) in s (clipped to [0, duration]).
+
+        ``measure=False``: the plan only (s, ..., tau and the torque bounds), without the third
+        derivatives and the constraints' ratios (``ratios`` empty): what a controller plays,
+        for the simulation's torque law.
+        """
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration_s)
         sddd = qddd = tau_rate = None
-        if hasattr(self.profile, "sample3"):  # a profile with a bounded jerk
+        if not measure:
+            s, sd, sdd = self.profile.sample(t)
+        elif hasattr(self.profile, "sample3"):  # a profile with a bounded jerk
             s, sd, sdd, sddd = self.profile.sample3(t)
         else:
             s, sd, sdd = self.profile.sample(t)
@@ -150,6 +157,8 @@ class Trajectory:
         lo, hi = torque_bounds(torque, q, qd) if torque else (None, None)
         sample = TrajectorySample(t, s, sd, sdd, q, qd, qdd, tau, {}, lo, hi, sddd=sddd,
                                   qddd=qddd, tau_rate=tau_rate)
+        if not measure:
+            return sample
         dyn = None
         if any(type(c).ratio is Constraint.ratio for c in self.constraints):
             dyn = compute_path_dynamics(self.robot, self.path, s)  # exact rows at the samples

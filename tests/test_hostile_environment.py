@@ -148,6 +148,8 @@ def test_a_tilde_user_path_without_a_home_is_looked_up_as_written(tmp_path):
     assert_one_line_refusal(proc, pattern=r"'~nosuchuser_rtoc/p.toml' not found")
     proc = cli(["inspect", "~nosuchuser_rtoc/a.urdf"], cwd=tmp_path)
     assert_one_line_refusal(proc, pattern="neither an existing file")
+    problem = problem_file(tmp_path, urdf='urdf = "~nosuchuser_rtoc/a.urdf"')  # a path inside
+    assert_one_line_refusal(cli(["solve", problem], cwd=tmp_path), pattern="nosuchuser_rtoc")
 
 
 def test_unwritable_cache_and_config_folders_do_not_fail_a_plot(tmp_path):

@@ -10,6 +10,7 @@ from pathlib import Path
 from ..errors import OptionError
 from ..io.problem import load_problem
 from ..output import OutputTarget, check_distinct, check_output_file
+from ..user_path import expand_user
 from .text import _text, one_line
 
 
@@ -46,7 +47,7 @@ def _checked_problem(problem_arg, check: Callable, package_dirs=None):
     if package_dirs:
         from dataclasses import replace
 
-        given = tuple(Path(d).expanduser().absolute() for d in package_dirs)
+        given = tuple(expand_user(d).absolute() for d in package_dirs)
         problem = replace(problem, package_dirs=given + problem.package_dirs)
     return problem, check(_inputs(path, problem), problem)
 

@@ -39,6 +39,7 @@ import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
 from ..errors import UrdfError, fmt_q
+from ..user_path import expand_user
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -167,13 +168,14 @@ def validate_urdf_xml(data: bytes | str, where: str) -> None:
         _remember_validated(key)
 
 
-def _cache_file() -> Path:
+def _cache_file() -> Path | None:
     """Where the hashes of URDFs that passed yourdfpy's validation are kept:
-    ``$REDUNDANT_TOC_CACHE`` or ``$XDG_CACHE_HOME/redundant_toc`` (``~/.cache/redundant_toc``)."""
-    root = os.environ.get("REDUNDANT_TOC_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
-        "redundant_toc")
-    return Path(root) / "validated_urdfs.txt"
+    ``$REDUNDANT_TOC_CACHE`` or ``$XDG_CACHE_HOME/redundant_toc`` (``~/.cache/redundant_toc``;
+    None without a home folder: no cache, rather than a ``~`` folder in the working one)."""
+    home = expand_user("~")
+    cache = os.environ.get("XDG_CACHE_HOME") or (str(home / ".cache") if home.is_absolute() else "")
+    root = os.environ.get("REDUNDANT_TOC_CACHE") or (cache and os.path.join(cache, "redundant_toc"))
+    return Path(root) / "validated_urdfs.txt" if root else None
 
 
 def _validation_key(data: bytes) -> str | None:
@@ -190,8 +192,11 @@ def _validation_key(data: bytes) -> str | None:
 
 
 def _validated_keys() -> set[str]:
+    cache = _cache_file()
+    if cache is None:
+        return set()
     try:
-        return set(_cache_file().read_text(encoding="utf-8").split("\n"))
+        return set(cache.read_text(encoding="utf-8").split("\n"))
     except (OSError, UnicodeDecodeError):
         return set()
 
@@ -201,10 +206,13 @@ def _remember_validated(key: str) -> None:
     from ..errors import RedundantTocError
     from ..output import write_atomic
 
+    cache = _cache_file()
+    if cache is None:
+        return
     keys = sorted((_validated_keys() | {key}) - {""})
     text = "\n".join(keys[-1000:]) + "\n"  # bounded: the newest thousand
     with contextlib.suppress(OSError, RedundantTocError):
-        write_atomic(_cache_file(), lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        write_atomic(cache, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def _urdfdom_errors(lines: list[str]) -> str:
@@ -375,7 +383,7 @@ class RobotModel:
         self.urdf_path = source.urdf_path
         self.urdf_xml = source.urdf_xml
         self.package_dirs = list(source.package_dirs)
-        self.given_package_dirs = tuple(Path(d).expanduser() for d in package_dirs)
+        self.given_package_dirs = tuple(expand_user(d) for d in package_dirs)
         self.visual_model = source.visual_model
         self.collision_model = source.collision_model
         self.full_model = source.model

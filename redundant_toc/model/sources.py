@@ -27,7 +27,9 @@ from ..resources import (
     package_search_dirs,
     resolve_urdf,
 )
+from ..user_path import expand_user
 from .native_output import captured_stderr_fd
+from .urdf_text import check_urdf_encoding
 
 
 @dataclass(frozen=True)
@@ -96,7 +98,7 @@ def load_source(urdf, *, package_dirs_given: Sequence[str | Path] = (),
     if xacro_args and not is_xacro:
         raise UrdfError(f"xacro_args are the arguments of a xacro file ({XACRO_SUFFIX}); the "
                         f"robot is not one: drop xacro_args or give the xacro file")
-    given_dirs = tuple(Path(d).expanduser() for d in package_dirs_given)
+    given_dirs = tuple(expand_user(d) for d in package_dirs_given)
     if isinstance(urdf, pin.Model):
         return RobotSource(pin.Model(urdf), f"pin.Model {urdf.name!r}",
                            package_dirs=tuple(package_search_dirs(given_dirs)),
@@ -115,6 +117,7 @@ def load_source(urdf, *, package_dirs_given: Sequence[str | Path] = (),
     if is_xacro:
         return _from_xml(expand_xacro(path, xacro_args or {}), f"xacro {path}",
                          None, dirs)
+    check_urdf_encoding(path)
     try:
         xml = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:

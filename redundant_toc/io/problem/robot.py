@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ...errors import ProblemFileError
 from ...resources import XACRO_SUFFIX, resolve_limits
+from ...user_path import expand_user
 from .checks import _show, _table, _vector
 
 #: robot.task values besides axis letters
@@ -169,7 +170,7 @@ def _package_dirs(robot: dict, where: str, folder: Path | None) -> tuple[Path, .
             f"packages, e.g. [\"../ros_ws/src\"]; got {_show(raw)}")
     out = []
     for text in raw:
-        path = Path(text).expanduser()
+        path = expand_user(text)
         out.append(path if path.is_absolute() or folder is None else folder / path)
     return tuple(out)
 
