@@ -29,7 +29,7 @@ from . import resources
 from .errors import OptionError, ProblemFileError
 from .model.link_chain import _child_link
 from .model.robot import RobotModel
-from .model.urdf_text import check_urdf_encoding
+from .model.urdf_text import read_urdf_text
 from .user_path import expand_user
 
 #: a point counts as in reach up to this far outside the annulus, m (fk at full stretch rounds)
@@ -512,10 +512,10 @@ def _bare_robot(path: Path) -> tuple[RobotModel, str | None]:
 
     from .model.native_output import captured_stderr_fd
 
-    check_urdf_encoding(path)
+    xml = read_urdf_text(path)
     try:
         with captured_stderr_fd():
-            frames = [f.name for f in pin.buildModelFromUrdf(str(path)).frames]
+            frames = [f.name for f in pin.buildModelFromXML(xml).frames]
     except Exception:  # RobotModel gives the precise refusal
         frames = []
     if not frames or "tip" in frames:

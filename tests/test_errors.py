@@ -233,6 +233,7 @@ def test_obstacle_spec_error_weights_per_link(capsys, tmp_path):
         (["simulate", "example1", "--natural-frequency", "nan"],
          r"--natural-frequency must be positive, finite and at most 10000 rad/s; got nan"),
         (["simulate", "example1", "--perturb", "inf"], r"--perturb must be within \+/-pi rad"),
+        (["simulate", "example1", "--rtol", "0.1"], r"--rtol must be in \[1e-13, 0.001\]; got 0.1"),
         (["replay", "example1", "--html", "x.html", "--fps", "0"], r"--fps must be positive"),
         (["replay", "example1"], r"replay needs --serve \(live viewer\) or --html FILE"),
     ],

@@ -64,10 +64,11 @@ def problem_file(folder: Path, example: str = "example1", **replace: str) -> Pat
 
 
 # ------------------------------------------------------------------ every command, every example
-#: commands on every shipped example, small grids
+#: commands on every shipped example, small grids (a simulation at a loose tolerance: the test
+#: is that each command runs; tests/test_simulation.py measures the accuracy)
 COMMANDS = {
     "solve": ["solve", "{e}", "--grid-points", "200"],
-    "simulate": ["simulate", "{e}", "--grid-points", "200"],
+    "simulate": ["simulate", "{e}", "--grid-points", "200", "--rtol", "1e-6"],
     "plot": ["plot", "{e}", "--grid-points", "200", "--no-simulation", "--out", "{d}/figures"],
     "replay": ["replay", "{e}", "--grid-points", "200", "--html", "{d}/replay.html"],
     "compare": ["compare", "{e}", "--bobrow-grid", "200", "--toppra-grid", "200",
@@ -295,6 +296,64 @@ def test_inspect_json_to_standard_output_holds_only_the_json():
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["robot"] == "three_link_planar"
     assert "tip frame" in proc.stderr
+
+
+# ------------------------------------------------------------------ class 6: sizes and memory
+def _limited_memory(mib: int):
+    """A preexec_fn capping the child's address space at ``mib`` MiB (``ulimit -v``)."""
+    import resource
+
+    return lambda: resource.setrlimit(resource.RLIMIT_AS, (mib * 2**20, mib * 2**20))
+
+
+def test_a_sparse_gigabyte_urdf_is_refused_from_its_size_before_any_parser_reads_it(tmp_path):
+    head = REFERENCE_URDF.read_text(encoding="utf-8")
+    head = head[:head.index(">", head.index("<robot")) + 1]
+    urdf = tmp_path / "sparse.urdf"
+    with open(urdf, "wb") as handle:  # 1 GiB on its stat, a few bytes on the disk
+        handle.write(head.encode())
+        handle.truncate(2**30)
+    problem = problem_file(tmp_path, urdf='urdf = "sparse.urdf"')
+    # in 512 MiB of address space: reading it whole would be an out-of-memory failure instead
+    for args in (["inspect", urdf], ["solve", problem], ["replay", problem, "--html",
+                                                         tmp_path / "r.html"]):
+        proc = cli(args, preexec_fn=_limited_memory(512))
+        assert_one_line_refusal(proc, codes=(2,), pattern=r"is 1024\.0 MiB, above the 16 MiB")
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_a_fifo_given_as_the_urdf_is_refused_without_waiting_for_a_writer(tmp_path):
+    os.mkfifo(tmp_path / "arm.urdf")
+    problem = problem_file(tmp_path, urdf='urdf = "arm.urdf"')
+    for args in (["inspect", tmp_path / "arm.urdf"], ["solve", problem]):
+        assert_one_line_refusal(cli(args), codes=(2,))  # a hang would be RUN_S's time-out
+
+
+def test_a_long_urdf_is_read_without_the_parsers_chatter(tmp_path):
+    text = REFERENCE_URDF.read_text(encoding="utf-8")
+    at = text.index(">", text.index("<robot")) + 1  # a comment beyond libxml2's 10 MB default
+    text = text[:at] + "<!-- " + "x" * (11 * 2**20) + " -->" + text[at:]
+    (tmp_path / "long.urdf").write_text(text, encoding="utf-8")
+    proc = cli(["inspect", tmp_path / "long.urdf"],
+               environment=env(REDUNDANT_TOC_CACHE=str(tmp_path / "cache")))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == "", proc.stderr  # yourdfpy's "Using different parsing approach" kept
+
+
+def test_running_out_of_memory_is_a_one_line_refusal():
+    # address-space caps from where the interpreter starts to where a 100 000-point solve
+    # fits: each run either solves or says so in one line (an import that cannot map its
+    # library, a MemoryError of numpy): never an internal error
+    outcomes = []
+    for mib in (200, 260, 330, 420, 2048):
+        proc = cli(["solve", "example1", "--grid-points", "100000"],
+                   preexec_fn=_limited_memory(mib))
+        if proc.returncode == 1 and "OpenBLAS" in proc.stderr:
+            continue  # numpy itself, before the command starts: not ours to say
+        if proc.returncode:
+            assert_one_line_refusal(proc, codes=(2,), pattern=r"out of memory \(.*ulimit -v")
+        outcomes.append(proc.returncode)
+    assert 2 in outcomes and outcomes[-1] == 0, outcomes
 
 
 # ------------------------------------------------------------------ class 8: hostile URDFs

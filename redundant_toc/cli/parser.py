@@ -94,6 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="damping ratio of the feedback (default 1, critical)")
     sim.add_argument("--perturb", type=float, default=0.0, metavar="RAD",
                      help="start every joint this far from q0, rad (default 0)")
+    sim.add_argument("--rtol", type=float, default=1e-11, metavar="R",
+                     help="relative tolerance of the integration, in [1e-13, 1e-3] (default "
+                     "1e-11; the absolute one is R/10 rad, rad/s); 1e-6 runs 4 to 8 times "
+                     "faster, and errors below about R are then the integrator's")
     sim.set_defaults(run=_cmd_simulate)
     plot = sub.add_parser("plot", parents=[common, robot],
                           help="write the strobe, phase plane, joint, torque and rate figures "

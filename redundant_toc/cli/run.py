@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import gc
 import os
 import signal
@@ -123,23 +124,51 @@ def _run(args) -> int:
     except BrokenPipeError:  # output piped into a reader that closed early (| head)
         sys.stderr.close()
         return 0
-    except OSError as exc:  # an input or output the operating system refuses: bad input
-        _error(f"error: {_os_error(exc)}")
-        code = EXIT_BAD_INPUT
-    except Exception as exc:  # a bug: one line, and the traceback only when asked (--debug)
-        _error(f"internal error: {type(exc).__name__}: {exc} (please report it with the "
-               f"problem file{'' if getattr(args, 'debug', False) else ' and the output of --debug'})")
-        if getattr(args, "debug", False):
-            import traceback
-
-            with contextlib.suppress(OSError, ValueError):
-                traceback.print_exception(exc, file=sys.stderr)
-        code = EXIT_INTERNAL
+    except Exception as exc:
+        code = _failure(args, exc)
     with contextlib.suppress(OSError, ValueError, OutputError, AttributeError):
         sys.stdout.flush()
         return code
     _drop_stdout()
     return code
+
+
+#: what a failed allocation says where it is not a MemoryError: a shared library that cannot
+#: be mapped (ImportError), a thread that cannot get its stack
+_NO_MEMORY = ("failed to map segment", "cannot allocate memory", "can't start new thread")
+
+
+def _out_of_memory(exc: BaseException) -> bool:
+    """Whether ``exc`` is the operating system refusing memory (``ulimit -v``, a full machine)."""
+    if isinstance(exc, MemoryError) or getattr(exc, "errno", None) == errno.ENOMEM:
+        return True
+    return isinstance(exc, (ImportError, RuntimeError)) and any(
+        text in str(exc).lower() for text in _NO_MEMORY)
+
+
+def _failure(args, exc: Exception) -> int:
+    """Say in one line why the command failed outside the library's own errors; the exit code.
+
+    Out of memory and an input or output the operating system refuses are exit 2, with what to
+    change; anything else is a bug: exit 4, its traceback printed only when asked (--debug).
+    """
+    if _out_of_memory(exc):
+        what = f": {exc}" if str(exc) and not isinstance(exc, MemoryError) else ""
+        _error(f"error: out of memory ({type(exc).__name__}{what}): the run needs more than "
+               f"this process may use; raise the limit (ulimit -v) or lower [solver] grid_points")
+        return EXIT_BAD_INPUT
+    if isinstance(exc, OSError):  # an input or output the operating system refuses: bad input
+        _error(f"error: {_os_error(exc)}")
+        return EXIT_BAD_INPUT
+    debug = getattr(args, "debug", False)
+    _error(f"internal error: {type(exc).__name__}: {exc} (please report it with the "
+           f"problem file{'' if debug else ' and the output of --debug'})")
+    if debug:
+        import traceback
+
+        with contextlib.suppress(OSError, ValueError):
+            traceback.print_exception(exc, file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -120,6 +120,9 @@ def format_simulation(report) -> str:
 MAX_NATURAL_FREQUENCY_RAD_S = 1e4
 #: largest --damping (zeta)
 MAX_DAMPING_RATIO = 1e3
+#: range of --rtol: below, round-off stalls the integration; above, the errors it measures are
+#: the integrator's
+MIN_RTOL, MAX_RTOL = 1e-13, 1e-3
 
 
 def _simulation_options(args):
@@ -134,8 +137,11 @@ def _simulation_options(args):
                               f"got {value:g}")
     if not (math.isfinite(args.perturb) and abs(args.perturb) <= math.pi):
         raise OptionError(f"--perturb must be within +/-pi rad; got {args.perturb}")
+    if not (math.isfinite(args.rtol) and MIN_RTOL <= args.rtol <= MAX_RTOL):
+        raise OptionError(f"--rtol must be in [{MIN_RTOL:g}, {MAX_RTOL:g}]; got {args.rtol:g}")
     offset = (args.perturb,) if args.perturb else ()
     return SimulationOptions(
+        rtol=args.rtol, atol=args.rtol / 10.0,
         gains=FeedbackGains(args.natural_frequency, args.damping), initial_offset_rad=offset
     )
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import functools
+import logging
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -40,6 +41,7 @@ from pinocchio.robot_wrapper import RobotWrapper
 
 from ..errors import UrdfError, fmt_q
 from ..user_path import expand_user
+from .urdf_text import read_urdf_bytes
 
 _FRAME = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -122,11 +124,7 @@ def validate_urdf(path: Path) -> None:
         UrdfError: the file cannot be read, does not parse as URDF, has an impossible link
             inertia, or fails yourdfpy's validation.
     """
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
-    validate_urdf_xml(data, f"URDF {path}")
+    validate_urdf_xml(read_urdf_bytes(path), f"URDF {path}")
 
 
 def validate_urdf_xml(data: bytes | str, where: str) -> None:
@@ -152,6 +150,9 @@ def validate_urdf_xml(data: bytes | str, where: str) -> None:
         return  # this very content passed yourdfpy's validation before
     import yourdfpy  # imported here: only loading needs it (and it takes 0.6 s to import)
 
+    logger = logging.getLogger("yourdfpy")  # it logs its parser's retries on standard error
+    level = logger.level
+    logger.setLevel(logging.CRITICAL + 1)  # the level of its modules' loggers too
     try:
         urdf = yourdfpy.URDF.load(
             io.BytesIO(data), build_scene_graph=False, load_meshes=False,
@@ -159,7 +160,11 @@ def validate_urdf_xml(data: bytes | str, where: str) -> None:
         )
     except Exception as exc:  # yourdfpy raises lxml, ValueError, KeyError, ... on bad files
         raise UrdfError(f"{where} does not parse: {type(exc).__name__}: {exc}") from None
-    if not urdf.validate():
+    else:
+        valid = urdf.validate()
+    finally:
+        logger.setLevel(level)
+    if not valid:
         raise UrdfError(
             f"{where} fails validation (yourdfpy); check that every joint names existing "
             f"parent/child links and that the links form one tree"

@@ -29,7 +29,7 @@ from ..resources import (
 )
 from ..user_path import expand_user
 from .native_output import captured_stderr_fd
-from .urdf_text import check_urdf_encoding
+from .urdf_text import check_urdf_size, read_urdf_bytes, read_urdf_text
 
 
 @dataclass(frozen=True)
@@ -111,18 +111,14 @@ def load_source(urdf, *, package_dirs_given: Sequence[str | Path] = (),
             f"the robot must be a model name, a URDF or xacro path, URDF text, a pin.Model or "
             f"a pinocchio.RobotWrapper; got {type(urdf).__name__}")
     if is_urdf_text(urdf):
+        check_urdf_size(str(urdf), "the URDF string")
         return _from_xml(str(urdf), "URDF string", None, tuple(package_search_dirs(given_dirs)))
     path = resolve_urdf(urdf, relative_to)
     dirs = tuple(package_dirs(path, given_dirs))
     if is_xacro:
         return _from_xml(expand_xacro(path, xacro_args or {}), f"xacro {path}",
                          None, dirs)
-    check_urdf_encoding(path)
-    try:
-        xml = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UrdfError(f"URDF {path} cannot be read: {exc}") from None
-    return _from_xml(xml, f"URDF {path}", path, dirs)
+    return _from_xml(read_urdf_text(path), f"URDF {path}", path, dirs)
 
 
 def _from_xml(xml: str, where: str, path: Path | None,
@@ -164,6 +160,7 @@ def expand_xacro(path: Path, args: Mapping[str, object]) -> str:
         raise UrdfError(
             f"xacro {path}: expanding a xacro file needs the package xacro, which is not "
             f"installed; install it with: {ROBOT_DATA_HINT}") from None
+    read_urdf_bytes(path, "xacro")  # a regular file of a robot description's size
     mappings = {str(k): _arg_text(v) for k, v in args.items()}
     told = io.StringIO()
     try:
@@ -173,7 +170,9 @@ def expand_xacro(path: Path, args: Mapping[str, object]) -> str:
         said = " ".join(str(exc).split()) or type(exc).__name__
         raise UrdfError(f"xacro {path} does not expand: {said}; fix the file or the "
                         f"xacro_args") from None
-    return doc.toprettyxml(indent="  ")
+    xml = doc.toprettyxml(indent="  ")
+    check_urdf_size(xml, f"the expansion of xacro {path}")
+    return xml
 
 
 def _arg_text(value) -> str:

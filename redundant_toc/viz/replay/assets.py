@@ -13,6 +13,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from ...errors import RedundantTocError, UrdfError
+from ...model.urdf_text import read_urdf_bytes
 from ...resources import find_package, missing_package
 
 # ------------------------------------------------------------------------------------ assets
@@ -281,13 +282,14 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse",
     package = _package_root(urdf_dir)
     if package is not None and package != urdf_dir:
         roots.append(package)
+    data = read_urdf_bytes(urdf_path)  # its size and kind checked before the parser sees it
     try:  # an external entity (<!ENTITY e SYSTEM "...">) is refused by the parser, unread
-        tree = ElementTree.parse(str(urdf_path))
+        root = ElementTree.fromstring(data)
     except ElementTree.ParseError as exc:
         raise UrdfError(f"URDF {urdf_path} does not parse as XML: {exc}; fix the markup") from None
     seen: dict[Path, int] = {}
     replaced = []
-    for link in tree.getroot().iter("link"):
+    for link in root.iter("link"):
         name = link.get("name", "?")
         for visual in link.findall("visual"):
             geometry = visual.find("geometry")
@@ -314,7 +316,7 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse",
             mesh.set("filename", str(path))
         for collision in link.findall("collision"):
             link.remove(collision)
-    for material in tree.getroot().iter("material"):
+    for material in root.iter("material"):
         for texture in material.findall("texture"):
             material.remove(texture)
     total = sum(seen.values())
@@ -325,6 +327,6 @@ def visual_assets(urdf_path: str | Path, foreign_assets: str = "refuse",
             f"the meshes"
         )
     return VisualAssets(
-        urdf_xml=ElementTree.tostring(tree.getroot(), encoding="unicode"),
+        urdf_xml=ElementTree.tostring(root, encoding="unicode"),
         files=tuple(seen), total_bytes=total, replaced=tuple(replaced),
     )
