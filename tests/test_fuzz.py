@@ -8,19 +8,22 @@ drawn from scratch (most reach the solver), and garbled TOML text read from a fi
 goes through ``problem_from_dict`` (or ``load_problem``) and ``pipeline.solve`` on a 50-200 point
 grid; it must end solved (finite report, positive duration, torque ratio within 1.001, path
 error below 1e-6 m) or refused by a ``RedundantTocError`` with a one-line message, within
-``BOUND_S`` = 30 s of CPU time (a loaded machine slows every case alike; the bound is about
+``BOUND_S`` = 60 s of CPU time (a loaded machine slows every case alike; the bound is about
 runaway cases, not speed). The examples are derandomized (the same cases on every run).
 """
 
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 
 from redundant_toc.testing import fuzz
 
+#: derandomized, and without the shrink phase: a failing case is reported as drawn (shrinking one
+#: re-solves it hundreds of times, minutes for a slow one)
 FUZZ = settings(deadline=None, derandomize=True, database=None, print_blob=True,
-                suppress_health_check=list(HealthCheck))
+                suppress_health_check=list(HealthCheck),
+                phases=[Phase.explicit, Phase.reuse, Phase.generate])
 
 #: outcomes of the valid-but-odd cases, for the last test
 VALID_ODD: list = []

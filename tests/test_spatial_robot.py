@@ -46,12 +46,13 @@ def panda_configurations(robot, seed: int, count: int = 1) -> np.ndarray:
 
 # ----------------------------------------------------------------------- packaging and names
 def test_the_test_extra_installs_the_robots_extra():
-    """.ci/run installs the test extra (the README's test line): it must bring
-    example-robot-data, so that the Panda tests run in CI and none is skipped there."""
+    """.ci/run installs the test extra (the README's test line): it must bring everything the
+    robots extra does (example-robot-data, xacro), so that the Panda and xacro tests run in CI
+    and none is skipped there."""
     extras = tomllib.loads((REPO / "pyproject.toml").read_text())["project"][
         "optional-dependencies"]
-    assert extras["robots"] == ["example-robot-data>=6.0"]
-    assert "example-robot-data>=6.0" in extras["test"]
+    assert "example-robot-data>=6.0" in extras["robots"]
+    assert set(extras["robots"]) <= set(extras["test"])
 
 
 @robot_data
@@ -64,8 +65,9 @@ def test_example_robot_data_names_resolve_to_the_urdf_file():
 
 @robot_data
 def test_an_unknown_example_robot_data_name_lists_the_names():
-    with pytest.raises(UrdfError, match=r"no robot 'pand'; did you mean 'panda'\? its robots are: "
-                                        r".*\bpanda\b.*\bur5_robot\b"):
+    with pytest.raises(UrdfError, match=r"example-robot-data:pand is not a robot of "
+                                        r"example-robot-data; did you mean 'panda'\? the robots "
+                                        r"that load are: .*\bpanda\b.*\bur5\b.*\bur5_robot\b"):
         resources.resolve_urdf("example-robot-data:pand")
 
 

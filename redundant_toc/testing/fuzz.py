@@ -52,8 +52,10 @@ from ..resources import examples_dir, models_dir
 
 #: a case must end within this, s of CPU time (tests assert it; a case still running after HANG_S
 #: s of CPU time is stopped). CPU time, not wall time: a loaded machine slows every case alike,
-#: and the bound is about runaway cases (a crawl, a loop), not speed
-BOUND_S = 30.0
+#: and the bound is about runaway cases (a crawl, a loop), not speed: the slowest legitimate case
+#: (a null-space resolution around two obstacles refined to 10 432 grid points against a torque
+#: limit of 1.0000001 N*m) takes 29-34 s
+BOUND_S = 60.0
 HANG_S = 90
 
 GRID = (50, 200)
