@@ -102,6 +102,7 @@ _EXPORTS = {
     "SolverError": "errors",
     "BoundarySpeedError": "errors",
     "OptionError": "errors",
+    "ClusterError": "errors",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

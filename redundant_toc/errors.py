@@ -7,7 +7,8 @@ wrong, where (file, key, s, t, q as applies) and what to change.
 Exit codes:
     2: bad input (problem file, URDF, path geometry, start point, command-line option, output
        path).
-    3: infeasible problem (singularity, joint range, reach, torque limits, solver cannot proceed).
+    3: infeasible problem (singularity, joint range, reach, torque limits, solver cannot proceed),
+       or a run that cannot be completed (a Dask cluster that loses its scheduler or its workers).
     4: internal error (a bug: anything that is not a RedundantTocError; printed by the CLI).
 """
 
@@ -99,6 +100,14 @@ class OutputError(RedundantTocError):
 
 class InfeasibleError(RedundantTocError):
     """The problem is well formed but cannot be solved as posed."""
+
+    exit_code = EXIT_INFEASIBLE
+
+
+class ClusterError(RedundantTocError):
+    """A Dask cluster fails a search that had started: its scheduler or its last worker went
+    away, or no candidate finished within the task time-out (an unreachable, foreign or empty
+    scheduler at the start is an :class:`OptionError`)."""
 
     exit_code = EXIT_INFEASIBLE
 

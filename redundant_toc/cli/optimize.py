@@ -57,7 +57,8 @@ def _cmd_optimize(args) -> int:
                         f"({', '.join(names)}); choose another name")
         return out
 
-    with make_executor(args.workers, args.scheduler) as executor:  # a Dask address: checked now
+    with make_executor(args.workers, args.scheduler, args.connect_timeout, args.task_timeout,
+                       dask_logs=args.debug) as executor:  # a Dask address: checked now
         problem, out = _checked_problem(args.problem, check, args.package_dir)
         from ..search.optimize import optimize
 

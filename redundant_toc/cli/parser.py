@@ -7,6 +7,7 @@ import argparse
 from .. import __version__
 from ..constants import CONTROLLER_RATE_HZ
 from ..problem import SOLVERS
+from ..search.executors import CONNECT_TIMEOUT_S, TASK_TIMEOUT_S
 from ..search.settings import SPACES
 from .catalog import _cmd_examples, _cmd_inspect
 from .compare import _cmd_compare
@@ -28,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="no progress bars (they are drawn on a terminal only anyway)")
     common.add_argument("--debug", action="store_true",
                         help="on an internal error (exit 4), print its traceback after the "
-                             "one-line message")
+                             "one-line message; with optimize --scheduler, let Dask log")
     # every command that reads a problem file takes --package-dir (the URDF's package:// URIs)
     robot = argparse.ArgumentParser(add_help=False)
     robot.add_argument("--package-dir", action="append", metavar="DIR",
@@ -131,7 +132,16 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, metavar="K", help="evaluate on K local processes "
                        "(default 1: in this process)")
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                       help="evaluate on a Dask cluster through its scheduler")
+                       help="evaluate on a Dask cluster through its scheduler (Dask's own "
+                       "log lines are kept off standard error unless --debug)")
+    opt.add_argument("--connect-timeout", type=float, metavar="S",
+                     help=f"with --scheduler: seconds to connect, get Dask's handshake and find "
+                     f"a worker, and how long the cluster may have no worker during the search "
+                     f"(default {CONNECT_TIMEOUT_S:g})")
+    opt.add_argument("--task-timeout", type=float, metavar="S",
+                     help="with --scheduler: stop the search (exit 3) when no candidate has "
+                     f"finished for S seconds (default {TASK_TIMEOUT_S:g}: a candidate of the "
+                     "shipped examples takes well under a second)")
     opt.add_argument("--json", metavar="OUT.json", help="write the search and its winner as JSON")
     opt.add_argument("--out", metavar="DIR", default=OPTIMIZE_OUTPUT_DIR,
                      help="folder of the winner's problem file and the evaluations table "
