@@ -10,7 +10,7 @@ a hang fails the test instead of stalling the suite).
 
 from __future__ import annotations
 
-import json
+import contextlib
 import os
 import signal
 import socket
@@ -219,35 +219,41 @@ def test_a_killed_worker_ends_the_search_in_one_line_and_exit_3(worker, tmp_path
     assert code == 3 and took < CONNECT_S + 10, (err, took)
 
 
-def test_a_worker_killed_while_another_lives_costs_nothing(scheduler, tmp_path):
-    """Its candidates run again on the other worker: the search ends as on a healthy cluster."""
+def test_a_worker_killed_while_another_lives_costs_nothing(scheduler):
+    """Its candidates run again on the other worker: the same search as in this process."""
     from distributed import Client
+
+    from redundant_toc.io.problem import load_problem
+    from redundant_toc.search.executors import make_executor
+    from redundant_toc.search.optimize import optimize
 
     _, address = scheduler
     workers = [_start([sys.executable, "-m", "distributed.cli.dask_worker", address,
                        "--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"])
                for _ in range(2)]
+    problem = load_problem("example1_search")
+    settings = replace(problem.search, space="null_space", budget=20, seed=1)
+    killed = threading.Event()
+
+    def kill_when_busy() -> None:
+        with Client(address, timeout=30, set_as_default=False) as client:
+            while not any(client.processing().values()):
+                time.sleep(0.05)
+        os.killpg(workers[0].pid, signal.SIGKILL)
+        killed.set()
+
     try:
         with Client(address, timeout=30, set_as_default=False) as client:
             client.wait_for_workers(2, timeout=60)
-        args = ["example1_search", "--space", "null_space", "--budget", "20", "--seed", "1"]
-        run = _optimize(*args, "--scheduler", address, "--json", str(tmp_path / "s.json"),
-                        out=tmp_path / "o")
-        _mid_search(address, run)
-        os.killpg(workers[0].pid, signal.SIGKILL)
-        code, err, _ = _ends(run, 120)
-        assert code == 0, err
+        threading.Thread(target=kill_when_busy, daemon=True).start()
+        with make_executor(scheduler=address, connect_timeout_s=CONNECT_S) as dask:
+            on_dask = optimize(problem, settings, dask)
+        killed_mid_search = killed.is_set()
     finally:
         for proc in workers:
             _stop(proc)
-    from redundant_toc.io.problem import load_problem
-    from redundant_toc.search.optimize import optimize
-
-    problem = load_problem("example1_search")  # as the command line sets it: its table, then
-    alone = optimize(problem, replace(problem.search, space="null_space", budget=20, seed=1))
-    on_dask = json.loads((tmp_path / "s.json").read_text())
-    assert on_dask["evaluations"] == len(alone.evaluations)
-    assert on_dask["best_x"] == list(alone.best.x)
+    assert killed_mid_search
+    assert on_dask.trace() == optimize(problem, settings).trace()
 
 
 def test_a_killed_scheduler_ends_the_search_in_one_line_and_exit_3(worker, tmp_path):
@@ -286,19 +292,29 @@ def test_ctrl_c_mid_search_on_dask_is_one_line_and_exit_130(worker, tmp_path):
 
 # ------------------------------------------------------------------ a local pool's orphans
 def test_a_sigkilled_optimize_leaves_no_pool_workers(tmp_path):
-    run = _optimize(*LONG, "--workers", "2", out=tmp_path / "o")
+    run = subprocess.Popen([sys.executable, "-m", "redundant_toc.cli", "optimize", *LONG,
+                            "--workers", "2", "--out", str(tmp_path / "o")], cwd=REPO, env=ENV,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     parent = psutil.Process(run.pid)
-    deadline = time.monotonic() + 60
-    workers: list[psutil.Process] = []
-    while time.monotonic() < deadline and len(workers) < 2:
-        workers = [c for c in parent.children() if "--multiprocessing-fork" in c.cmdline()]
-        time.sleep(0.2)
-    assert len(workers) == 2, "the pool never started"
-    children = parent.children(recursive=True)
-    time.sleep(1.0)  # the workers busy with candidates
-    run.kill()
-    run.communicate(timeout=30)
-    gone, alive = psutil.wait_procs(children, timeout=5)
-    for proc in alive:
-        proc.kill()
-    assert not alive, f"orphans of a SIGKILLed optimize: {[p.pid for p in alive]}"
+    children: list[psutil.Process] = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and sum(
+                "--multiprocessing-fork" in c.cmdline() for c in children) < 2:
+            time.sleep(0.2)
+            children = parent.children(recursive=True)
+        assert sum("--multiprocessing-fork" in c.cmdline() for c in children) == 2, \
+            "the pool never started"
+        time.sleep(1.0)  # the workers busy with candidates
+        run.kill()
+        run.wait(timeout=30)
+        # each worker checks its parent every 0.5 s (once a candidate gives the GIL back), the
+        # resource tracker ends with the last of them
+        _, alive = psutil.wait_procs(children, timeout=5)
+        assert not alive, f"orphans of a SIGKILLed optimize: {[p.pid for p in alive]}"
+    finally:
+        if run.poll() is None:
+            run.kill()
+        for proc in children:
+            with contextlib.suppress(psutil.Error):
+                proc.kill()

@@ -18,7 +18,7 @@ import threading
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import CancelledError, ProcessPoolExecutor
 
 from ..errors import ClusterError, OptionError
 from ..subprocesses import IsolatedSpawnContext
@@ -213,10 +213,14 @@ class DaskExecutor(Executor):
             return self._collect(futures)
         except ClusterError:
             raise
+        except (OSError, CancelledError) as exc:  # CommClosedError is an OSError
+            raise ClusterError(
+                f"lost the Dask scheduler at {self.address} during the search "
+                f"({type(exc).__name__})"
+            ) from None
         except Exception as exc:
-            if type(exc).__module__.split(".")[0] in ("distributed", "tornado", "asyncio") or \
-                    isinstance(exc, (OSError, TimeoutError)):
-                raise ClusterError(
+            if type(exc).__module__.split(".")[0] in ("distributed", "tornado", "asyncio"):
+                raise ClusterError(  # KilledWorker: a candidate that killed 3 workers
                     f"the Dask cluster at {self.address} failed the search: "
                     f"{type(exc).__name__}: {exc}"
                 ) from None
