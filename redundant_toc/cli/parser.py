@@ -140,8 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
                      f"(default {CONNECT_TIMEOUT_S:g})")
     opt.add_argument("--task-timeout", type=float, metavar="S",
                      help="with --scheduler: stop the search (exit 3) when no candidate has "
-                     f"finished for S seconds (default {TASK_TIMEOUT_S:g}: a candidate of the "
-                     "shipped examples takes well under a second)")
+                     f"finished for S seconds (default {TASK_TIMEOUT_S:g}; a candidate of the "
+                     "shipped examples takes under a second, a worker's first one also its "
+                     "imports)")
     opt.add_argument("--json", metavar="OUT.json", help="write the search and its winner as JSON")
     opt.add_argument("--out", metavar="DIR", default=OPTIMIZE_OUTPUT_DIR,
                      help="folder of the winner's problem file and the evaluations table "
