@@ -100,6 +100,7 @@ _EXPORTS = {
     "PathGeometryError": "errors",
     "InfeasibleError": "errors",
     "SolverError": "errors",
+    "LimitsExceededError": "errors",
     "BoundarySpeedError": "errors",
     "OptionError": "errors",
 }

@@ -140,6 +140,33 @@ class SolverError(InfeasibleError):
     """The time-optimal solver cannot produce a parameterization for this path."""
 
 
+class LimitsExceededError(SolverError):
+    """A solved motion exceeds one of its limits by more than the tolerance where it is checked
+    (at the controller's rate, at the path's own breakpoints and knots, at the profile's switch
+    and grid points, or as the controller sees the stream): the result is refused, never
+    returned.
+
+    Args:
+        message: the message.
+        s_m: where along the path the limit is exceeded most, in the path's unit.
+        q_rad: the joint angles there, rad.
+        joint: the joint whose row is exceeded most, if the constraint has one row per joint.
+        constraint: the constraint's ``kind`` ("torque", "joint_velocity", ...).
+        t_s: when the motion passes there, s.
+        ratio: |value - mid| / half-width there (1 at the bound).
+        solver: the solver that made the motion ("bobrow", "slp", "toppra").
+    """
+
+    def __init__(self, message: str, *, s_m: float | None = None, q_rad=None,
+                 joint: str | None = None, constraint: str | None = None,
+                 t_s: float | None = None, ratio: float | None = None,
+                 solver: str | None = None) -> None:
+        super().__init__(message, s_m=s_m, q_rad=q_rad, joint=joint, constraint=constraint)
+        self.t_s = None if t_s is None else float(t_s)
+        self.ratio = None if ratio is None else float(ratio)
+        self.solver = solver
+
+
 class NeedsMultipleSwitchingError(SolverError):
     """A phase-plane curve meets the maximum velocity curve before the curves cross."""
 

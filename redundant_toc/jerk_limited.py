@@ -43,7 +43,7 @@ from .constraints.base import (
 )
 from .constraints.third_order import TorqueRateLimits
 from .dynamics import compute_path_dynamics
-from .errors import ConstraintError, PathGeometryError, SolverError, fmt_q
+from .errors import ConstraintError, PathGeometryError, fmt_q
 from .model.robot import RobotModel
 from .paths.joint import JointPath
 from .progress import progress_bar
@@ -256,8 +256,9 @@ def solve_jerk_limited(
         PathGeometryError: the path's q'' jumps inside.
         ConstraintError: a constraint the third-order solver cannot take.
         RedundantTocError: from the second-order solve (infeasible, holding, ...), the LP, or
-            SolverError when refinement does not bring every limit within ``max_ratio``.
+            LimitsExceededError when refinement does not bring every limit within ``max_ratio``.
     """
+    from .features import exceeded
     from .solver import MAX_GRID_POINTS, TimeOptimalResult, verify
 
     t0 = time.perf_counter()
@@ -265,7 +266,6 @@ def solve_jerk_limited(
     solve_time = time.perf_counter() - t0
     check_time = 0.0
     n = int(grid_points)
-    worst, ratio = "", float("inf")
     settings = third_order_options or ThirdOrderOptions()
     with progress_bar(max_refinements + 2, "third-order solve", "pass") as bar:
         for _ in range(max_refinements + 2):
@@ -274,14 +274,15 @@ def solve_jerk_limited(
             dyn, solution = jerk_limited_profile(robot, path, constraints, n, lower, settings)
             t2 = time.perf_counter()
             trajectory = Trajectory(robot, path, constraints, solution)
-            check, controller, ratio, worst = verify(trajectory, check_rate_hz, n)
+            verified = verify(trajectory, check_rate_hz, n, dyn)
             solve_time += t2 - t1
             check_time += time.perf_counter() - t2
-            if ratio <= max_ratio:
+            if verified.ratio <= max_ratio:
                 return TimeOptimalResult(
-                    solution, dyn, trajectory, check, tuple(constraints), "slp",
+                    solution, dyn, trajectory, verified.check, tuple(constraints), "slp",
                     int(grid_points), n, solve_time, check_time,
-                    lower_bound_s=lower.duration_s, controller=controller,
+                    lower_bound_s=lower.duration_s, controller=verified.controller,
+                    features=verified.features,
                 )
             bar.update(1)
             tried = n
@@ -291,8 +292,7 @@ def solve_jerk_limited(
             if 2 * n > MAX_GRID_POINTS:
                 break
             n *= 2
-    raise SolverError(
-        f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even "
-        f"on {tried} grid points of the third-order solver; raise the grid size (at most "
-        f"{MAX_GRID_POINTS})"
-    )
+    raise exceeded(trajectory, (verified.check, verified.features), verified.controller,
+                   verified.worst, "slp", tried, max_ratio,
+                   f" even after refining the grid from {int(grid_points)} points"
+                   if tried != int(grid_points) else "")

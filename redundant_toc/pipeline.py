@@ -28,6 +28,7 @@ from .errors import (
     BoundarySpeedError,
     ConstraintError,
     JointLimitError,
+    LimitsExceededError,
     OptionError,
     PathGeometryError,
     ProblemFileError,
@@ -476,7 +477,10 @@ class Report:
     solver refines the grid when the output, resampled at 1 kHz, would overshoot a torque bound by
     more than 0.1 %, see :mod:`.time_optimal`). ``check_rate_hz`` is the resampling rate of the
     path error and torque ratios: 1 kHz, lower for motions longer than 5 s (at most 5000
-    samples).
+    samples). ``max_torque_ratio`` (and the other ``max_*_ratio``) are the largest over those
+    samples and the instants they cannot see (:mod:`redundant_toc.features`: the path's
+    breakpoints, knots and blends, the switches and the grid points); above 1.001 the solve is
+    refused (:class:`~redundant_toc.errors.LimitsExceededError`), never reported.
 
     The obstacle fields (None without obstacles): ``min_clearance_m``, the smallest distance from
     any link segment to any obstacle circle along the motion; ``clearance_by_link_m``, each link's
@@ -586,7 +590,8 @@ def _rate_fields(parts: Parts, result: TimeOptimalResult, sample: TrajectorySamp
     for name, cls in RATE_LIMITS:
         for c in of_type(parts.constraints, cls):   # a problem gives at most one of each
             out[f"{name}_limits"] = c.describe()
-            exact = sample.max_ratio(c.kind) if c.kind in sample.ratios else 0.0
+            exact = max((s.max_ratio(c.kind) for s in (sample, result.features)
+                         if s is not None and c.kind in s.ratios), default=0.0)
             seen = cc.ratios.get(c.kind, 0.0) if cc is not None else 0.0
             out[f"max_{name}_ratio"] = float(np.fmax(exact, seen)) if np.isfinite(
                 [exact, seen]).all() else float("nan")   # NaN is reported, and refused below
@@ -804,6 +809,13 @@ def solve(
     except ConstraintError as exc:
         hint = ' (set [torque_limits] kind = "constant")' if solver == "toppra" else ""
         raise ProblemFileError(f"{problem.source or 'problem'}: {exc}{hint}") from None
+    except LimitsExceededError as exc:  # the problem-file layer names the keys to change
+        keys = ["solver.grid_points (--grid-points)"]
+        if problem.path.kind == "waypoints":
+            keys.append("path.blend_radius")
+        if solver == "toppra":
+            keys.append("--solver bobrow")
+        raise exc.advised(f"({', '.join(keys)})") from None
     except TorqueInfeasibleError as exc:  # the problem-file layer names the key to change
         raise TorqueInfeasibleError(
             f"{exc} (torque_limits.limits)", s_m=exc.s_m, q_rad=exc.q_rad, failure=exc.failure,
@@ -814,6 +826,8 @@ def solve(
     sample = result.check  # already resampled at this rate by the solver's check
     assert sample is not None  # time_optimal always checks
     path_err, ratio, bang = measure(parts, sample)
+    if result.features is not None:   # the instants the resampling cannot see count too
+        ratio = max(ratio, result.features.max_ratio("torque"))
     orient_err = orientation_error(parts, sample)
     q_end = path.q_end
     clearance = {}
@@ -850,7 +864,8 @@ def solve(
                                                         "max_task_error_m", float("nan")))),
         max_torque_ratio=ratio,
         min_bang_bang_ratio=bang,
-        max_velocity_ratio=sample.max_ratio("joint_velocity") if velocity else None,
+        max_velocity_ratio=max(s.max_ratio("joint_velocity") for s in (sample, result.features)
+                               if s is not None) if velocity else None,
         velocity_limits=_describe(velocity) or None,
         path_parameter_unit="m" if parts.task_path is not None else "rad",
         solve_time_s=result.solve_time_s,

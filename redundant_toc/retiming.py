@@ -267,13 +267,15 @@ def retime(
         raise _state_error(exc, state, "re-time") from None
     solve_time = time.perf_counter() - t0
     trajectory = Trajectory(robot, tail, constraints, profile)
-    sample = controller = None
+    sample = controller = features = None
     t1 = time.perf_counter()
     if check:
-        sample, controller, _, _ = verify(trajectory, check_rate_hz, profile.grid_points)
+        sample, controller, _, _, features = verify(trajectory, check_rate_hz,
+                                                    profile.grid_points)
     n = profile.plane.s_grid.shape[0]
     return TimeOptimalResult(profile, None, trajectory, sample, constraints, "bobrow", n, n,
-                             solve_time, time.perf_counter() - t1, controller=controller)
+                             solve_time, time.perf_counter() - t1, controller=controller,
+                             features=features)
 
 
 def _reusable_plane(result: TimeOptimalResult | None, state: State) -> PhasePlane | None:
@@ -384,7 +386,7 @@ def stop_along_path(
     trajectory = Trajectory(robot, on, constraints, profile)
     sample = controller = None
     if check and profile.duration_s > 0.0:
-        sample, controller, _, _ = verify(trajectory, check_rate_hz, profile.grid_points)
+        sample, controller, _, _, _ = verify(trajectory, check_rate_hz, profile.grid_points)
     s_stop = float(profile.sample(np.array([profile.duration_s]))[0][0]) + plane.offset
     return StopResult(state, profile, trajectory, profile.duration_s, s_stop - state.s_m,
                       s_stop, sample, controller, planned, solve_time)

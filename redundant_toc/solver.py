@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from .errors import (
     TorqueInfeasibleError,
     fmt_q,
 )
+from .features import exceeded, feature_sample
 from .model.robot import RobotModel
 from .paths.joint import JointPath
 from .progress import progress_bar
@@ -86,6 +87,9 @@ class TimeOptimalResult:
             and second-order limits (t_f is never below it); None otherwise.
         controller: the trajectory as a controller at the check rate sees it, streamed and
             differenced (:class:`~redundant_toc.stream.ControllerCheck`).
+        features: the trajectory at the path's breakpoints, knots and blends, the switches and
+            the grid points (:mod:`redundant_toc.features`), with every constraint's ratios;
+            None without such points or without the check.
     """
 
     profile: PhasePlaneSolution | ToppraResult | ChainedProfile
@@ -100,6 +104,7 @@ class TimeOptimalResult:
     check_time_s: float
     lower_bound_s: float | None = None
     controller: ControllerCheck | None = None
+    features: TrajectorySample | None = None
 
     @property
     def duration_s(self) -> float:
@@ -113,7 +118,8 @@ class TimeOptimalResult:
 
     @property
     def max_ratio(self) -> float:
-        """Largest ratio of any constraint at the check rate (1 = at a bound).
+        """Largest ratio of any constraint at the check rate and at the path's features
+        (1 = at a bound).
 
         Raises:
             OptionError: the result was made without the check (``check=False``).
@@ -122,7 +128,8 @@ class TimeOptimalResult:
             raise OptionError(
                 "this result was made without the check at the controller's rate (check=False), "
                 "so it has no max_ratio; make it with check=True")
-        return self.check.max_ratio()
+        extra = self.features.max_ratio() if self.features is not None else 0.0
+        return max(self.check.max_ratio(), extra)
 
 
 def _constraint_list(constraints) -> tuple[Constraint, ...]:
@@ -213,11 +220,12 @@ def time_optimal(
         profile = solve_toppra(robot, path, constraints, int(grid_points), sd_start, sd_end)
         trajectory = Trajectory(robot, path, constraints, profile)
         t1 = time.perf_counter()
-        check, controller, _, _ = verify(trajectory, check_rate_hz, int(grid_points))
+        verified = verify(trajectory, check_rate_hz, int(grid_points))
+        refuse_exceeded(trajectory, verified, "toppra", int(grid_points), max_ratio)
         return TimeOptimalResult(
-            profile, None, trajectory, check, constraints, "toppra", int(grid_points),
+            profile, None, trajectory, verified.check, constraints, "toppra", int(grid_points),
             int(grid_points), profile.solve_time_s, time.perf_counter() - t1,
-            controller=controller,
+            controller=verified.controller, features=verified.features,
         )
     if solver not in ("bobrow", "slp"):
         raise OptionError(f"solver must be \"bobrow\", \"slp\" or \"toppra\"; got {solver!r}")
@@ -253,15 +261,17 @@ def _with_stops(robot, path, constraints, stops, sd_start, sd_end, settings) -> 
     profile = ChainedProfile([r.profile for r in results], bounds[:-1])
     trajectory = Trajectory(robot, path, constraints, profile)
     t1 = time.perf_counter()
-    check, controller, _, _ = verify(trajectory, settings["check_rate_hz"],
-                                     int(settings["grid_points"]))
+    verified = verify(trajectory, settings["check_rate_hz"], int(settings["grid_points"]))
+    refuse_exceeded(trajectory, verified, results[0].solver, int(settings["grid_points"]),
+                    settings["max_ratio"])
+    check, controller = verified.check, verified.controller
     bounds_s = [r.lower_bound_s for r in results]
     return TimeOptimalResult(
         profile, None, trajectory, check, constraints, results[0].solver,
         int(settings["grid_points"]), max(r.grid_points for r in results),
         sum(r.solve_time_s for r in results), time.perf_counter() - t1,
         lower_bound_s=None if None in bounds_s else float(sum(cast("list[float]", bounds_s))),
-        controller=controller)
+        controller=controller, features=verified.features)
 
 
 def solve_time_optimal(
@@ -324,39 +334,68 @@ def _refine(robot, path, constraints, n, options, check_rate_hz, max_ratio, max_
             bar, requested, ends=(0.0, 0.0)) -> TimeOptimalResult:
     """The refinement loop of :func:`solve_time_optimal`, one ``bar`` step a pass."""
     solve_time = check_time = 0.0
-    worst = ""
+    tried = n
     for _ in range(max_refinements + 1):
         bar.set_postfix_str(f"{n} grid points", refresh=False)
+        tried = n
         t0 = time.perf_counter()
         dyn, profile = solve_profile(robot, path, constraints, n, options, *ends)
         t1 = time.perf_counter()
         trajectory = Trajectory(robot, path, constraints, profile)
-        check, controller, ratio, worst = verify(trajectory, check_rate_hz, n)
+        verified = verify(trajectory, check_rate_hz, n, dyn)
         solve_time += t1 - t0
         check_time += time.perf_counter() - t1
-        if ratio <= max_ratio:
+        if verified.ratio <= max_ratio:
             return TimeOptimalResult(
-                profile, dyn, trajectory, check, constraints, "bobrow", requested, n,
-                solve_time, check_time, controller=controller,
+                profile, dyn, trajectory, verified.check, constraints, "bobrow", requested, n,
+                solve_time, check_time, controller=verified.controller,
+                features=verified.features,
             )
         bar.update(1)
         if 2 * n > MAX_GRID_POINTS:
             break
         n *= 2
-    raise SolverError(
-        f"the {worst.replace('_', ' ')} limits are exceeded by {100 * (ratio - 1):.2f} % even on "
-        f"{n} grid points; raise the grid size (at most {MAX_GRID_POINTS})"
-    )
+    raise exceeded(trajectory, (verified.check, verified.features), verified.controller,
+                   verified.worst, "bobrow", tried, max_ratio,
+                   f" even after refining the grid from {requested} points" if tried != requested
+                   else "")
 
 
-def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
-    """A solved trajectory measured twice: resampled at the check rate against every constraint
-    (exact values), and streamed to a controller at ``check_rate_hz`` that differences it
+class Verification(NamedTuple):
+    """A solved trajectory as :func:`verify` measured it.
+
+    Attributes:
+        check: the trajectory resampled uniformly at the check rate, with every constraint's
+            ratios.
+        controller: the trajectory as a controller at the check rate sees it
+            (:class:`~redundant_toc.stream.ControllerCheck`).
+        ratio: the largest ratio of any constraint in the three (1 = at a bound).
+        worst: the kind of the constraint it belongs to ("" without any).
+        features: the trajectory at the instants the uniform check cannot see
+            (:func:`redundant_toc.features.feature_sample`), or None when there are none.
+    """
+
+    check: TrajectorySample
+    controller: ControllerCheck
+    ratio: float
+    worst: str
+    features: TrajectorySample | None
+
+
+def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int,
+           dyn: PathDynamics | None = None) -> Verification:
+    """A solved trajectory measured three ways: resampled at the check rate against every
+    constraint (exact values); at the path's breakpoints, knots and blends, the profile's
+    switches and its grid points (:mod:`redundant_toc.features`: what the resampling cannot
+    see); and streamed to a controller at ``check_rate_hz`` that differences it
     (:func:`redundant_toc.stream.controller_check`).
 
-    Returns:
-        (the resampled TrajectorySample, the ControllerCheck, the largest ratio of both, the
-        kind of the limit it belongs to).
+    Args:
+        trajectory: the solved motion.
+        check_rate_hz: the check's rate, Hz (lowered for long motions, :func:`check_rate`).
+        grid_points: the grid it was solved on (for the messages).
+        dyn: the path dynamics on the solver's grid, whose points are checked too (reused, not
+            evaluated again); None: the profile's own grid times where it has them (toppra).
 
     Raises:
         SolverError: a value is not finite.
@@ -365,16 +404,21 @@ def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
 
     duration = trajectory.duration_s
     check = trajectory.resample(check_rate(duration, check_rate_hz))
+    features = feature_sample(trajectory, check, dyn)
     controller = controller_check(
         trajectory, check_rate(duration, check_rate_hz, MAX_CONTROLLER_ROWS))
     ratios = {k: float(v.max()) if v.size else 0.0 for k, v in check.ratios.items()}
+    exact = [ratios]
+    if features is not None:
+        exact.append({k: float(v.max()) if v.size else 0.0 for k, v in features.ratios.items()})
     seen = dict(controller.ratios)
-    values = list(ratios.values()) + list(seen.values())
+    values = [v for r in exact for v in r.values()] + list(seen.values())
     if not np.all(np.isfinite(values)):   # NaN never hides behind max()
         ratio = float("nan")
     else:
-        for k, v in seen.items():
-            ratios[k] = max(ratios.get(k, 0.0), v)
+        for r in (*exact[1:], seen):
+            for k, v in r.items():
+                ratios[k] = max(ratios.get(k, 0.0), v)
         ratio = max(ratios.values(), default=0.0)
     if not np.isfinite(ratio):
         raise SolverError(
@@ -382,7 +426,21 @@ def verify(trajectory: Trajectory, check_rate_hz: float, grid_points: int):
             f"(duration {duration:.6g} s); check the limits"
         )
     worst = max(ratios, key=ratios.__getitem__) if ratios else ""
-    return check, controller, ratio, worst
+    return Verification(check, controller, ratio, worst, features)
+
+
+def refuse_exceeded(trajectory: Trajectory, verified: Verification, solver: str,
+                    grid_points: int, max_ratio: float, after: str = "") -> None:
+    """Refuse a motion whose largest ratio (:func:`verify`) is above ``max_ratio``: a result
+    over its limits is never returned.
+
+    Raises:
+        LimitsExceededError: naming the limit, its ratio, s, t, q and the joint.
+    """
+    if verified.ratio <= max_ratio:
+        return
+    raise exceeded(trajectory, (verified.check, verified.features), verified.controller,
+                   verified.worst, solver, grid_points, max_ratio, after)
 
 
 def check_holding(robot: RobotModel, constraints, s: np.ndarray, q: np.ndarray,

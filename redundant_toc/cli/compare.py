@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import OptionError
+from ..errors import EXIT_INFEASIBLE, OptionError
 from ..output import write_json
 from .outputs import _checked_problem, _file_options, _grid, _summary_stream, _wrote
 from .text import _text
@@ -24,17 +24,23 @@ def _cmd_compare(args) -> int:
     print(f"  {'solver':8s} {'grid':>7s} {'duration (s)':>14s} {'median time (ms)':>17s}",
           file=say)
     for label, r in (("bobrow", b), ("toppra", t)):
+        duration = "failed" if r["failed"] else f"{r['duration_s']:.8f}"
         print(
-            f"  {label:8s} {r['grid_points']:7d} {r['duration_s']:14.8f} "
+            f"  {label:8s} {r['grid_points']:7d} {duration:>14s} "
             f"{r['solve_time_s'] * 1e3:17.2f}", file=say
         )
-    print(
-        f"  durations differ by {result['duration_rel_diff'] * 100:.4f} %; "
-        f"bobrow takes {result['time_ratio']:.3f} of toppra's time ({b['repeats']} repeats)",
-        file=say,
-    )
+    failed = result["failed"]
+    for label, why in failed.items():   # a failed motion has no duration to compare
+        print(f"  {label}: failed \N{EM DASH} {_text(why)}", file=say)
+    if not failed:
+        print(
+            f"  durations differ by {result['duration_rel_diff'] * 100:.4f} %; "
+            f"bobrow takes {result['time_ratio']:.3f} of toppra's time ({b['repeats']} repeats)",
+            file=say,
+        )
     if out["json"] is not None:
         write_json(out["json"].path or "-", result)
         if not out["json"].is_stdout:
             print(_wrote(out["json"], label="  wrote "), file=say)
-    return 0
+    # a comparison in which a solver failed is no result: exit as an infeasible problem does
+    return EXIT_INFEASIBLE if failed else 0

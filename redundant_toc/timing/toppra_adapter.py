@@ -145,8 +145,18 @@ def solve_toppra(
             f"toppra finds the path infeasible at {grid_points} grid points "
             f"(return code {algo.problem_data.return_code})"
         )
-    sd = np.asarray(sd_vec, dtype=float)
-    # ParametrizeConstAccel: constant sdd on each interval, dt = 2 ds / (sd_i + sd_{i+1})
+    return toppra_result(grid, sd_vec, elapsed)
+
+
+def toppra_result(grid: np.ndarray, sd: npt.ArrayLike, solve_time_s: float) -> ToppraResult:
+    """toppra's sd on its grid as a profile (``ParametrizeConstAccel``: constant sdd on each
+    interval, dt = 2 ds / (sd_i + sd_{i+1})).
+
+    Args:
+        grid: (N,) toppra's grid, in the path's unit.   sd: (N,) its sd there, per s.
+        solve_time_s: the wall time of the solve, s.
+    """
+    sd = np.asarray(sd, dtype=float)
     ds = np.diff(grid)
     t = np.concatenate(([0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))))
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
@@ -154,7 +164,7 @@ def solve_toppra(
     switches = tuple(
         Switch(float(grid[k]), float(sd[k]), float(t[k]), SwitchKind.CROSSING) for k in turns
     )
-    return ToppraResult(float(t[-1]), elapsed, grid.shape[0], grid, sd, t, switches)
+    return ToppraResult(float(t[-1]), solve_time_s, grid.shape[0], grid, sd, t, switches)
 
 
 def rows_constraint(constraint: Constraint, robot: RobotModel, path: JointPath) -> Any:
