@@ -77,13 +77,13 @@ def path_features(path, jerk: bool = False) -> np.ndarray:
     # a side beyond the next feature belongs to it, not to this one: dropped
     nearest = _distance(sides, edges)
     sides = sides[(nearest >= side * (1.0 - 1e-9)) & (sides > 0.0) & (sides < L)]
-    return np.unique(np.concatenate((sides, mid, [] if jerk else kinks)))
+    return _sorted_set(np.concatenate((sides, mid, [] if jerk else kinks)))
 
 
 def _special(path) -> np.ndarray:
     """The breakpoints and kinks inside the path, sorted."""
     L = float(path.length)
-    return np.unique([x for x in (*path.breakpoints, *path.kinks) if 0.0 < x < L])
+    return _sorted_set([x for x in (*path.breakpoints, *path.kinks) if 0.0 < x < L])
 
 
 def feature_sample(trajectory: Trajectory, reference: TrajectorySample,
@@ -119,6 +119,14 @@ def feature_sample(trajectory: Trajectory, reference: TrajectorySample,
         on = dyn if keep.all() else _dyn_take(dyn, keep)
         parts.append(trajectory.sample_at(on.s, dyn=on, reference=reference))
     return TrajectorySample.concatenate(parts) if parts else None
+
+
+def _sorted_set(values) -> np.ndarray:
+    """The distinct values, sorted (np.unique without its first-call import of numpy.ma,
+    20-60 ms in a fresh process)."""
+    x = np.sort(np.asarray(values, dtype=float).ravel())
+    out: np.ndarray = x[np.concatenate(([True], x[1:] != x[:-1]))] if x.size else x
+    return out
 
 
 def in_bracket(path, s: np.ndarray) -> np.ndarray:
