@@ -122,6 +122,9 @@ class Problem:
         obstacles: the [[obstacles]] tables.
         search: the [search] table (the time-optimal redundancy search of ``optimize``), or
             None without one.
+        document: the parsed TOML the problem was built from, as it was read (a file is read
+            once: ``optimize`` writes its winner file from this, not from the file on disk, which
+            may have changed since), or None.
     """
 
     name: str
@@ -152,6 +155,7 @@ class Problem:
     avoidance: dict = field(default_factory=dict)
     obstacles: tuple[Obstacle, ...] = ()
     search: SearchSettings | None = None
+    document: dict | None = field(default=None, compare=False, repr=False)
 
     @property
     def folder(self) -> Path | None:

@@ -184,6 +184,7 @@ def test_every_writer_goes_through_write_atomic():
         if source.name == "output.py":
             continue
         for number, line in enumerate(source.read_text().splitlines(), 1):
-            if writes.search(line) and "write_atomic" not in line:
+            # (closefd=False: an inherited descriptor, a pipe to a child, not a file)
+            if writes.search(line) and "write_atomic" not in line and "closefd=False" not in line:
                 offenders.append(f"{source.name}:{number}: {line.strip()}")
     assert not offenders, "\n".join(offenders)

@@ -11,6 +11,7 @@ is mocked.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue
@@ -28,6 +29,7 @@ from pathlib import Path
 import pytest
 from marks import default_signals
 
+from redundant_toc.io.problem import tomllib
 from redundant_toc.resources import models_dir
 
 REPO = Path(__file__).resolve().parent.parent
@@ -383,6 +385,241 @@ def test_plot_with_math_markup_and_escapes_in_the_name(tmp_path):
     assert "\x1b" not in proc.stdout and "\\x1b[31mred" in proc.stdout
     svg = (out / "p_strobe.svg").read_text()
     assert "frac" in svg  # the title is drawn as written (matplotlib puts the text in a comment)
+
+
+# ------------------------------------------------------------------ class 1: inputs never replaced
+def _inputs_of(tmp_path: Path) -> dict[str, Path]:
+    """A problem file with its own URDF and joint-limits file, in ``tmp_path``."""
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(models_dir() / "three_link_planar.urdf", urdf)
+    limits = tmp_path / "lim.yaml"
+    limits.write_text("joint_limits:\n  joint1:\n    has_velocity_limits: true\n"
+                      "    max_velocity: 3.0\n")
+    problem = tmp_path / "p.toml"
+    problem.write_text(problem_text(urdf="arm.urdf").replace(
+        "[robot]\n", '[robot]\njoint_limits = "lim.yaml"\n'))
+    return {"the problem file": problem, "the URDF": urdf, "the joint-limits file": limits}
+
+
+def _snapshot(files) -> dict[Path, bytes]:
+    return {path: path.read_bytes() for path in files}
+
+
+@pytest.mark.parametrize("command", [["solve"], ["inspect"], ["compare"], ["simulate"],
+                                     ["stop", "--at", "0.1"]])
+@pytest.mark.parametrize("which", ["the problem file", "the URDF", "the joint-limits file"])
+@pytest.mark.parametrize("how", ["same-path", "symlink"])
+def test_json_onto_any_input_is_refused_by_every_command(tmp_path, command, which, how):
+    """Every command that writes --json refuses each input of its run, named directly or
+    through a symbolic link, in one line before any work; the input is left as it was."""
+    inputs = _inputs_of(tmp_path)
+    target = inputs[which]
+    if how == "symlink":
+        target = tmp_path / "link.json"
+        target.symlink_to(inputs[which])
+    before = _snapshot(inputs.values())
+    proc = run([command[0], inputs["the problem file"], *command[1:], "--json", target],
+               timeout=REFUSAL_S)
+    assert_refused(proc, rf"^error: cannot write .*: it is {which} .*{inputs[which].name}, an "
+                         rf"input of this run; give --json another name$")
+    assert _snapshot(inputs.values()) == before
+
+
+def test_inspect_json_onto_the_inspected_urdf_is_refused(tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(models_dir() / "three_link_planar.urdf", urdf)
+    before = urdf.read_bytes()
+    for target in (urdf, Path(os.path.relpath(urdf))):
+        assert_refused(run(["inspect", urdf, "--json", target], timeout=REFUSAL_S),
+                       r"it is the URDF .*arm\.urdf, an input of this run; give --json another "
+                       r"name$")
+    assert urdf.read_bytes() == before and entries(tmp_path) == ["arm.urdf"]
+
+
+def _swap(target: Path, onto: Path, how: str) -> None:
+    """Put an input in the place of an output target: a symbolic link to it, or a hard link."""
+    target.unlink(missing_ok=True)
+    if how == "symlink":
+        target.symlink_to(onto)
+    else:
+        os.link(onto, target)
+
+
+@pytest.mark.parametrize("how", ["symlink", "hard-link"])
+@pytest.mark.parametrize("when", ["before-the-write", "before-the-rename"])
+@pytest.mark.parametrize("existing", [False, True])
+def test_output_swapped_for_an_input_after_its_check_never_replaces_it(tmp_path, how, when,
+                                                                       existing):
+    """The output layer checks its targets when they are written and again at the rename: a
+    target swapped for a link to an input after :func:`check_output_file` passed it (the race
+    of a run that takes minutes) is refused, with every file of the set, and the input keeps
+    its bytes. Real files, the library's own writers: nothing is mocked."""
+    from redundant_toc.errors import OutputError
+    from redundant_toc.output import OutputSet, check_output_file, write_atomic, write_json
+
+    problem = tmp_path / "p.toml"
+    problem.write_text(problem_text())
+    out, other = tmp_path / "o.json", tmp_path / "t.csv"
+    if existing:
+        out.write_text("old\n")
+    target = check_output_file(out, "--json", [("the problem file", problem)])
+    with pytest.raises(OutputError, match=r"^cannot write .*o\.json: it is the problem file "
+                                          r".*p\.toml, an input of this run; give --json "
+                                          r"another name$"):
+        with OutputSet([target]):
+            write_atomic(other, lambda tmp: tmp.write_text("t\n"))  # a second file of the set
+            if when == "before-the-write":
+                _swap(out, problem, how)
+            write_json(target, {"new": True})
+            if when == "before-the-rename":
+                _swap(out, problem, how)
+    assert problem.read_text() == problem_text()
+    assert entries(tmp_path) == ["o.json", "p.toml"]  # no t.csv, no temporary file
+
+
+def test_a_failed_write_commits_no_file_of_the_set(tmp_path):
+    """All or nothing: the second file of a set fails (disk full); the first, already written
+    to its temporary file, replaces nothing, and the folder created for it is removed."""
+    from redundant_toc.errors import OutputError
+    from redundant_toc.output import OutputSet, write_atomic, write_json
+
+    old = tmp_path / "o.json"
+    old.write_text("old\n")
+
+    def full(tmp: Path) -> None:
+        tmp.write_text("half")
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OutputError, match=r"cannot write .*t\.csv: No space left on device"):
+        with OutputSet():
+            write_json(old, {"new": True})
+            write_json(tmp_path / "new" / "n.json", {"new": True})
+            write_atomic(tmp_path / "t.csv", full)
+    assert old.read_text() == "old\n" and entries(tmp_path) == ["o.json"]
+
+
+#: the full-disk runs: a 64 KiB tmpfs in a private mount namespace, an old o.json in it and a
+#: filler that leaves about 32 KiB (room for the JSON, not for the 1 kHz trajectory)
+_FULL_DISK = (
+    'mount -t tmpfs -o size=64k tmpfs "$1" || exit 99\n'
+    'echo old > "$1/o.json"; head -c 28672 /dev/zero > "$1/filler"\n'
+    'cd "$1"\n'
+    '"$3" -m redundant_toc.cli solve example1 --grid-points 100 --json o.json --trajectory '
+    't.csv > "$2/solve.out" 2> "$2/solve.err"; echo $? > "$2/solve.rc"\n'
+    '"$3" -m redundant_toc.cli optimize "$4" --budget 12 --out o --json s.json --trajectory '
+    't.csv > "$2/optimize.out" 2> "$2/optimize.err"; echo $? > "$2/optimize.rc"\n'
+    'ls -A "$1" > "$2/ls"; cat "$1/o.json" > "$2/o.json"\n'
+)
+
+
+def test_full_disk_commits_no_output_of_the_run(tmp_path):
+    """``solve --json o.json --trajectory t.csv`` on a full file system: the trajectory does not
+    fit, so o.json is not replaced either (it stays byte-identical) and no temporary file is
+    left; ``optimize`` failing on its last output (--trajectory) writes none of the others
+    (no --out folder, no JSON)."""
+    mount, result = tmp_path / "mnt", tmp_path / "result"
+    mount.mkdir()
+    result.mkdir()
+    search = REPO / "examples" / "example1_search.toml"
+    proc = subprocess.run(["unshare", "-m", "sh", "-c", _FULL_DISK, "sh", str(mount),
+                           str(result), sys.executable, str(search)], capture_output=True,
+                          text=True, timeout=2 * SOLVE_S)
+    if proc.returncode == 99 or "unshare failed" in proc.stderr:
+        pytest.skip(f"cannot mount a tmpfs here: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("solve", "optimize"):
+        err = (result / f"{name}.err").read_text()
+        assert (result / f"{name}.rc").read_text().strip() == "2", err
+        assert re.fullmatch(r"error: cannot write .*t\.csv: No space left on device; choose "
+                            r"another path\n", err), err
+    assert "wrote" not in (result / "solve.out").read_text()
+    assert "wrote" not in (result / "optimize.out").read_text()
+    assert (result / "ls").read_text().split() == ["filler", "o.json"]
+    assert (result / "o.json").read_text() == "old\n"
+
+
+# ------------------------------------------------------------------ class 2: inputs read once
+#: the search that the tests below change the problem file under: 60 candidates on example 1's
+#: start configuration, some five seconds, long enough for the progress bar (drawn after half a
+#: second of searching, on a terminal) to show that the search runs, and runs on after the change
+SEARCH_BUDGET = 60
+
+
+def _start_search(problem: Path, out: Path) -> tuple[subprocess.Popen, queue.Queue]:
+    """``optimize`` as a subprocess with a pseudo-terminal (100 columns) as stderr, so that it
+    draws its progress bar; returns it and a queue of what it draws."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen([*CLI, "optimize", str(problem), "--budget", str(SEARCH_BUDGET),
+                             "--out", str(out), "--json", str(out / "s.json")],
+                            stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    drawn: queue.Queue = queue.Queue()
+
+    def pump() -> None:
+        with contextlib.suppress(OSError):
+            while chunk := os.read(master, 4096):
+                drawn.put(chunk.decode(errors="replace"))
+        os.close(master)
+        drawn.put(None)
+
+    threading.Thread(target=pump, daemon=True).start()
+    return proc, drawn
+
+
+def _candidates_drawn(drawn: queue.Queue, more_than: int = 0) -> int:
+    """Read the progress bar until it shows more than ``more_than`` candidates evaluated;
+    returns that count. The search runs while the bar is drawn: the problem file was read
+    before it started."""
+    seen, deadline = "", time.monotonic() + SOLVE_S
+    while True:
+        counts = [int(n) for n in re.findall(r"search start_configuration: .*?(\d+)/\d+", seen)]
+        if counts and counts[-1] > more_than:
+            return counts[-1]
+        chunk = drawn.get(timeout=max(0.1, deadline - time.monotonic()))
+        assert chunk is not None, f"the search ended before it drew {more_than}+ candidates"
+        seen += chunk
+
+
+@pytest.mark.parametrize("change", ["edited", "deleted", "fifo"])
+def test_problem_file_changed_during_the_search_changes_nothing(tmp_path, change):
+    """The problem file is read once, at the start: edited (other torque limits, another name),
+    deleted or replaced by a FIFO while ``optimize`` searches, the run ends as it would have
+    (no hang, no error) and the winner file it writes reproduces the best it reports."""
+    problem = tmp_path / "p.toml"
+    original = (REPO / "examples" / "example1_search.toml").read_text()
+    problem.write_text(original)
+    out = tmp_path / "out"
+    proc, drawn = _start_search(problem, out)
+    try:
+        before = _candidates_drawn(drawn)
+        problem.unlink()
+        if change == "edited":
+            problem.write_text(original.replace("[50.0, 30.0, 10.0]", "[5.0, 3.0, 1.0]")
+                               .replace('name = "example 1, start searched"', 'name = "edited"'))
+        elif change == "fifo":
+            os.mkfifo(problem)
+        _candidates_drawn(drawn, before)  # the change came during the search, not after it
+        stdout, _ = proc.communicate(timeout=SOLVE_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, stdout
+    report = json.loads((out / "s.json").read_text())
+    winner = out / "p_optimized.toml"
+    written = tomllib.loads(winner.read_text())  # the file as it was read, not as it is now
+    assert written["name"] == "example 1, start searched (optimized)"
+    assert written["torque_limits"]["limits"] == [50.0, 30.0, 10.0]
+    solved = run(["solve", winner, "--json", tmp_path / "w.json"])
+    assert solved.returncode == 0, solved.stderr
+    again = json.loads((tmp_path / "w.json").read_text())
+    assert again["duration_s"] == report["best_duration_s"]
 
 
 # ------------------------------------------------------------------ the TOML reader

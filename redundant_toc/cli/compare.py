@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import OptionError
 from ..output import write_json
-from .outputs import _checked_problem, _file_options, _grid, _summary_stream, _wrote
+from .outputs import _checked_problem, _file_options, _grid, _outputs, _summary_stream, _wrote
 from .text import _text
 
 
@@ -34,7 +34,8 @@ def _cmd_compare(args) -> int:
         file=say,
     )
     if out["json"] is not None:
-        write_json(out["json"].path or "-", result)
+        with _outputs(out):
+            write_json(out["json"], result)
         if not out["json"].is_stdout:
             print(_wrote(out["json"], label="  wrote "), file=say)
     return 0

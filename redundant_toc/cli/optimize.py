@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..constants import CONTROLLER_RATE_HZ
 from ..errors import OptionError
-from ..output import check_output_folder, write_json
-from .outputs import _checked_problem, _file_options, _summary_stream, _wrote
+from ..output import check_output_folder, write_atomic, write_json
+from .outputs import _checked_problem, _file_options, _outputs, _summary_stream, _wrote
 from .text import _fmt_rate, _fmt_vec, _text
 
 OPTIMIZE_OUTPUT_DIR = "redundant_toc_output"
@@ -63,41 +63,67 @@ def _cmd_optimize(args) -> int:
 
         settings = replace(problem.search or SearchSettings(), **given)
         result = optimize(problem, settings, executor)
-    from ..search.report import (
-        evaluations_csv,
-        no_winner,
-        summary,
-        verify_winner,
-        write_text,
-    )
+    verified, failure = _verified(result)
+    _write_search(args, out, problem, result, verified)
+    if failure is not None:
+        raise failure
+    return 0
+
+
+def _verified(result):
+    """The search's winner verified (:func:`~redundant_toc.search.report.verify_winner`), or
+    None and the error to end the command with (no feasible candidate, the winner refused on
+    its own grid)."""
+    from ..errors import RedundantTocError
+    from ..search.report import no_winner, verify_winner
+
+    if result.best is None:
+        return None, no_winner(result)
+    try:
+        return verify_winner(result), None
+    except RedundantTocError as exc:
+        return None, exc
+
+
+def _write_search(args, out, problem, result, verified) -> None:
+    """Print the search's summary and write its files, all or nothing: the evaluations table
+    (always), the JSON (unless the winner was refused when verified), and with a verified
+    winner its problem file and trajectory."""
+    from ..search.report import evaluations_csv, summary
 
     say = _summary_stream(out["json"])
     folder = Path(out["out"].given)
     toml_name, csv_name = _optimize_files(problem)
-    write_text(folder / csv_name, evaluations_csv(result))  # kept even when nothing is feasible
-    if result.best is None:
-        if out["json"] is not None:
-            write_json(out["json"].path or "-", summary(result, None))
-        raise no_winner(result)
-    verified = verify_winner(result)
-    print(format_search(result, verified), file=say)
-    write_text(folder / toml_name, _winner_file(result, verified.problem))
+    if verified is not None:
+        print(format_search(result, verified), file=say)
+    rows = 0
+    with _outputs(out):
+        write_atomic(folder / csv_name, _text_writer(evaluations_csv(result)))
+        if out["json"] is not None and (verified is not None or result.best is None):
+            write_json(out["json"], summary(result, verified))
+        if verified is not None:
+            write_atomic(folder / toml_name, _text_writer(_winner_file(result, verified.problem)))
+            if out["trajectory"] is not None:
+                from ..io.trajectory_file import write_trajectory
+
+                rows = write_trajectory(verified.winner.trajectory, out["trajectory"].given,
+                                        CONTROLLER_RATE_HZ)
+    if verified is None:
+        return
     print(f"  wrote             {_text(str(folder / toml_name))} (the winner: redundant-toc "
           f"solve it to reproduce)", file=say)
     print(f"  wrote             {_text(str(folder / csv_name))} ({len(result.evaluations)} "
           f"evaluations)", file=say)
-    if out["json"] is not None:
-        write_json(out["json"].path or "-", summary(result, verified))
-        if not out["json"].is_stdout:
-            print(_wrote(out["json"]), file=say)
+    if out["json"] is not None and not out["json"].is_stdout:
+        print(_wrote(out["json"]), file=say)
     if out["trajectory"] is not None:
-        from ..io.trajectory_file import write_trajectory
-
-        rows = write_trajectory(verified.winner.trajectory, out["trajectory"].given,
-                                CONTROLLER_RATE_HZ)
         print(_wrote(out["trajectory"], f" ({rows} samples at {CONTROLLER_RATE_HZ:g} Hz)"),
               file=say)
-    return 0
+
+
+def _text_writer(text: str):
+    """A :func:`~redundant_toc.output.write_atomic` callback writing ``text`` as UTF-8."""
+    return lambda tmp: tmp.write_text(text, encoding="utf-8")
 
 
 def _winner_file(result, problem) -> str:

@@ -9,19 +9,22 @@ from pathlib import Path
 
 from ..errors import OptionError
 from ..io.problem import load_problem
-from ..output import OutputTarget, check_distinct, check_output_file
+from ..output import OutputSet, OutputTarget, check_distinct, check_output_file
 from ..user_path import expand_user
 from .text import _text, one_line
 
 
 # ------------------------------------------------------------------ output options
 def _inputs(problem_path: Path, problem=None) -> list[tuple[str, Path | None]]:
-    """The run's input files: the problem file and, once it is read, its URDF."""
+    """The run's input files: the problem file and, once it is read, its URDF and its
+    joint-limits file. The output targets keep them (:attr:`OutputTarget.inputs`), so that the
+    writes check them again when they rename their files into place."""
     found: list[tuple[str, Path | None]] = [("the problem file", problem_path)]
     if problem is not None:
         from ..resources import resolve_urdf
 
         found.append(("the URDF", resolve_urdf(problem.urdf, problem.folder)))
+        found.append(("the joint-limits file", problem.joint_limits))
     return found
 
 
@@ -61,6 +64,13 @@ def _file_options(args, inputs, options) -> dict[str, OutputTarget | None]:
                          check_output_file(given, option, inputs, stdout=stdout))
     check_distinct(list(targets.values()))
     return targets
+
+
+def _outputs(targets) -> OutputSet:
+    """The set that writes a command's outputs all or nothing (:class:`OutputSet`), checked
+    against the inputs of ``targets`` (a dict of option -> target, or a target)."""
+    given = list(targets.values()) if isinstance(targets, dict) else [targets]
+    return OutputSet(given)
 
 
 def _summary_stream(target: OutputTarget | None):

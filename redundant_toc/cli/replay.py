@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from ..errors import OptionError, RedundantTocError
-from .outputs import _file_options, _positive, _solve_for
+from .outputs import _file_options, _outputs, _positive, _solve_for
 from .text import _text, one_line
 
 
@@ -37,7 +37,8 @@ def _cmd_replay(args) -> int:
     options = ReplayOptions(fps=args.fps, foreign_assets=args.foreign_assets)
     name = _text(solution.parts.problem.name)
     if out["html"] is not None:
-        path, info = export_replay(solution, out["html"].path, options)
+        with _outputs(out):
+            path, info = export_replay(solution, out["html"].path, options)
         print(f"{name}: wrote {_text(args.html)} (standalone, {info['html_bytes'] / 1e6:.1f} MB, "
               f"plays offline: open {_text(path.as_uri())}){one_line(out['html'].note())}")
         if info["note"]:  # the frame rate lowered to the cap, meshes drawn as primitives

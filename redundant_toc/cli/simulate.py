@@ -11,7 +11,14 @@ from pathlib import Path
 from ..errors import OptionError, RedundantTocError
 from ..output import OutputTarget, check_output_folder, write_json
 from ..resources import examples_dir
-from .outputs import _checked_problem, _file_options, _solve_for, _summary_stream, _wrote
+from .outputs import (
+    _checked_problem,
+    _file_options,
+    _outputs,
+    _solve_for,
+    _summary_stream,
+    _wrote,
+)
 from .summary import format_report
 from .text import _text, one_line
 
@@ -72,7 +79,7 @@ def _write_outputs(solution, target: OutputTarget) -> None:
     print(format_simulation(simulation))
     out = Path(target.given)
     name = f"{file_prefix(solution.parts.problem)}_replay.html"
-    with staged_folder(out) as stage:
+    with _outputs(target), staged_folder(out) as stage:
         files = plot_solution(solution, stage, simulation)
         export_html(solution, stage / name)
     html = out / name
@@ -165,7 +172,8 @@ def _cmd_simulate(args) -> int:
           file=say)
     print(format_simulation(report), file=say)
     if out["json"] is not None:
-        write_json(out["json"].path or "-", report.to_dict())
+        with _outputs(out):
+            write_json(out["json"], report.to_dict())
         if not out["json"].is_stdout:
             print(_wrote(out["json"]), file=say)
     return 0
@@ -180,7 +188,8 @@ def _cmd_plot(args) -> int:
     track = not args.no_simulation and solution.parts.task_path is not None
     with _options_named({"max_duration_s": "--no-simulation skips it"}):
         simulation = simulate_solution(solution) if track else None
-    files = plot_solution(solution, args.out, simulation)
+    with _outputs(out):
+        files = plot_solution(solution, args.out, simulation)
     print(f"{_text(solution.parts.problem.name)}: wrote {len(files)} files into "
           f"{_text(args.out)}{one_line(out.note())}")
     for path in files:

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..constants import CONTROLLER_RATE_HZ
 from ..errors import OptionError
 from ..output import write_json
-from .outputs import _checked_problem, _file_options, _grid, _summary_stream, _wrote
+from .outputs import _checked_problem, _file_options, _grid, _outputs, _summary_stream, _wrote
 from .summary import format_report
 from .text import _fmt_rate, _text
 
@@ -31,12 +31,15 @@ def _cmd_solve(args) -> int:
                      from_state=_from_state(args))
     say = _summary_stream(out["json"])
     print(format_report(solution.report), file=say)
-    if out["json"] is not None:
-        write_json(out["json"].path or "-", solution.report.to_dict())
-        if not out["json"].is_stdout:
-            print(_wrote(out["json"]), file=say)
+    rows = 0
+    with _outputs(out):  # both files or neither
+        if out["json"] is not None:
+            write_json(out["json"], solution.report.to_dict())
+        if out["trajectory"] is not None:
+            rows = write_trajectory(solution.trajectory, out["trajectory"].given, rate_hz)
+    if out["json"] is not None and not out["json"].is_stdout:
+        print(_wrote(out["json"]), file=say)
     if out["trajectory"] is not None:
-        rows = write_trajectory(solution.trajectory, out["trajectory"].given, rate_hz)
         print(_wrote(out["trajectory"], f" ({rows} samples at {rate_hz:g} Hz)"), file=say)
     return 0
 
@@ -74,14 +77,16 @@ def _cmd_stop(args) -> int:
     unit = solution.report.path_parameter_unit
     say = _summary_stream(out["json"])
     print(format_stop(solution.report, stop, unit), file=say)
-    if out["json"] is not None:
-        write_json(out["json"].path or "-", stop_dict(solution.report, stop))
-        if not out["json"].is_stdout:
-            print(_wrote(out["json"]), file=say)
-    if out["plot"] is not None:
-        from ..viz.stop_plot import plot_stop
+    with _outputs(out):  # both files or neither
+        if out["json"] is not None:
+            write_json(out["json"], stop_dict(solution.report, stop))
+        if out["plot"] is not None:
+            from ..viz.stop_plot import plot_stop
 
-        plot_stop(stop, out["plot"].given, problem.name, unit)
+            plot_stop(stop, out["plot"].given, problem.name, unit)
+    if out["json"] is not None and not out["json"].is_stdout:
+        print(_wrote(out["json"]), file=say)
+    if out["plot"] is not None:
         print(_wrote(out["plot"]), file=say)
     return 0
 

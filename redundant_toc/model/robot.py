@@ -204,15 +204,16 @@ def _validated_keys() -> set[str]:
 def _remember_validated(key: str) -> None:
     """Add the key to the cache (atomically); a cache that cannot be written is not used."""
     from ..errors import RedundantTocError
-    from ..output import write_atomic
+    from ..output import OutputSet
 
     cache = _cache_file()
     if cache is None:
         return
     keys = sorted((_validated_keys() | {key}) - {""})
     text = "\n".join(keys[-1000:]) + "\n"  # bounded: the newest thousand
-    with contextlib.suppress(OSError, RedundantTocError):
-        write_atomic(cache, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    # a set of its own: the cache is no output of the command and never joins the command's
+    with contextlib.suppress(OSError, RedundantTocError), OutputSet() as cache_file:
+        cache_file.write_text(cache, text)
 
 
 def _urdfdom_errors(lines: list[str]) -> str:

@@ -13,17 +13,12 @@ form), so that ``redundant-toc solve WINNER.toml`` reproduces the winner.
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import math
-import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 from ..errors import InfeasibleError, RedundantTocError
 from ..output import write_atomic
@@ -152,10 +147,11 @@ _METHOD_KEYS = {
 
 
 def winner_toml(result: SearchResult, problem: Problem) -> str:
-    """The winner's problem file: the given file's tables with the searched values set, the
-    keys of another redundancy method dropped (``optimize`` checks that it loads back)."""
+    """The winner's problem file: the given file's tables (as read at the start of the run:
+    :attr:`Problem.document`) with the searched values set, the keys of another redundancy
+    method dropped (``optimize`` checks that it loads back)."""
     base = result.space.base
-    data = tomllib.loads(base.source.read_text(encoding="utf-8")) if base.source else {}
+    data = copy.deepcopy(base.document) if base.document is not None else {}
     arm = data.setdefault("robot", {})
     resolved = resolve_urdf(problem.urdf, base.folder)
     if not problem.urdf.startswith(ROBOT_DATA_PREFIX) and resolved.parent != models_dir():

@@ -23,6 +23,7 @@ file's order and makes the checks that span two of them.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 from ...constants import MAX_MAGNITUDE, MIN_PATH_LENGTH_M
@@ -105,7 +106,7 @@ def problem_from_dict(data: dict, source: Path | None = None) -> Problem:
                                               dim))
     search = (search_from_table(_table(_SCHEMA, data, "search", where, required=False), where)
               if "search" in data else None)
-    return Problem(name=name, source=source, search=search, **fields)
+    return Problem(name=name, source=source, search=search, document=copy.deepcopy(data), **fields)
 
 
 def load_problem(name_or_path: str | Path) -> Problem:

@@ -120,6 +120,34 @@ def _parse(path: Path, raw: bytes) -> dict:
     return data
 
 
+def _read_regular(path: Path) -> bytes:
+    """At most :data:`MAX_FILE_BYTES` + 1 bytes of the regular file ``path``, read once.
+
+    The file is opened without blocking and checked again on the open descriptor, so a FIFO or
+    a device put in its place after :func:`resolve_problem_path` looked is refused, not waited
+    on.
+
+    Raises:
+        ProblemFileError: it cannot be opened or read, or it is not a regular file (any more).
+    """
+    from ...output import file_kind
+
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as handle:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ProblemFileError(f"problem file {_show(str(path))} is {file_kind(st)}, not a "
+                                   f"regular file; give a .toml file")
+        try:
+            return handle.read(MAX_FILE_BYTES + 1)
+        except OSError as exc:
+            raise ProblemFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
 def read_problem_file(name_or_path: str | Path) -> tuple[dict, Path]:
     """The parsed TOML of a problem file (or a shipped example by name) and its resolved path.
 
@@ -128,11 +156,7 @@ def read_problem_file(name_or_path: str | Path) -> tuple[dict, Path]:
             UTF-8, not valid TOML or nested too deeply.
     """
     path = resolve_problem_path(name_or_path)
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    raw = _read_regular(path)
     if len(raw) > MAX_FILE_BYTES:
         raise ProblemFileError(
             f"{path}: larger than {MAX_FILE_BYTES // 1024} KiB; a problem file is a few hundred "
