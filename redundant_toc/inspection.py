@@ -269,6 +269,27 @@ def _is_urdf_file(path: Path) -> bool:
         return False
 
 
+def _refuse_special(path: Path, text: str) -> None:
+    """Refuse a path that is there but is no regular file or folder (a FIFO would block the
+    read); a folder falls through to the shipped names, as a missing path does.
+
+    Raises:
+        OptionError: it is a device, a FIFO or a socket.
+    """
+    import os
+    import stat
+
+    from .output import file_kind
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    if not stat.S_ISDIR(st.st_mode) and file_kind(st) is not None:
+        raise OptionError(f"{text!r} is {file_kind(st)}, not a regular file; give a URDF or a "
+                          f"problem file")
+
+
 def resolve_target(text: str) -> tuple[str, Path, str | None]:
     """Decide whether ``text`` names a robot or a problem.
 
@@ -288,6 +309,7 @@ def resolve_target(text: str) -> tuple[str, Path, str | None]:
     path = expand_user(text)
     if path.is_file():
         return ("robot" if _is_urdf_file(path) else "problem"), path, None
+    _refuse_special(path, text)
     bare = "/" not in text
     stem = text.removesuffix(".toml").removesuffix(".urdf")
     example = resources.examples_dir() / f"{stem}.toml"

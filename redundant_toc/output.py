@@ -494,7 +494,9 @@ class OutputSet:
         """Write a file of the set: ``write(tmp_path)`` fills the temporary file beside it.
 
         Args:
-            target: a checked :class:`OutputTarget` (its inputs join the set's), or a path.
+            target: a checked :class:`OutputTarget` (its inputs join the set's), or a path
+                (checked against the inputs of the set's targets only: a bare path outside a
+                set of targets carries no inputs).
             write: writes the whole file to the path it is given.
 
         Returns:
@@ -631,9 +633,9 @@ class OutputSet:
                     _take_mode(item.tmp, st)
             with signals_held():
                 for item in self._staged:
-                    try:
-                        os.rename(item.tmp, item.real) if item.folder else os.replace(
-                            item.tmp, item.real)
+                    try:  # (a folder is renamed onto an absent or empty one only)
+                        move = os.rename if item.folder else os.replace
+                        move(item.tmp, item.real)
                     except OSError as exc:
                         raise OutputError(f"cannot write {_quote(item.given)}: {_why(exc)}; "
                                           f"choose another path") from None

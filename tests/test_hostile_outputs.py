@@ -1,12 +1,15 @@
-"""Hostile inputs and outputs, through the command line as a subprocess (issues 13 and 14).
+"""Hostile inputs and outputs, through the command line as a subprocess (issues 13, 14 and 22).
 
 Every refusal is checked the way a user meets it: the exit code, exactly one line on stderr, no
 summary printed, nothing left behind (no output, no hidden temporary), and a time bound. Device
 nodes are never the real /dev: a FIFO, a UNIX socket, symbolic links and character devices made
 with ``os.mknod`` (copies of /dev/null's and /dev/full's device numbers) in ``tmp_path``; the full
 disk is a small tmpfs in a private mount namespace (``unshare -m``); the unreadable folder is a
-mode-000 folder read without the capabilities that let root ignore modes (``setpriv``). Nothing
-is mocked.
+mode-000 folder read without the capabilities that let root ignore modes (``setpriv``). Issue 22
+by class: no input is ever replaced (an output naming one, or swapped for a link to one after
+its check, in-process through the library's output layer), a run's outputs are all or nothing
+(a full tmpfs), and a run reads its inputs once (the problem file changed under ``optimize``'s
+search, watched through its progress bar on a pseudo-terminal). Nothing is mocked.
 """
 
 from __future__ import annotations
@@ -658,11 +661,23 @@ def test_hostile_problem_files_are_problem_file_errors(tmp_path, text, pattern):
     assert entries(tmp_path) == ["p.toml"]
 
 
-def test_problem_file_that_is_a_fifo_is_refused_without_blocking(tmp_path):
-    fifo = tmp_path / "p.toml"
-    os.mkfifo(fifo)
-    assert_refused(run(["solve", fifo], timeout=REFUSAL_S),
-                   r"is a FIFO \(named pipe\), not a regular file; give a \.toml file")
+@pytest.mark.parametrize("command", [["solve"], ["optimize", "--budget", "12"], ["inspect"]])
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_problem_file_that_is_a_fifo_or_device_is_refused_without_blocking(tmp_path, command,
+                                                                           kind):
+    """Refused up front, in one line, by every command that reads a problem file: nothing is
+    read from it (a FIFO would block, /dev/zero would never end)."""
+    target = tmp_path / "p.toml"
+    if kind == "fifo":
+        os.mkfifo(target)
+    else:
+        char_device(target, "/dev/zero")
+    what = r"a FIFO \(named pipe\)" if kind == "fifo" else "a character device"
+    hint = ("give a URDF or a problem file" if command == ["inspect"] else
+            r"give a \.toml file")
+    proc = run([command[0], target, *command[1:]], timeout=REFUSAL_S, cwd=tmp_path)
+    assert_refused(proc, rf"is {what}, not a regular file; {hint}$")
+    assert entries(tmp_path) == ["p.toml"]
 
 
 def test_non_utf8_problem_file(tmp_path):
