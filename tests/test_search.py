@@ -175,6 +175,29 @@ def test_the_winner_file_reproduces_the_winner(tmp_path):
     assert load_problem(path).resolution_method == "null_space_spline"
 
 
+def test_a_winner_file_written_elsewhere_finds_the_files_the_problem_names(tmp_path):
+    given = tmp_path / "given"
+    given.mkdir()
+    (given / "limits.yaml").write_text(
+        "joint_limits:\n" + "".join(f"  joint{k}:\n    has_velocity_limits: true\n"
+                                    f"    max_velocity: 3.0\n" for k in (1, 2, 3)))
+    text = (REPO / "examples" / "example1.toml").read_text(encoding="utf-8")
+    problem = given / "p.toml"
+    problem.write_text(text.replace('urdf = "three_link_planar"',
+                                    'urdf = "three_link_planar"\njoint_limits = "limits.yaml"'))
+    base = load_problem(problem)
+    parts = build(base)
+    settings = SearchSettings(space="null_space", budget=20, seed=0)
+    result = search(make_space(base, parts.robot, parts.task_path, settings), settings)
+    check = verify_winner(result, simulate=False)
+    elsewhere = tmp_path / "elsewhere" / "winner.toml"  # the limits file is not beside it
+    elsewhere.parent.mkdir()
+    elsewhere.write_text(winner_toml(result, check.problem))
+    again = load_problem(elsewhere)
+    assert again.joint_limits == (given / "limits.yaml").resolve()
+    assert solve(again).report.duration_s == check.winner.report.duration_s
+
+
 def test_optimize_command_writes_winner_table_and_json(tmp_path):
     out = tmp_path / "out"
     run = subprocess.run(CLI + ["optimize", "example1_search", "--budget", "30", "--out",

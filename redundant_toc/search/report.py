@@ -156,6 +156,9 @@ def winner_toml(result: SearchResult, problem: Problem) -> str:
     resolved = resolve_urdf(problem.urdf, base.folder)
     if not problem.urdf.startswith(ROBOT_DATA_PREFIX) and resolved.parent != models_dir():
         arm["urdf"] = str(resolved.resolve())  # a file: the winner file may live elsewhere
+    limits = problem.joint_limits
+    if limits is not None and Path(limits).parent != models_dir() / "limits":
+        arm["joint_limits"] = str(Path(limits).resolve())  # a file, as the URDF
     if problem.package_dirs:  # absolute, as the URDF's
         arm["package_dirs"] = [str(Path(d).resolve()) for d in problem.package_dirs]
     data["name"] = f"{base.name} (optimized)"
