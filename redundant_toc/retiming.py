@@ -32,7 +32,14 @@ from .constraints.base import Constraint, third_order
 from .errors import BoundarySpeedError, ConstraintError, OptionError
 from .model.robot import RobotModel
 from .paths.joint import JointPath, TailJointPath
-from .solver import TimeOptimalResult, _constraint_list, time_optimal, verify
+from .solver import (
+    MAX_TORQUE_RATIO,
+    TimeOptimalResult,
+    _constraint_list,
+    refuse_exceeded,
+    time_optimal,
+    verify,
+)
 from .timing.bobrow import (
     boundary_speed,
     check_moving_end,
@@ -238,6 +245,8 @@ def retime(
             cannot slow from it to the end speed within the path.
         ConstraintError: third-order limits (a third-order motion is re-timed from rest only,
             for now).
+        LimitsExceededError: with ``check``, the re-timed motion above a limit by more than
+            0.1 % (a result over its limits is never returned).
     """
     result, robot, path, constraints, state = _source(source, path, constraints, t, s, sd, sdd,
                                                       "retime")
@@ -270,8 +279,10 @@ def retime(
     sample = controller = features = None
     t1 = time.perf_counter()
     if check:
-        sample, controller, _, _, features = verify(trajectory, check_rate_hz,
-                                                    profile.grid_points)
+        verified = verify(trajectory, check_rate_hz, profile.grid_points)
+        refuse_exceeded(trajectory, verified, "bobrow", profile.grid_points, MAX_TORQUE_RATIO,
+                        " (re-timed on the plan's grid)")
+        sample, controller, features = verified.check, verified.controller, verified.features
     n = profile.plane.s_grid.shape[0]
     return TimeOptimalResult(profile, None, trajectory, sample, constraints, "bobrow", n, n,
                              solve_time, time.perf_counter() - t1, controller=controller,
@@ -362,6 +373,8 @@ def stop_along_path(
             have there), or braking at full deceleration leaves the limits (a velocity limit
             falling faster than the arm can brake).
         ConstraintError: third-order limits (not supported yet).
+        LimitsExceededError: with ``check``, the braking motion above a limit by more than
+            0.1 %.
     """
     planned, robot, path, constraints, state = _source(source, path, constraints, t, s, sd,
                                                        None, "stop_along_path")
@@ -386,7 +399,10 @@ def stop_along_path(
     trajectory = Trajectory(robot, on, constraints, profile)
     sample = controller = None
     if check and profile.duration_s > 0.0:
-        sample, controller, _, _, _ = verify(trajectory, check_rate_hz, profile.grid_points)
+        verified = verify(trajectory, check_rate_hz, profile.grid_points)
+        refuse_exceeded(trajectory, verified, "bobrow", profile.grid_points, MAX_TORQUE_RATIO,
+                        " (braking to a stop)")
+        sample, controller = verified.check, verified.controller
     s_stop = float(profile.sample(np.array([profile.duration_s]))[0][0]) + plane.offset
     return StopResult(state, profile, trajectory, profile.duration_s, s_stop - state.s_m,
                       s_stop, sample, controller, planned, solve_time)
