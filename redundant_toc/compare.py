@@ -40,7 +40,7 @@ import pinocchio as pin
 
 from .constants import CONTROLLER_RATE_HZ
 from .constraints.torque import ConstantTorqueLimits, VelocityDependentTorqueLimits
-from .dynamics import dynamics_from_samples
+from .dynamics import break_intervals, dynamics_from_samples, path_grid
 from .errors import RedundantTocError
 from .pipeline import Parts, build
 from .problem import Problem
@@ -114,14 +114,18 @@ def _median_time(fn, repeats: int):
 
 def run_bobrow(parts: Parts, grid_points: int, repeats: int = 5,
                options: BobrowOptions = BobrowOptions()) -> SolverRun:
-    """Median time of path dynamics + phase plane + solve on ``grid_points`` points; the joint
-    path's evaluation on the grid timed apart."""
+    """Median time of path dynamics + phase plane + solve on ``grid_points`` points (the
+    solver's own grid: uniform, each breakpoint of the path bracketed, :func:`path_grid`); the
+    joint path's evaluation on the grid timed apart."""
     path, robot, constraints = parts.joint_path, parts.robot, parts.constraints
-    s = np.linspace(0.0, path.length, grid_points)
+    s = path_grid(path, grid_points)
     path_time, (q, dq, ddq) = _median_time(lambda: path.derivatives(s), repeats)
+
+    breaks = break_intervals(path, s)
 
     def solve():
         dyn = dynamics_from_samples(robot, s, q, dq, ddq)
+        dyn = replace(dyn, breaks=breaks) if breaks else dyn
         return dyn, solve_bobrow(PhasePlane.from_constraints(constraints, dyn), options)
 
     solve_time, (dyn, profile) = _median_time(solve, repeats)

@@ -87,6 +87,10 @@ REFUSED = {(e, c): r"toppra takes only constraints linear" if c == "compare" els
 #: the third-order solver refuses (its own grid of 1000 points solves, too slowly for this test)
 REFUSED.update({("panda_waypoints_franka", c): r"q'' jumps|toppra takes only|a stop under"
                 for c in COMMANDS if c != "inspect"})
+#: toppra on its uniform 200-point grid exceeds a torque limit at a joint of segments (3 %) and
+#: in a waypoint blend (24 %): compare reports it failed, and says so in one line
+REFUSED.update({(e, "compare"): r"no comparison: toppra failed"
+                for e in ("example1_chain", "panda_waypoints")})
 
 
 @pytest.mark.parametrize("example", EXAMPLES)

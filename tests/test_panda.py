@@ -15,6 +15,7 @@ from redundant_toc.io.problem import load_problem
 from redundant_toc.pipeline import build, solve
 from redundant_toc.redundancy.null_space import JointRangePotential
 from redundant_toc.simulation import simulate_solution
+from redundant_toc.timing.toppra_adapter import solve_toppra
 
 pytestmark = robot_data
 
@@ -38,9 +39,12 @@ def solved():
 
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_duration_agrees_with_toppra(solved, name):
-    ours = solved[name]
-    peer = solve(ours.parts.problem, solver="toppra", grid_points=TOPPRA_GRID, parts=ours.parts)
-    assert abs(peer.report.duration_s - ours.report.duration_s) <= AGREE * ours.report.duration_s
+    # toppra called as its users call it, not through solve(): it meets the limits at its grid
+    # points only, and on the waypoint blends its motion is up to 0.3 % over between them, which
+    # solve(solver="toppra") refuses; the duration is still the reference
+    ours, parts = solved[name], solved[name].parts
+    peer = solve_toppra(parts.robot, parts.joint_path, parts.constraints, TOPPRA_GRID)
+    assert abs(peer.duration_s - ours.report.duration_s) <= AGREE * ours.report.duration_s
 
 
 @pytest.mark.parametrize("name", EXAMPLES)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import EXIT_INFEASIBLE, OptionError
+from ..errors import OptionError, SolverError
 from ..output import write_json
 from .outputs import _checked_problem, _file_options, _grid, _outputs, _summary_stream, _wrote
 from .text import _text
@@ -43,5 +43,10 @@ def _cmd_compare(args) -> int:
             write_json(out["json"], result)
         if not out["json"].is_stdout:
             print(_wrote(out["json"], label="  wrote "), file=say)
-    # a comparison in which a solver failed is no result: exit as an infeasible problem does
-    return EXIT_INFEASIBLE if failed else 0
+    if failed:  # a comparison in which a solver failed is no result: exit 3, said in one line
+        grids = {"bobrow": "--bobrow-grid", "toppra": "--toppra-grid"}
+        raise SolverError(
+            f"no comparison: {' and '.join(failed)} failed (the table above says why); a "
+            f"grid too coarse for the path fails the check, raise "
+            f"{' and '.join(grids[label] for label in failed)}")
+    return 0

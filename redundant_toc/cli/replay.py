@@ -48,9 +48,9 @@ def _cmd_replay(args) -> int:
             info = server.show(solution, options)
             print(f"{name}: meshcat viewer at {server.web_url} (127.0.0.1 only; "
                   f"{info['frames']} frames at {info.get('fps', options.fps):g} fps, looping)")
-            print("  press Ctrl-C to stop" if args.stop_after is None
-                  else f"  stopping after {args.stop_after:g} s", flush=True)
-            try:
+            try:  # from the line on: a Ctrl-C right after it is read is the normal stop
+                print("  press Ctrl-C to stop" if args.stop_after is None
+                      else f"  stopping after {args.stop_after:g} s", flush=True)
                 deadline = None if args.stop_after is None else time.monotonic() + args.stop_after
                 while deadline is None or time.monotonic() < deadline:
                     if server.process.poll() is not None:
