@@ -24,3 +24,12 @@ MAX_GRID_POINTS = GRID_POINTS_RANGE[1]
 #: the controller's view (:func:`redundant_toc.stream.controller_check`) streams at most this many
 #: rows: 1 kHz up to 200 s of motion (RNEA on each row, about 5 us)
 MAX_CONTROLLER_ROWS = 200_000
+
+#: default bound of the connection to a Dask scheduler, its handshake and the wait for a worker,
+#: s (--connect-timeout); also how long a cluster may have no worker during a search
+CONNECT_TIMEOUT_S = 10.0
+#: default longest time without a finished candidate on a Dask cluster, s (--task-timeout): a
+#: candidate of the shipped examples takes well under a second, of a Panda problem seconds
+TASK_TIMEOUT_S = 300.0
+#: largest time-out either option takes, s (a day)
+MAX_TIMEOUT_S = 86400.0

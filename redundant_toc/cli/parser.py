@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 
 from .. import __version__
-from ..constants import CONTROLLER_RATE_HZ
+from ..constants import CONNECT_TIMEOUT_S, CONTROLLER_RATE_HZ, TASK_TIMEOUT_S
 from ..problem import SOLVERS
-from ..search.executors import CONNECT_TIMEOUT_S, TASK_TIMEOUT_S
 from ..search.settings import SPACES
 from .catalog import _cmd_examples, _cmd_inspect
 from .compare import _cmd_compare

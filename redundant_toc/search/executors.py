@@ -20,19 +20,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from concurrent.futures import CancelledError, ProcessPoolExecutor
 
+from ..constants import CONNECT_TIMEOUT_S, MAX_TIMEOUT_S, TASK_TIMEOUT_S
 from ..errors import ClusterError, OptionError
 from ..subprocesses import IsolatedSpawnContext
 
 #: the scheduler address a Dask client takes: tcp://host:port (or tls://)
 _ADDRESS = re.compile(r"^(tcp|tls)://[A-Za-z0-9_.\-\[\]:]+:\d{1,5}$")
-#: default bound of the connection to a Dask scheduler, its handshake and the wait for a worker,
-#: s (--connect-timeout); also how long a cluster may have no worker during a search
-CONNECT_TIMEOUT_S = 10.0
-#: default longest time without a finished candidate on a Dask cluster, s (--task-timeout): a
-#: candidate of the shipped examples takes well under a second, of a Panda problem seconds
-TASK_TIMEOUT_S = 300.0
-#: largest time-out either option takes, s (a day)
-MAX_TIMEOUT_S = 86400.0
 #: how often a wait on Dask futures looks at them, s
 _POLL_S = 0.05
 #: how often it asks the scheduler whether any worker is left, s
