@@ -184,16 +184,21 @@ def _cache_file() -> Path | None:
 
 
 def _validation_key(data: bytes) -> str | None:
-    """sha256 of the URDF's bytes with yourdfpy's version: a URDF is validated once per
-    content."""
+    """sha256 of the URDF's bytes with the identity of the installed yourdfpy (its parser
+    module's size and modification time: found without importing it, and without the scan of
+    every installed distribution that ``importlib.metadata.version`` makes, 30 ms): a URDF is
+    validated once per content and yourdfpy."""
     import hashlib
-    from importlib.metadata import PackageNotFoundError, version
+    import importlib.util
 
-    try:
-        tool = version("yourdfpy")
-    except PackageNotFoundError:
+    spec = importlib.util.find_spec("yourdfpy")
+    if spec is None or not spec.origin:
         return None
-    return f"{hashlib.sha256(data).hexdigest()} yourdfpy-{tool}"
+    try:
+        st = os.stat(Path(spec.origin).with_name("urdf.py"))
+    except OSError:
+        return None
+    return f"{hashlib.sha256(data).hexdigest()} yourdfpy-{st.st_size}-{st.st_mtime_ns}"
 
 
 def _validated_keys() -> set[str]:
