@@ -38,9 +38,12 @@ TOPPRA_LADDER = [100, 200, 500, 1000, 2000, 4000, 8000, 16000, 32000]
 
 
 def first_within(run, ladder, ref, target):
-    """The smallest grid of ``ladder`` whose duration is within ``target`` of ``ref``."""
+    """The smallest grid of ``ladder`` whose duration is within ``target`` of ``ref`` and whose
+    motion passes the check (within every limit at 1 kHz and at the path's features: a motion
+    over its limits is no result, however close its duration)."""
     for n in ladder:
-        if abs(run(n).duration_s - ref) / ref <= target:
+        result = run(n)
+        if result.failed is None and abs(result.duration_s - ref) / ref <= target:
             return n
     return None
 

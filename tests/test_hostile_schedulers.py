@@ -208,14 +208,18 @@ def test_a_scheduler_without_workers_is_refused_in_one_line_and_exit_2(scheduler
 
 
 # ------------------------------------------------------------------ a cluster that dies
-def test_a_killed_worker_ends_the_search_in_one_line_and_exit_3(worker, tmp_path):
-    proc, _, address = worker
+@pytest.mark.parametrize("victim, says", [(0, "has had no worker for 2 s"),
+                                          (1, "lost the Dask scheduler")],
+                         ids=["the_only_worker", "the_scheduler"])
+def test_a_killed_worker_or_scheduler_ends_the_search_in_one_line_and_exit_3(
+        worker, tmp_path, victim, says):
+    address = worker[2]
     run = _optimize(*LONG, "--scheduler", address, "--connect-timeout", str(CONNECT_S),
                     out=tmp_path / "o")
     _mid_search(address, run)
-    os.killpg(proc.pid, signal.SIGKILL)
+    os.killpg(worker[victim].pid, signal.SIGKILL)
     code, err, took = _ends(run, 60)
-    _one_line(err, "has had no worker for 2 s")
+    _one_line(err, says)
     assert code == 3 and took < CONNECT_S + 10, (err, took)
 
 
@@ -254,17 +258,6 @@ def test_a_worker_killed_while_another_lives_costs_nothing(scheduler):
             _stop(proc)
     assert killed_mid_search
     assert on_dask.trace() == optimize(problem, settings).trace()
-
-
-def test_a_killed_scheduler_ends_the_search_in_one_line_and_exit_3(worker, tmp_path):
-    _, sched, address = worker
-    run = _optimize(*LONG, "--scheduler", address, "--connect-timeout", str(CONNECT_S),
-                    out=tmp_path / "o")
-    _mid_search(address, run)
-    os.killpg(sched.pid, signal.SIGKILL)
-    code, err, took = _ends(run, 60)
-    _one_line(err, "lost the Dask scheduler")
-    assert code == 3 and took < CONNECT_S + 10, (err, took)
 
 
 def test_a_stalled_worker_ends_the_search_at_the_task_timeout_exit_3(worker, tmp_path):
