@@ -50,16 +50,14 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import re
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from ..errors import LimitsFileError
-from ..output import file_kind
+from ..input_file import read_file_bytes
 from ..resources import resolve_limits
 
 #: the largest joint-limits file read, bytes (a real one is a few KiB)
@@ -179,61 +177,6 @@ def _show(value) -> str:
 def _suggest(word: str, choices) -> str:
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f"did you mean {close[0]!r}?" if close else f"allowed: {', '.join(choices)}"
-
-
-def read_file_bytes(path: Path, what: str, limit: int, error) -> bytes:
-    """The bytes of the regular file ``path``, at most ``limit`` of them, read once.
-
-    The file is looked at with ``os.stat`` first (missing, not a regular file, too large) and
-    opened without blocking, then checked again on the open descriptor, so a FIFO or a device put
-    in its place in between is refused instead of read from.
-
-    Args:
-        path: the file.
-        what: what the file is, for messages ("joint-limits file").
-        limit: the largest size accepted, bytes.
-        error: ``error(message) -> Exception`` for a refusal.
-
-    Raises:
-        whatever ``error`` makes: a missing or unreadable file, not a regular file, too large.
-    """
-    where = _name(path)
-
-    def check(st: os.stat_result) -> None:
-        if not stat.S_ISREG(st.st_mode):  # a FIFO or a device is never read from
-            kind = file_kind(st)
-            kind = "not a regular file" if kind in (None, "not a regular file") else \
-                f"{kind}, not a regular file"
-            raise error(f"{where}: the {what} is {kind}; give a file")
-        if st.st_size > limit:
-            raise error(f"{where}: the {what} is {st.st_size} bytes, more than the "
-                        f"{limit} bytes allowed; is this the right file?")
-
-    try:
-        check(os.stat(path))
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
-    except FileNotFoundError:
-        raise error(f"{where}: no such {what}; check the path") from None
-    except OSError as exc:
-        raise error(f"{where}: cannot read the {what} ({exc.strerror or exc}); "
-                    f"check the path and its permissions") from None
-    try:
-        check(os.fstat(fd))
-        chunks, size = [], 0
-        while size <= limit:
-            chunk = os.read(fd, limit + 1 - size)
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    except OSError as exc:
-        raise error(f"{where}: cannot read the {what} ({exc.strerror or exc}); "
-                    f"check the file") from None
-    finally:
-        os.close(fd)
-    if size > limit:
-        raise error(f"{where}: the {what} grew past the {limit} bytes allowed while it was read")
-    return b"".join(chunks)
 
 
 def _yaml_error(where: str, exc: yaml.YAMLError) -> LimitsFileError:

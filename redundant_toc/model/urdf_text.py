@@ -8,11 +8,10 @@ before Pinocchio, urdfdom or yourdfpy reads a byte.
 
 from __future__ import annotations
 
-import os
-import stat
 from pathlib import Path
 
 from ..errors import UrdfError
+from ..input_file import read_file_bytes
 
 #: the largest URDF (or xacro, or URDF string) read, bytes: the largest robot descriptions in
 #: use are a few MB (meshes are separate files); a larger file is refused before it is read
@@ -36,27 +35,16 @@ def check_urdf_size(text: str, where: str) -> None:
 
 
 def read_urdf_bytes(path: str | Path, what: str = "URDF") -> bytes:
-    """The bytes of a URDF (or xacro) file, checked on its ``stat`` before it is read.
+    """The bytes of a URDF (or xacro) file, checked on its ``stat`` before it is read
+    (:func:`~redundant_toc.input_file.read_file_bytes`).
 
     Raises:
         UrdfError: it cannot be read, it is not a regular file (a FIFO, a device, a folder),
             or it is larger than :data:`MAX_URDF_BYTES` (from its size, or from what it
             yields while read: a file that grows).
     """
-    where = f"{what} {path}"
-    try:
-        with open(path, "rb", opener=lambda p, flags: os.open(p, flags | os.O_NONBLOCK)) as f:
-            st = os.fstat(f.fileno())
-            if not stat.S_ISREG(st.st_mode):
-                raise UrdfError(f"{where} is not a regular file; give the robot's URDF file")
-            if st.st_size > MAX_URDF_BYTES:
-                raise _too_large(where, st.st_size)
-            data = f.read(MAX_URDF_BYTES + 1)
-    except OSError as exc:
-        raise UrdfError(f"{where} cannot be read: {exc.strerror or exc}") from None
-    if len(data) > MAX_URDF_BYTES:
-        raise _too_large(where, len(data))
-    return data
+    return read_file_bytes(path, what, MAX_URDF_BYTES, UrdfError,
+                           too_large=lambda size: _too_large(f"{what} {path}", size))
 
 
 def read_urdf_text(path: str | Path, what: str = "URDF") -> str:

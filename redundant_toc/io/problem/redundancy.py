@@ -35,6 +35,16 @@ SCHEMA = {
 }
 
 
+def _positive_keys(rtab: dict, where: str, into: dict,
+                   keys: tuple[tuple[str, str, float | None], ...]) -> None:
+    """Put the positive numbers of [redundancy] named in ``keys`` (key, unit shown, maximum or
+    None) that the table gives into ``into``."""
+    for key, unit, maximum in keys:
+        if key in rtab:
+            into[key] = _number(rtab[key], where, f"redundancy.{key}{unit}", positive=True,
+                                maximum=maximum)
+
+
 def resolution_fields(data: dict, where: str) -> dict:
     """The :class:`~redundant_toc.problem.Problem` fields of [redundancy] but the objectives and
     the coefficients (:func:`avoidance_fields`, once the joints are known)."""
@@ -42,15 +52,8 @@ def resolution_fields(data: dict, where: str) -> dict:
     rtab = _table(SCHEMA, data, "redundancy", where, required=False)
     resolution: dict = {}
     method = _choice(rtab.get("method", "pseudoinverse"), where, "redundancy.method", RESOLUTIONS)
-    if "singularity_threshold" in rtab:
-        resolution["singularity_threshold"] = _number(
-            rtab["singularity_threshold"], where, "redundancy.singularity_threshold", positive=True
-        )
-    if "correction_gain" in rtab:
-        resolution["correction_gain"] = _number(
-            rtab["correction_gain"], where, "redundancy.correction_gain (1/m)", positive=True,
-            maximum=MAX_CORRECTION_GAIN,
-        )
+    _positive_keys(rtab, where, resolution, (("singularity_threshold", "", None),
+                                             ("correction_gain", " (1/m)", MAX_CORRECTION_GAIN)))
     if "acceleration" in rtab:
         resolution["acceleration"] = _choice(
             rtab["acceleration"], where, "redundancy.acceleration", ACCELERATION_FORMS
@@ -61,16 +64,8 @@ def resolution_fields(data: dict, where: str) -> dict:
                 f"pseudoinverse only; the {method} resolution always uses the consistent q''"
             )
     avoidance: dict = {}
-    if "null_space_gain" in rtab:
-        avoidance["null_space_gain"] = _number(
-            rtab["null_space_gain"], where, "redundancy.null_space_gain (rad^2/m)", positive=True,
-            maximum=MAX_NULL_SPACE_GAIN,
-        )
-    if "conditioning_threshold" in rtab:
-        avoidance["conditioning_threshold"] = _number(
-            rtab["conditioning_threshold"], where, "redundancy.conditioning_threshold",
-            positive=True,
-        )
+    _positive_keys(rtab, where, avoidance, (("null_space_gain", " (rad^2/m)", MAX_NULL_SPACE_GAIN),
+                                            ("conditioning_threshold", "", None)))
     if avoidance.get("conditioning_threshold", 0.0) >= 1.0:
         raise ProblemFileError(
             f"{where}: redundancy.conditioning_threshold must be below 1 (it is the sine of an "
